@@ -1,0 +1,302 @@
+//! The seven objects of the paper, as one table of boxes.
+//!
+//! Every object is a rigid body made of wooden boxes. Its frame has `u` along
+//! the main (long) axis, `v` across it on the table, `w` up; the frame's origin
+//! is the point `u = 0` on the main axis, at mid-height of the bar. Corners are
+//! listed box by box, in the order of [`ObjectKind::boxes`], each box's eight
+//! corners in the order of [`BOX_CORNER_SIGNS`].
+
+use std::fmt;
+use std::str::FromStr;
+
+/// Density of every object, kg/m³ (wood).
+pub const WOOD_DENSITY: f32 = 500.0;
+/// Friction coefficient of every object.
+pub const WOOD_FRICTION: f32 = 1.0;
+/// The largest corner count of any object (the observation's corner slots).
+pub const MAX_CORNERS: usize = 24;
+
+/// One box of an object, in the object frame (metres).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObjectBox {
+    /// What the box is (`bar`, `flange`, `head`, ...).
+    pub name: &'static str,
+    /// Centre of the box, `[u, v, w]`.
+    pub centre: [f32; 3],
+    /// Full size of the box, `[along u, along v, along w]`.
+    pub size: [f32; 3],
+}
+
+const fn cm_box(name: &'static str, centre_cm: [f32; 3], size_cm: [f32; 3]) -> ObjectBox {
+    ObjectBox {
+        name,
+        centre: [
+            centre_cm[0] / 100.0,
+            centre_cm[1] / 100.0,
+            centre_cm[2] / 100.0,
+        ],
+        size: [size_cm[0] / 100.0, size_cm[1] / 100.0, size_cm[2] / 100.0],
+    }
+}
+
+/// Signs of a box's half sizes that give its corners, in corner order.
+pub const BOX_CORNER_SIGNS: [[f32; 3]; 8] = [
+    [-1.0, -1.0, -1.0],
+    [1.0, -1.0, -1.0],
+    [1.0, 1.0, -1.0],
+    [-1.0, 1.0, -1.0],
+    [-1.0, -1.0, 1.0],
+    [1.0, -1.0, 1.0],
+    [1.0, 1.0, 1.0],
+    [-1.0, 1.0, 1.0],
+];
+
+const BAR: ObjectBox = cm_box("bar", [0.0, 0.0, 0.0], [30.0, 2.5, 2.5]);
+
+/// The seven objects.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ObjectKind {
+    /// A plain bar, graspable anywhere along it.
+    Stick,
+    /// A bar with a square flange at its middle.
+    Spindle,
+    /// A handle with a heavy head at one end.
+    Mallet,
+    /// A bar with a block at each end.
+    Dumbbell,
+    /// A box too wide for the gripper.
+    Beam,
+    /// Two parallel legs joined by a crossbar at their middle.
+    HFrame,
+    /// Two parallel legs joined by a bar at one end.
+    PiFrame,
+}
+
+/// Everything the catalogue says about one object.
+#[derive(Clone, Copy, Debug)]
+pub struct ObjectSpec {
+    /// The object.
+    pub kind: ObjectKind,
+    /// The name users type (`stick`, `h-frame`, ...).
+    pub name: &'static str,
+    /// Colour, RGB in 0..1 (observation components o29–o31).
+    pub color: [f32; 3],
+    /// The boxes, in corner order.
+    pub boxes: &'static [ObjectBox],
+    /// What the paper expects of it, in one line.
+    pub note: &'static str,
+}
+
+/// The catalogue, in the paper's order.
+pub const CATALOGUE: [ObjectSpec; 7] = [
+    ObjectSpec {
+        kind: ObjectKind::Stick,
+        name: "stick",
+        color: [0.85, 0.15, 0.15],
+        boxes: &[BAR],
+        note: "graspable at -10, 0, +10",
+    },
+    ObjectSpec {
+        kind: ObjectKind::Spindle,
+        name: "spindle",
+        color: [0.15, 0.65, 0.2],
+        boxes: &[BAR, cm_box("flange", [0.0, 0.0, 0.0], [2.0, 9.0, 9.0])],
+        note: "graspable at -10 and +10, not at 0",
+    },
+    ObjectSpec {
+        kind: ObjectKind::Mallet,
+        name: "mallet",
+        color: [0.2, 0.35, 0.9],
+        boxes: &[
+            cm_box("handle", [0.0, 0.0, 0.0], [30.0, 2.5, 2.5]),
+            cm_box("head", [12.0, 0.0, 0.0], [6.0, 9.0, 6.0]),
+        ],
+        note: "graspable at 0, near its centre of mass; not at +10 (the head)",
+    },
+    ObjectSpec {
+        kind: ObjectKind::Dumbbell,
+        name: "dumbbell",
+        color: [0.95, 0.75, 0.1],
+        boxes: &[
+            BAR,
+            cm_box("block-", [-12.0, 0.0, 0.0], [6.0, 9.0, 9.0]),
+            cm_box("block+", [12.0, 0.0, 0.0], [6.0, 9.0, 9.0]),
+        ],
+        note: "graspable only at 0",
+    },
+    ObjectSpec {
+        kind: ObjectKind::Beam,
+        name: "beam",
+        color: [0.6, 0.35, 0.15],
+        boxes: &[cm_box("beam", [0.0, 0.0, 0.0], [30.0, 10.0, 5.0])],
+        note: "too wide for the gripper; can be pushed along",
+    },
+    ObjectSpec {
+        kind: ObjectKind::HFrame,
+        name: "h-frame",
+        color: [0.6, 0.2, 0.8],
+        boxes: &[
+            cm_box("leg+", [0.0, 5.0, 0.0], [30.0, 2.5, 2.5]),
+            cm_box("leg-", [0.0, -5.0, 0.0], [30.0, 2.5, 2.5]),
+            cm_box("crossbar", [0.0, 0.0, 0.0], [2.5, 7.5, 2.5]),
+        ],
+        note: "binds by opening the gripper between the legs",
+    },
+    ObjectSpec {
+        kind: ObjectKind::PiFrame,
+        name: "pi-frame",
+        color: [0.1, 0.75, 0.8],
+        boxes: &[
+            cm_box("leg+", [0.0, 5.0, 0.0], [30.0, 2.5, 2.5]),
+            cm_box("leg-", [0.0, -5.0, 0.0], [30.0, 2.5, 2.5]),
+            cm_box("top", [13.75, 0.0, 0.0], [2.5, 12.5, 2.5]),
+        ],
+        note: "binds by opening the gripper between the legs",
+    },
+];
+
+impl ObjectKind {
+    /// All seven, in the paper's order.
+    pub const ALL: [ObjectKind; 7] = [
+        ObjectKind::Stick,
+        ObjectKind::Spindle,
+        ObjectKind::Mallet,
+        ObjectKind::Dumbbell,
+        ObjectKind::Beam,
+        ObjectKind::HFrame,
+        ObjectKind::PiFrame,
+    ];
+
+    /// The object's catalogue entry.
+    pub fn spec(self) -> &'static ObjectSpec {
+        &CATALOGUE[self as usize]
+    }
+
+    /// The name users type.
+    pub fn name(self) -> &'static str {
+        self.spec().name
+    }
+
+    /// The boxes, in corner order.
+    pub fn boxes(self) -> &'static [ObjectBox] {
+        self.spec().boxes
+    }
+
+    /// Number of corners (8 per box).
+    pub fn corner_count(self) -> usize {
+        self.boxes().len() * 8
+    }
+
+    /// The corners in the object frame, in corner order.
+    pub fn local_corners(self) -> Vec<[f32; 3]> {
+        let mut out = Vec::with_capacity(self.corner_count());
+        for b in self.boxes() {
+            for s in BOX_CORNER_SIGNS {
+                out.push([
+                    b.centre[0] + s[0] * b.size[0] / 2.0,
+                    b.centre[1] + s[1] * b.size[1] / 2.0,
+                    b.centre[2] + s[2] * b.size[2] / 2.0,
+                ]);
+            }
+        }
+        out
+    }
+
+    /// Mass in kilograms (overlapping boxes counted once each, as the
+    /// physics does).
+    pub fn mass(self) -> f32 {
+        self.boxes()
+            .iter()
+            .map(|b| b.size[0] * b.size[1] * b.size[2] * WOOD_DENSITY)
+            .sum()
+    }
+
+    /// Centre of mass in the object frame.
+    pub fn centre_of_mass(self) -> [f32; 3] {
+        let mut acc = [0.0f32; 3];
+        let mut total = 0.0;
+        for b in self.boxes() {
+            let m = b.size[0] * b.size[1] * b.size[2];
+            total += m;
+            for (a, c) in acc.iter_mut().zip(b.centre) {
+                *a += m * c;
+            }
+        }
+        acc.map(|a| a / total)
+    }
+}
+
+impl fmt::Display for ObjectKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An object name that is not in the catalogue.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "unknown object {given:?}: expected one of stick, spindle, mallet, dumbbell, beam, h-frame, pi-frame"
+)]
+pub struct UnknownObject {
+    /// What was given.
+    pub given: String,
+}
+
+impl FromStr for ObjectKind {
+    type Err = UnknownObject;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let wanted = s.trim().to_ascii_lowercase();
+        CATALOGUE
+            .iter()
+            .find(|o| o.name == wanted)
+            .map(|o| o.kind)
+            .ok_or_else(|| UnknownObject {
+                given: s.to_string(),
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn corner_counts_follow_the_boxes() {
+        let counts: Vec<usize> = ObjectKind::ALL.iter().map(|o| o.corner_count()).collect();
+        assert_eq!(counts, vec![8, 16, 16, 24, 8, 24, 24]);
+        assert!(counts.iter().all(|&c| c <= MAX_CORNERS));
+    }
+
+    #[test]
+    fn names_round_trip_and_unknown_names_are_refused() {
+        for o in ObjectKind::ALL {
+            assert_eq!(o.name().parse::<ObjectKind>().unwrap(), o);
+            assert_eq!(CATALOGUE[o as usize].kind, o);
+        }
+        let err = "hammer".parse::<ObjectKind>().unwrap_err();
+        assert!(err.to_string().contains("h-frame"), "{err}");
+    }
+
+    #[test]
+    fn the_frames_leave_a_gap_for_the_closed_gripper() {
+        // Legs at v = ±5 cm, 2.5 cm wide: 7.5 cm between them, more than the
+        // 6 cm outside width of the gripper at its start opening.
+        for o in [ObjectKind::HFrame, ObjectKind::PiFrame] {
+            let legs: Vec<_> = o
+                .boxes()
+                .iter()
+                .filter(|b| b.name.starts_with("leg"))
+                .collect();
+            let gap = (legs[0].centre[1] - legs[1].centre[1]).abs() - legs[0].size[1];
+            assert!((gap - 0.075).abs() < 1e-6, "{o}: gap {gap}");
+        }
+    }
+
+    #[test]
+    fn the_mallet_centre_of_mass_is_towards_its_head() {
+        let c = ObjectKind::Mallet.centre_of_mass();
+        assert!(c[0] > 0.05 && c[0] < 0.09, "{c:?}");
+        assert!((ObjectKind::Stick.mass() - 0.09375).abs() < 1e-4);
+    }
+}

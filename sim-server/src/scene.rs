@@ -1,0 +1,377 @@
+//! The scene as plain functions: the table, the arm as a multibody, an
+//! object. The world, the tests and the benchmarks all build it here.
+
+use rapier3d::prelude::*;
+
+use crate::catalogue::{ObjectKind, WOOD_DENSITY, WOOD_FRICTION};
+use crate::robot::{
+    ArmPose, FINGER_SIZE, FOREARM, JOINTS, PALM_OFFSET, SHOULDER_HEIGHT, UPPER_ARM,
+};
+
+/// Physics time step (s): 200 Hz, as in the paper.
+pub const DT: f32 = 0.005;
+/// Gravity (m/s²), along −z.
+pub const GRAVITY: f32 = 9.81;
+
+/// Constraint solver iterations per step. Two, with no internal
+/// stabilization iterations, held a shaken stick to a few millimetres at
+/// about three times the speed of rapier's defaults (see the benchmark).
+pub const SOLVER_ITERATIONS: usize = 2;
+/// Internal stabilization iterations (rapier's default is 1).
+pub const STABILIZATION_ITERATIONS: usize = 0;
+
+/// Penetration the contact solver leaves uncorrected (m).
+pub const ALLOWED_PENETRATION: f32 = 0.0005;
+
+/// Natural frequency of the contact constraints (Hz).
+pub const CONTACT_FREQUENCY: f32 = 100.0;
+
+/// Arm joint motors: stiffness and damping of rapier's acceleration-based
+/// position motor (critically damped at 100 rad/s).
+pub const ARM_STIFFNESS: f32 = 1.0e4;
+/// See [`ARM_STIFFNESS`].
+pub const ARM_DAMPING: f32 = 200.0;
+/// Finger motors are force-based: stiffness (N/m), damping (N·s/m) and the
+/// bound on the force (N) that every grasp relies on.
+pub const FINGER_STIFFNESS: f32 = 4000.0;
+/// See [`FINGER_STIFFNESS`].
+pub const FINGER_DAMPING: f32 = 20.0;
+/// See [`FINGER_STIFFNESS`].
+pub const FINGER_MAX_FORCE: f32 = 30.0;
+/// How far past the fingers' mean travel a closing or opening drives each
+/// finger (m): [`FINGER_STIFFNESS`] × this is the grip force when centred
+/// (20 N), and a finger off-centre pushes harder than its twin, which keeps
+/// the two symmetric as a parallel gripper's linkage would.
+pub const FINGER_SQUEEZE: f32 = 0.005;
+
+/// Table top: x from −0.2 to 0.8 m, y from −0.6 to 0.6 m, at z = 0.
+pub const TABLE_HALF: [f32; 2] = [0.5, 0.6];
+/// Centre of the table top in x (m).
+pub const TABLE_CENTRE_X: f32 = 0.3;
+/// Height of the floor under the table (m).
+pub const FLOOR_HEIGHT: f32 = -0.75;
+
+const G_TABLE: Group = Group::GROUP_1;
+const G_ARM: Group = Group::GROUP_2;
+const G_HAND: Group = Group::GROUP_3;
+const G_OBJECT: Group = Group::GROUP_4;
+
+fn groups(member: Group, filter: Group) -> InteractionGroups {
+    InteractionGroups::new(member, filter, InteractionTestMode::And)
+}
+
+/// Every set rapier steps, cloned as one to snapshot and restore a world.
+#[derive(Clone)]
+pub struct PhysicsSets {
+    /// Rigid bodies.
+    pub bodies: RigidBodySet,
+    /// Colliders.
+    pub colliders: ColliderSet,
+    /// Impulse joints (none in this scene).
+    pub impulse_joints: ImpulseJointSet,
+    /// The arm.
+    pub multibody_joints: MultibodyJointSet,
+    /// Islands.
+    pub islands: IslandManager,
+    /// Broad phase.
+    pub broad_phase: BroadPhaseBvh,
+    /// Narrow phase, with the contacts the sensors read.
+    pub narrow_phase: NarrowPhase,
+    /// Soft bodies (none in this scene).
+    pub soft_bodies: SoftBodySet,
+    /// CCD (unused, but `step` takes it).
+    pub ccd_solver: CCDSolver,
+}
+
+impl PhysicsSets {
+    fn new() -> Self {
+        PhysicsSets {
+            bodies: RigidBodySet::new(),
+            colliders: ColliderSet::new(),
+            impulse_joints: ImpulseJointSet::new(),
+            multibody_joints: MultibodyJointSet::new(),
+            islands: IslandManager::new(),
+            broad_phase: BroadPhaseBvh::new(),
+            narrow_phase: NarrowPhase::new(),
+            soft_bodies: SoftBodySet::new(),
+            ccd_solver: CCDSolver::new(),
+        }
+    }
+
+    /// Advances the world by one step.
+    pub fn step(&mut self, pipeline: &mut PhysicsPipeline, params: &IntegrationParameters) {
+        pipeline.step(
+            Vector::new(0.0, 0.0, -GRAVITY),
+            params,
+            &mut self.islands,
+            &mut self.broad_phase,
+            &mut self.narrow_phase,
+            &mut self.bodies,
+            &mut self.colliders,
+            &mut self.impulse_joints,
+            &mut self.multibody_joints,
+            &mut self.soft_bodies,
+            &mut self.ccd_solver,
+            &(),
+            &(),
+        );
+    }
+}
+
+/// The solver settings of every world.
+pub fn integration_parameters() -> IntegrationParameters {
+    IntegrationParameters {
+        dt: DT,
+        num_solver_iterations: SOLVER_ITERATIONS,
+        num_internal_stabilization_iterations: STABILIZATION_ITERATIONS,
+        // Recycled contacts keep stale points while a pair drifts a little:
+        // that doubled the slip of a held object.
+        contact_recycling: false,
+        // rapier allows 5 mm of penetration by default, as much as a finger
+        // sinks into a 2.5 cm bar; this scene is measured in millimetres.
+        normalized_allowed_linear_error: ALLOWED_PENETRATION,
+        // rapier's default contacts (30 Hz) let the light fingers sink 4 mm
+        // into a bar under their 20 N; at 100 Hz they sink about 0.6 mm.
+        contact_softness: SpringCoefficients {
+            natural_frequency: CONTACT_FREQUENCY,
+            damping_ratio: 10.0,
+        },
+        ..IntegrationParameters::default()
+    }
+}
+
+/// Handles of the arm's parts.
+#[derive(Clone, Copy, Debug)]
+pub struct ArmHandles {
+    /// The fixed base, the multibody's root.
+    pub base: RigidBodyHandle,
+    /// Waist, upper arm, forearm, wrist, hand.
+    pub links: [RigidBodyHandle; 5],
+    /// Left (+y of the hand) and right finger.
+    pub fingers: [RigidBodyHandle; 2],
+    /// The five arm joints, in chain order.
+    pub joints: [MultibodyJointHandle; 5],
+    /// The two finger joints (coordinate: the inner face's distance from the
+    /// hand's midplane).
+    pub finger_joints: [MultibodyJointHandle; 2],
+    /// The palm collider (the fifth tactile sensor).
+    pub palm: ColliderHandle,
+    /// The finger colliders.
+    pub finger_colliders: [ColliderHandle; 2],
+}
+
+/// Handles of the placed object.
+#[derive(Clone, Copy, Debug)]
+pub struct ObjectHandles {
+    /// Which object.
+    pub kind: ObjectKind,
+    /// Its rigid body.
+    pub body: RigidBodyHandle,
+}
+
+/// The table, the floor and the arm in `pose`, fingers with inner faces
+/// `finger` metres from the hand's midplane.
+pub fn build_robot_scene(pose: &ArmPose, finger: f32) -> (PhysicsSets, ArmHandles) {
+    let mut s = PhysicsSets::new();
+
+    // --- Table and floor ---------------------------------------------------
+    let table = s.bodies.insert(RigidBodyBuilder::fixed());
+    s.colliders.insert_with_parent(
+        ColliderBuilder::cuboid(TABLE_HALF[0], TABLE_HALF[1], 0.025)
+            .translation(Vector::new(TABLE_CENTRE_X, 0.0, -0.025))
+            .friction(0.5)
+            .collision_groups(groups(G_TABLE, G_ARM | G_HAND | G_OBJECT)),
+        table,
+        &mut s.bodies,
+    );
+    s.colliders.insert_with_parent(
+        ColliderBuilder::cuboid(4.0, 4.0, 0.05)
+            .translation(Vector::new(TABLE_CENTRE_X, 0.0, FLOOR_HEIGHT - 0.05))
+            .friction(0.5)
+            .collision_groups(groups(G_TABLE, G_OBJECT)),
+        table,
+        &mut s.bodies,
+    );
+
+    // --- Arm links -----------------------------------------------------------
+    let arm_groups = groups(G_ARM, G_TABLE | G_OBJECT);
+    let hand_groups = groups(G_HAND, G_TABLE | G_OBJECT);
+    let base = s.bodies.insert(RigidBodyBuilder::fixed());
+    let link = |s: &mut PhysicsSets, half: [f32; 3], centre: [f32; 3], density: f32, g| {
+        let body = s
+            .bodies
+            .insert(RigidBodyBuilder::dynamic().can_sleep(false));
+        let collider = s.colliders.insert_with_parent(
+            ColliderBuilder::cuboid(half[0], half[1], half[2])
+                .translation(Vector::from(centre))
+                .density(density)
+                .friction(1.0)
+                .collision_groups(g),
+            body,
+            &mut s.bodies,
+        );
+        (body, collider)
+    };
+    let (waist, _) = link(
+        &mut s,
+        [0.05, 0.05, 0.11],
+        [0.0, 0.0, 0.13],
+        1000.0,
+        arm_groups,
+    );
+    let (upper, _) = link(
+        &mut s,
+        [0.125, 0.03, 0.03],
+        [0.125, 0.0, 0.0],
+        2000.0,
+        arm_groups,
+    );
+    let (fore, _) = link(
+        &mut s,
+        [0.12, 0.025, 0.025],
+        [0.125, 0.0, 0.0],
+        2000.0,
+        arm_groups,
+    );
+    let (wrist, _) = link(
+        &mut s,
+        [0.015, 0.03, 0.03],
+        [0.015, 0.0, 0.0],
+        2000.0,
+        arm_groups,
+    );
+    // The palm face is at x = PALM_OFFSET; the fingers slide along y.
+    let (hand, palm) = link(
+        &mut s,
+        [0.025, 0.055, 0.02],
+        [PALM_OFFSET - 0.025, 0.0, 0.0],
+        2000.0,
+        hand_groups,
+    );
+    let [fl, ft, fw] = FINGER_SIZE;
+    let finger_centre = PALM_OFFSET + fl / 2.0;
+    let (left, left_c) = link(
+        &mut s,
+        [fl / 2.0, ft / 2.0, fw / 2.0],
+        [finger_centre, ft / 2.0, 0.0],
+        4000.0,
+        hand_groups,
+    );
+    let (right, right_c) = link(
+        &mut s,
+        [fl / 2.0, ft / 2.0, fw / 2.0],
+        [finger_centre, -ft / 2.0, 0.0],
+        4000.0,
+        hand_groups,
+    );
+
+    // --- Joints (reduced coordinates) ---------------------------------------
+    let revolute = |axis: Vector, anchor: [f32; 3], limits: [f32; 2], torque: f32| {
+        RevoluteJointBuilder::new(axis)
+            .local_anchor1(Vector::from(anchor))
+            .local_anchor2(Vector::ZERO)
+            .limits(limits)
+            .motor_position(0.0, ARM_STIFFNESS, ARM_DAMPING)
+            .motor_max_force(torque)
+    };
+    let j = |i: usize| JOINTS[i].2;
+    let mj = &mut s.multibody_joints;
+    let joints = [
+        mj.insert(
+            base,
+            waist,
+            revolute(Vector::Z, [0.0; 3], j(0), 400.0),
+            true,
+        ),
+        mj.insert(
+            waist,
+            upper,
+            revolute(Vector::Y, [0.0, 0.0, SHOULDER_HEIGHT], j(1), 400.0),
+            true,
+        ),
+        mj.insert(
+            upper,
+            fore,
+            revolute(Vector::Y, [UPPER_ARM, 0.0, 0.0], j(2), 300.0),
+            true,
+        ),
+        mj.insert(
+            fore,
+            wrist,
+            revolute(Vector::Y, [FOREARM, 0.0, 0.0], j(3), 150.0),
+            true,
+        ),
+        mj.insert(wrist, hand, revolute(Vector::X, [0.0; 3], j(4), 80.0), true),
+    ]
+    .map(|h| h.expect("arm joints form a tree"));
+    let finger_joint = |axis: Vector| {
+        PrismaticJointBuilder::new(axis)
+            .local_anchor1(Vector::ZERO)
+            .local_anchor2(Vector::ZERO)
+            .limits([0.0, crate::robot::MAX_OPENING / 2.0])
+            .motor_model(MotorModel::ForceBased)
+            .motor_position(finger, FINGER_STIFFNESS, FINGER_DAMPING)
+            .motor_max_force(FINGER_MAX_FORCE)
+    };
+    let finger_joints = [
+        mj.insert(hand, left, finger_joint(Vector::Y), true),
+        mj.insert(hand, right, finger_joint(-Vector::Y), true),
+    ]
+    .map(|h| h.expect("finger joints form a tree"));
+
+    // --- Start posture -------------------------------------------------------
+    {
+        let (mb, _) = s
+            .multibody_joints
+            .get_mut(joints[0])
+            .expect("the arm multibody exists");
+        mb.set_self_contacts_enabled(false);
+        // A never-stepped multibody must run forward kinematics once before
+        // its coordinates mean what they say.
+        mb.forward_kinematics(&s.bodies, true);
+        let mut disp = vec![0.0; mb.ndofs()];
+        for (h, value) in joints.iter().zip(pose.iter()) {
+            let link = s.multibody_joints.get(*h).expect("joint").1;
+            let (mb, _) = s.multibody_joints.get(*h).expect("joint");
+            disp[mb.link(link).expect("link").assembly_id()] = *value;
+        }
+        for h in finger_joints {
+            let (mb, link) = s.multibody_joints.get(h).expect("joint");
+            disp[mb.link(link).expect("link").assembly_id()] = finger;
+        }
+        let (mb, _) = s.multibody_joints.get_mut(joints[0]).expect("arm");
+        mb.apply_displacements(&disp);
+        mb.forward_kinematics(&s.bodies, true);
+        mb.update_rigid_bodies(&mut s.bodies, true);
+    }
+
+    let handles = ArmHandles {
+        base,
+        links: [waist, upper, fore, wrist, hand],
+        fingers: [left, right],
+        joints,
+        finger_joints,
+        palm,
+        finger_colliders: [left_c, right_c],
+    };
+    (s, handles)
+}
+
+/// Adds `kind` as a dynamic body at `pose` (the object frame's pose).
+pub fn add_object(s: &mut PhysicsSets, kind: ObjectKind, pose: Pose) -> ObjectHandles {
+    let body = s
+        .bodies
+        .insert(RigidBodyBuilder::dynamic().pose(pose).can_sleep(false));
+    for b in kind.boxes() {
+        s.colliders.insert_with_parent(
+            ColliderBuilder::cuboid(b.size[0] / 2.0, b.size[1] / 2.0, b.size[2] / 2.0)
+                .translation(Vector::from(b.centre))
+                .density(WOOD_DENSITY)
+                .friction(WOOD_FRICTION)
+                .collision_groups(groups(G_OBJECT, G_TABLE | G_ARM | G_HAND)),
+            body,
+            &mut s.bodies,
+        );
+    }
+    ObjectHandles { kind, body }
+}

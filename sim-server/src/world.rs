@@ -1,0 +1,1062 @@
+//! One simulated world: the arm, one object, the sensors, and the behaviors
+//! as motor schemas with perceptual triggers. Knows nothing of the network.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier3d::prelude::*;
+
+use crate::behavior::{Behavior, BehaviorError, BehaviorKind};
+use crate::catalogue::{MAX_CORNERS, ObjectKind};
+use crate::math::{atan2, cos, radians, sin, wrap_angle};
+use crate::observation::{Observation, clamp_camera_point, world_to_camera};
+use crate::robot::{
+    self, ArmPose, IkFailure, JOINTS, Link, MARKERS, MAX_OPENING, START_OPENING, TACTILE_CAP,
+};
+use crate::scene::{self, ArmHandles, DT, ObjectHandles, PhysicsSets};
+
+/// Default number of physics steps between two trajectory samples.
+pub const DEFAULT_SAMPLE_EVERY: u32 = 10;
+/// Largest accepted sampling interval (steps).
+pub const MAX_SAMPLE_EVERY: u32 = 1000;
+
+/// Random placements: the object frame's origin this far from the waist axis (m)...
+pub const PLACEMENT_DISTANCE: [f32; 2] = [0.27, 0.35];
+/// ...within this bearing of straight ahead (rad, ±45°); any yaw.
+pub const PLACEMENT_BEARING: f32 = core::f32::consts::FRAC_PI_4;
+/// The reachable zone: the object's origin this far from the waist axis (m)...
+pub const REACH_DISTANCE: [f32; 2] = [0.15, 0.47];
+/// ...within this bearing of straight ahead (rad, ±100°), and on the table
+/// (origin no lower than [`REACH_MIN_HEIGHT`]).
+pub const REACH_BEARING: f32 = 1.745;
+/// See [`REACH_BEARING`] (m).
+pub const REACH_MIN_HEIGHT: f32 = -0.05;
+
+/// A contact on a hand sensor counts as a touch above this force (N).
+pub const TOUCH_THRESHOLD: f32 = 0.3;
+/// A finger's inner or outer sensor counts as firing above this force (N).
+pub const GRIP_THRESHOLD: f32 = 0.5;
+
+/// Peak joint speed of joint-space moves (rad/s).
+const JOINT_SPEED: f32 = 1.0;
+/// Speeds of the Cartesian moves (m/s): transfer, approach, last centimetres.
+const LIFT_SPEED: f32 = 0.12;
+const APPROACH_SPEED: f32 = 0.10;
+const CONTACT_SPEED: f32 = 0.03;
+/// Height above the object's top at which a touch starts its slow descent (m).
+const SLOW_ZONE: f32 = 0.02;
+/// Clearance above the object's top for the transfer to a touch (m).
+const APPROACH_CLEARANCE: f32 = 0.05;
+/// A move that ends farther than this from its goal was blocked (rad).
+const BLOCKED_ERROR: f32 = 0.05;
+/// Steps to let a move settle after its path ends.
+const SETTLE_STEPS: u32 = 60;
+/// Steps a grasp keeps squeezing (or an opening keeps pressing) after its trigger.
+const GRIP_SETTLE_STEPS: u32 = 30;
+/// Time limits of the behaviors (steps).
+const LIMIT_ARM: u32 = 1200;
+const LIMIT_TOUCH: u32 = 2400;
+const LIMIT_GRIPPER: u32 = 400;
+const LIMIT_RESET: u32 = 2400;
+
+/// What ended a behavior (the proto's `Outcome`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Outcome {
+    /// The motor schema ran to its end.
+    Completed,
+    /// A perceptual trigger (touch) stopped it.
+    Touched,
+    /// Its time limit passed.
+    TimedOut,
+    /// It could not go on: a joint limit, out of reach, or an obstacle held the arm back.
+    Blocked,
+}
+
+/// Where an object goes: the object frame's origin on the table and the yaw
+/// of its main axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placement {
+    /// World x of the origin (m).
+    pub x: f64,
+    /// World y of the origin (m).
+    pub y: f64,
+    /// Yaw of the main axis about +z (rad).
+    pub yaw: f64,
+}
+
+/// A request the world refuses.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum WorldError {
+    /// A behavior's parameter or action index is invalid.
+    #[error(transparent)]
+    Behavior(#[from] BehaviorError),
+    /// An explicit placement outside the reachable zone or not finite.
+    #[error(
+        "placement ({x}, {y}, yaw {yaw}) is invalid: {reason}; the origin must be {}..{} m from the waist axis, within ±{}° of straight ahead, with finite yaw",
+        REACH_DISTANCE[0], REACH_DISTANCE[1], (REACH_BEARING.to_degrees()).round()
+    )]
+    Placement {
+        /// Given x.
+        x: f64,
+        /// Given y.
+        y: f64,
+        /// Given yaw.
+        yaw: f64,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// A sampling interval of 0 or too many steps.
+    #[error("sample_every {0} is outside 1..={MAX_SAMPLE_EVERY} physics steps")]
+    SampleEvery(u32),
+    /// The physics produced non-finite values; the world must be reset.
+    #[error("the physics of this world diverged (non-finite state); reset it to go on")]
+    Diverged,
+}
+
+/// The five tactile channels, the fingertips and the rest of the hand (N).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Touch {
+    /// Left-inner, left-outer, right-inner, right-outer, palm (observation order).
+    pub sensors: [f32; 5],
+    /// Contact force on the left and right fingertip faces.
+    pub tips: [f32; 2],
+    /// Contact force on the fingers' side edges.
+    pub edges: f32,
+}
+
+impl Touch {
+    /// Every channel a touch trigger watches, in one array.
+    fn channels(&self) -> [f32; 8] {
+        let s = self.sensors;
+        [
+            s[0],
+            s[1],
+            s[2],
+            s[3],
+            s[4],
+            self.tips[0],
+            self.tips[1],
+            self.edges,
+        ]
+    }
+}
+
+/// The simulator's own state, for debugging and tests.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrueState {
+    /// Object pose, world frame: position (m)...
+    pub object_position: [f32; 3],
+    /// ...and orientation, quaternion `[x, y, z, w]`.
+    pub object_rotation: [f32; 4],
+    /// Arm joint positions (rad), chain order.
+    pub joints: ArmPose,
+    /// Finger travels (m): each inner face's distance from the hand's midplane.
+    pub fingers: [f32; 2],
+    /// Grip point, midway between the fingertips (m, world).
+    pub grip_point: [f32; 3],
+    /// Hand pose: position of the wrist pitch axis (m)...
+    pub hand_position: [f32; 3],
+    /// ...and orientation `[x, y, z, w]`.
+    pub hand_rotation: [f32; 4],
+    /// Fingertip and edge forces, beyond the five sensors.
+    pub touch: Touch,
+}
+
+/// One trajectory sample: what the robot perceives and what is true.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// The observation.
+    pub observation: Observation,
+    /// The true state at the same instant.
+    pub truth: TrueState,
+}
+
+/// The result of one behavior.
+#[derive(Clone, Debug)]
+pub struct StepResult {
+    /// The behavior that ran.
+    pub behavior: Behavior,
+    /// What ended it.
+    pub outcome: Outcome,
+    /// The samples: before its first physics step, every `sample_every`
+    /// steps, and after its last; the last equals the final state.
+    pub trajectory: Vec<Sample>,
+    /// Physics steps it took.
+    pub steps: u32,
+    /// Whether the object is out of reach (or off the table) at the end.
+    pub object_out_of_reach: bool,
+}
+
+impl StepResult {
+    /// The final sample.
+    pub fn last(&self) -> &Sample {
+        self.trajectory
+            .last()
+            .expect("a trajectory has at least two samples")
+    }
+}
+
+/// Gripper command: where the finger motors drive (travel, m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Grip {
+    /// Hold an opening (position control with a bounded force).
+    Hold(f32),
+    /// Close, squeezing with the bounded force.
+    Close,
+    /// Open, pressing outward with the bounded force.
+    Open,
+}
+
+/// How a part of a behavior ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum End {
+    Done,
+    Touched,
+    Blocked,
+    TimedOut,
+}
+
+impl End {
+    fn outcome(self) -> Outcome {
+        match self {
+            End::Done => Outcome::Completed,
+            End::Touched => Outcome::Touched,
+            End::Blocked => Outcome::Blocked,
+            End::TimedOut => Outcome::TimedOut,
+        }
+    }
+}
+
+/// One world: an arm and an object on a table.
+pub struct World {
+    sets: PhysicsSets,
+    template: PhysicsSets,
+    pipeline: PhysicsPipeline,
+    params: IntegrationParameters,
+    arm: ArmHandles,
+    object: ObjectHandles,
+    rng: ChaCha8Rng,
+    seed: u64,
+    sample_every: u32,
+    /// Joint targets the motors hold.
+    cmd: ArmPose,
+    grip: Grip,
+    /// Roll and pitch the wrist behaviors added since the last reset-robot (rad).
+    roll_offset: f32,
+    pitch_offset: f32,
+    touch: Touch,
+    steps: u64,
+    diverged: bool,
+    // Recording of the running behavior.
+    recording: Vec<Sample>,
+    since_sample: u32,
+    step_deadline: u32,
+    steps_in_behavior: u32,
+}
+
+impl World {
+    /// A new world with `object`, placed at `placement` or at random from `seed`.
+    pub fn new(
+        object: ObjectKind,
+        seed: u64,
+        sample_every: u32,
+        placement: Option<Placement>,
+    ) -> Result<Self, WorldError> {
+        let sample_every = check_sample_every(sample_every)?;
+        let start = robot::start_pose();
+        let (template, arm) = scene::build_robot_scene(&start, START_OPENING / 2.0);
+        let mut sets = template.clone();
+        let object_handles = scene::add_object(&mut sets, object, Pose::IDENTITY);
+        let mut world = World {
+            sets,
+            template,
+            pipeline: PhysicsPipeline::new(),
+            params: scene::integration_parameters(),
+            arm,
+            object: object_handles,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            seed,
+            sample_every,
+            cmd: start,
+            grip: Grip::Hold(START_OPENING / 2.0),
+            roll_offset: 0.0,
+            pitch_offset: 0.0,
+            touch: Touch::default(),
+            steps: 0,
+            diverged: false,
+            recording: Vec::new(),
+            since_sample: 0,
+            step_deadline: 0,
+            steps_in_behavior: 0,
+        };
+        world.reset(None, Some(object), placement)?;
+        Ok(world)
+    }
+
+    /// Puts the robot in its start posture and the object (the same, or
+    /// `object`) at `placement` or a new random placement. With `seed`, the
+    /// random stream restarts from it. Clears a diverged state.
+    pub fn reset(
+        &mut self,
+        seed: Option<u64>,
+        object: Option<ObjectKind>,
+        placement: Option<Placement>,
+    ) -> Result<(), WorldError> {
+        if let Some(p) = placement {
+            validate_placement(p)?;
+        }
+        if let Some(seed) = seed {
+            self.seed = seed;
+            self.rng = ChaCha8Rng::seed_from_u64(seed);
+        }
+        let kind = object.unwrap_or(self.object.kind);
+        let placement = placement.unwrap_or_else(|| self.random_placement());
+        let start = robot::start_pose();
+        self.sets = self.template.clone();
+        self.object = scene::add_object(&mut self.sets, kind, rest_pose(kind, placement));
+        self.cmd = start;
+        self.grip = Grip::Hold(START_OPENING / 2.0);
+        self.roll_offset = 0.0;
+        self.pitch_offset = 0.0;
+        self.diverged = false;
+        // Let the object settle as physics has it (the spindle onto its
+        // shaft's end, the mallet onto its handle's end).
+        self.step_deadline = u32::MAX;
+        for i in 0..400 {
+            self.physics_step(false);
+            if i >= 20 && self.object_speed() < 2e-3 {
+                break;
+            }
+        }
+        self.check_finite();
+        Ok(())
+    }
+
+    /// Sets the sampling interval of trajectories (physics steps).
+    pub fn set_sample_every(&mut self, every: u32) -> Result<(), WorldError> {
+        self.sample_every = check_sample_every(every)?;
+        Ok(())
+    }
+
+    /// The sampling interval (physics steps).
+    pub fn sample_every(&self) -> u32 {
+        self.sample_every
+    }
+
+    /// The current object.
+    pub fn object(&self) -> ObjectKind {
+        self.object.kind
+    }
+
+    /// The seed the random stream last started from.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Simulated seconds since the world was created.
+    pub fn sim_time(&self) -> f64 {
+        self.steps as f64 * DT as f64
+    }
+
+    /// Physics steps since the world was created.
+    pub fn physics_steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Whether the physics diverged (cleared by [`World::reset`]).
+    pub fn diverged(&self) -> bool {
+        self.diverged
+    }
+
+    /// The observation now.
+    pub fn observe(&self) -> Observation {
+        let mut markers = [[0.0f32; 3]; 23];
+        for (m, out) in MARKERS.iter().zip(markers.iter_mut()) {
+            let pose = self.bodies()[self.link_body(m.link)].position();
+            *out = camera(pose.transform_point(Vector::from(m.local)));
+        }
+        let mut corners = [[0.0f32; 3]; MAX_CORNERS];
+        let world_corners = self.object_corners();
+        for (c, out) in world_corners.iter().zip(corners.iter_mut()) {
+            *out = camera(Vector::from(*c));
+        }
+        Observation {
+            markers,
+            touch: self.touch.sensors.map(|f| f.min(TACTILE_CAP)),
+            color: self.object.kind.spec().color,
+            corners,
+            corner_count: world_corners.len(),
+            sim_time: self.sim_time(),
+        }
+    }
+
+    /// The true state now.
+    pub fn truth(&self) -> TrueState {
+        let obj = self.bodies()[self.object.body].position();
+        let hand = self.bodies()[self.arm.links[4]].position();
+        let q = self.measured_joints();
+        let fingers = self.finger_travel();
+        let tips: Vec<Vector> = self
+            .arm
+            .fingers
+            .iter()
+            .map(|&f| {
+                let p = self.bodies()[f].position();
+                p.transform_point(Vector::new(robot::GRIP_OFFSET, 0.0, 0.0))
+            })
+            .collect();
+        let grip = (tips[0] + tips[1]) * 0.5;
+        TrueState {
+            object_position: obj.translation.into(),
+            object_rotation: obj.rotation.to_array(),
+            joints: q,
+            fingers,
+            grip_point: grip.into(),
+            hand_position: hand.translation.into(),
+            hand_rotation: hand.rotation.to_array(),
+            touch: self.touch,
+        }
+    }
+
+    /// The object's corners in the world frame, in corner order.
+    pub fn object_corners(&self) -> Vec<[f32; 3]> {
+        let pose = self.bodies()[self.object.body].position();
+        self.object
+            .kind
+            .local_corners()
+            .into_iter()
+            .map(|c| pose.transform_point(Vector::from(c)).into())
+            .collect()
+    }
+
+    /// Whether the object is out of the reachable zone or off the table.
+    pub fn object_out_of_reach(&self) -> bool {
+        let p = self.bodies()[self.object.body].translation();
+        let r = (p.x * p.x + p.y * p.y).sqrt();
+        let bearing = atan2(p.y, p.x);
+        !(p.z >= REACH_MIN_HEIGHT
+            && r >= REACH_DISTANCE[0]
+            && r <= REACH_DISTANCE[1]
+            && bearing.abs() <= REACH_BEARING)
+    }
+
+    /// Runs a discrete action (SPEC §3).
+    pub fn step_action(&mut self, index: u32) -> Result<StepResult, WorldError> {
+        let b = Behavior::from_action(index)?;
+        self.step(b)
+    }
+
+    /// Runs one behavior to its end and returns what happened.
+    pub fn step(&mut self, behavior: Behavior) -> Result<StepResult, WorldError> {
+        behavior.validate()?;
+        if self.diverged {
+            return Err(WorldError::Diverged);
+        }
+        self.recording = vec![self.sample()];
+        self.since_sample = 0;
+        self.steps_in_behavior = 0;
+        let p = behavior.parameter;
+        let end = match behavior.kind {
+            BehaviorKind::ResetRobot => self.reset_robot(),
+            BehaviorKind::RotateArm => self.rotate_joint(0, radians(p)),
+            BehaviorKind::RotateWrist => {
+                let before = self.cmd[4];
+                let end = self.rotate_joint(4, radians(p));
+                self.roll_offset += self.cmd[4] - before;
+                end
+            }
+            BehaviorKind::PitchWrist => {
+                let before = self.cmd[3];
+                let end = self.rotate_joint(3, radians(p));
+                self.pitch_offset += self.cmd[3] - before;
+                end
+            }
+            BehaviorKind::TouchObject => self.touch_object(p as f32 / 100.0),
+            BehaviorKind::LiftArm => self.vertical(p as f32 / 100.0, false),
+            BehaviorKind::LowerArm => self.vertical(p as f32 / 100.0, true),
+            BehaviorKind::OpenGripper => self.gripper(Grip::Open),
+            BehaviorKind::CloseGripper => self.gripper(Grip::Close),
+        };
+        if self.steps_in_behavior == 0 {
+            // Every behavior spans at least one step, so that it has a
+            // first and a last sample.
+            self.physics_step(true);
+        }
+        if self.since_sample != 0 || self.recording.len() < 2 {
+            let s = self.sample();
+            self.recording.push(s);
+        }
+        self.check_finite();
+        if self.diverged {
+            self.recording.clear();
+            return Err(WorldError::Diverged);
+        }
+        Ok(StepResult {
+            behavior,
+            outcome: end.outcome(),
+            trajectory: std::mem::take(&mut self.recording),
+            steps: self.steps_in_behavior,
+            object_out_of_reach: self.object_out_of_reach(),
+        })
+    }
+
+    // --- Behaviors ---------------------------------------------------------
+
+    fn reset_robot(&mut self) -> End {
+        self.step_deadline = LIMIT_RESET;
+        // Let go first, then rise clear of the object, then go home.
+        let mut end = self.actuate(Grip::Hold(START_OPENING / 2.0));
+        let start = robot::start_pose();
+        let here = robot::grip_point(&self.cmd);
+        let home = robot::grip_point(&start);
+        if end != End::TimedOut && here[2] < home[2] - 0.01 {
+            end = self.cartesian([here[0], here[1], home[2]], LIFT_SPEED, false);
+        }
+        if end != End::TimedOut {
+            end = self.joint_move(start);
+        }
+        self.roll_offset = 0.0;
+        self.pitch_offset = 0.0;
+        match end {
+            End::TimedOut => End::TimedOut,
+            End::Blocked => End::Blocked,
+            _ => End::Done,
+        }
+    }
+
+    fn rotate_joint(&mut self, joint: usize, delta: f32) -> End {
+        self.step_deadline = LIMIT_ARM;
+        let [lo, hi] = JOINTS[joint].2;
+        let wanted = self.cmd[joint] + delta;
+        let mut target = self.cmd;
+        target[joint] = wanted.clamp(lo, hi);
+        let end = self.joint_move(target);
+        if end == End::Done && target[joint] != wanted {
+            End::Blocked
+        } else {
+            end
+        }
+    }
+
+    fn touch_object(&mut self, offset: f32) -> End {
+        self.step_deadline = LIMIT_TOUCH;
+        let pose = *self.bodies()[self.object.body].position();
+        let axis = pose.transform_vector(Vector::X);
+        let axis_yaw = atan2(axis.y, axis.x);
+        let horizontal = Vector::new(cos(axis_yaw), sin(axis_yaw), 0.0);
+        let point = pose.translation + horizontal * offset;
+        let top = self
+            .object_corners()
+            .iter()
+            .map(|c| c[2])
+            .fold(f32::MIN, f32::max);
+        let waist = atan2(point.y, point.x);
+        let roll = wrap_angle(robot::roll_across(waist, axis_yaw) + self.roll_offset);
+        let pitch = core::f32::consts::FRAC_PI_2 + self.pitch_offset;
+        let above = top + APPROACH_CLEARANCE;
+        // Rise clear of the object before moving across it.
+        let here = robot::grip_point(&self.cmd);
+        if here[2] < above {
+            let end = self.cartesian([here[0], here[1], above], LIFT_SPEED, false);
+            if end != End::Done {
+                return end;
+            }
+        }
+        let Ok(target) = robot::solve_ik([point.x, point.y, above], pitch, roll) else {
+            return End::Blocked;
+        };
+        let end = self.joint_move(target);
+        if end != End::Done {
+            return end;
+        }
+        // Descend: quickly to just above the top, then slowly to the first
+        // contact, or until the arm can go no lower.
+        let baseline = self.touch;
+        let end = self.guarded_cartesian(
+            [point.x, point.y, top + SLOW_ZONE],
+            APPROACH_SPEED,
+            &baseline,
+        );
+        if end != End::Done {
+            return end;
+        }
+        match self.guarded_cartesian([point.x, point.y, -0.02], CONTACT_SPEED, &baseline) {
+            // Reaching below the table top without a touch means the arm was
+            // held back by something no sensor felt.
+            End::Done => End::Blocked,
+            other => other,
+        }
+    }
+
+    fn vertical(&mut self, height: f32, guarded: bool) -> End {
+        self.step_deadline = LIMIT_ARM;
+        let here = robot::grip_point(&self.cmd);
+        let goal = [here[0], here[1], height];
+        if guarded {
+            let baseline = self.touch;
+            self.guarded_cartesian(goal, APPROACH_SPEED, &baseline)
+        } else {
+            self.cartesian(goal, LIFT_SPEED, false)
+        }
+    }
+
+    fn gripper(&mut self, grip: Grip) -> End {
+        self.step_deadline = LIMIT_GRIPPER;
+        self.actuate(grip)
+    }
+
+    // --- Motor schemas -------------------------------------------------------
+
+    /// Drives the joints to `target` along a smooth joint-space path, then
+    /// lets them settle.
+    fn joint_move(&mut self, target: ArmPose) -> End {
+        let from = self.cmd;
+        let span = from
+            .iter()
+            .zip(&target)
+            .map(|(a, b)| (b - a).abs())
+            .fold(0.0, f32::max);
+        // A smoothstep path peaks at 1.5× its mean speed.
+        let steps = ((1.5 * span / JOINT_SPEED) / DT).ceil().max(1.0) as u32;
+        for i in 1..=steps {
+            let t = i as f32 / steps as f32;
+            let s = t * t * (3.0 - 2.0 * t);
+            for j in 0..5 {
+                self.cmd[j] = from[j] + (target[j] - from[j]) * s;
+            }
+            if self.physics_step(true) {
+                return End::TimedOut;
+            }
+        }
+        self.settle(None)
+    }
+
+    /// Moves the grip point along a straight line to `goal`, keeping the
+    /// hand's pitch and roll.
+    fn cartesian(&mut self, goal: [f32; 3], speed: f32, guarded: bool) -> End {
+        let baseline = self.touch;
+        self.line(goal, speed, guarded.then_some(&baseline))
+    }
+
+    fn guarded_cartesian(&mut self, goal: [f32; 3], speed: f32, baseline: &Touch) -> End {
+        self.line(goal, speed, Some(baseline))
+    }
+
+    fn line(&mut self, goal: [f32; 3], speed: f32, guard: Option<&Touch>) -> End {
+        let pitch = robot::hand_pitch(&self.cmd);
+        let roll = self.cmd[4];
+        let from = robot::grip_point(&self.cmd);
+        let d = ((goal[0] - from[0]).powi(2)
+            + (goal[1] - from[1]).powi(2)
+            + (goal[2] - from[2]).powi(2))
+        .sqrt();
+        let steps = (d / speed / DT).ceil().max(1.0) as u32;
+        for i in 1..=steps {
+            let t = i as f32 / steps as f32;
+            let p = [
+                from[0] + (goal[0] - from[0]) * t,
+                from[1] + (goal[1] - from[1]) * t,
+                from[2] + (goal[2] - from[2]) * t,
+            ];
+            match robot::solve_ik(p, pitch, roll) {
+                Ok(q) => self.cmd = q,
+                Err(IkFailure::OutOfReach | IkFailure::JointLimit(_)) => {
+                    return self.settle(guard).min_with(End::Blocked);
+                }
+            }
+            if self.physics_step(true) {
+                return End::TimedOut;
+            }
+            if let Some(b) = guard
+                && self.touched(b)
+            {
+                self.hold_here();
+                return End::Touched;
+            }
+        }
+        self.settle(guard)
+    }
+
+    /// Holds the targets until the joints settle; Blocked if they stay far
+    /// from them.
+    fn settle(&mut self, guard: Option<&Touch>) -> End {
+        for _ in 0..SETTLE_STEPS {
+            if self.tracking_error() < 0.004 {
+                break;
+            }
+            if self.physics_step(true) {
+                return End::TimedOut;
+            }
+            if let Some(b) = guard
+                && self.touched(b)
+            {
+                self.hold_here();
+                return End::Touched;
+            }
+        }
+        if self.tracking_error() > BLOCKED_ERROR {
+            End::Blocked
+        } else {
+            End::Done
+        }
+    }
+
+    /// Drives the fingers; Close ends when both inner sensors fire, Open when
+    /// an outer one fires, each after a short squeeze; either ends when the
+    /// fingers reach their limit.
+    fn actuate(&mut self, grip: Grip) -> End {
+        self.grip = grip;
+        let limit = MAX_OPENING / 2.0;
+        let mut fired: Option<u32> = None;
+        loop {
+            if self.physics_step(true) {
+                return End::TimedOut;
+            }
+            let [l, r] = self.finger_travel();
+            let s = self.touch.sensors;
+            if let Some(n) = fired.as_mut() {
+                *n += 1;
+                if *n >= GRIP_SETTLE_STEPS {
+                    return End::Touched;
+                }
+                continue;
+            }
+            match grip {
+                Grip::Close => {
+                    if s[0] > GRIP_THRESHOLD && s[2] > GRIP_THRESHOLD {
+                        fired = Some(0);
+                    } else if l + r < 0.002 {
+                        return End::Done;
+                    }
+                }
+                Grip::Open => {
+                    if s[1] > GRIP_THRESHOLD || s[3] > GRIP_THRESHOLD {
+                        fired = Some(0);
+                    } else if l > limit - 0.001 && r > limit - 0.001 {
+                        return End::Done;
+                    }
+                }
+                Grip::Hold(at) => {
+                    if (l - at).abs() < 0.002 && (r - at).abs() < 0.002 {
+                        return End::Done;
+                    }
+                }
+            }
+        }
+    }
+
+    // --- Physics and sensing -------------------------------------------------
+
+    /// One physics step with the current motor targets; records a sample
+    /// when due. Returns true when the behavior's time limit has passed.
+    fn physics_step(&mut self, record: bool) -> bool {
+        self.apply_motors();
+        self.sets.step(&mut self.pipeline, &self.params);
+        self.steps += 1;
+        self.touch = self.read_touch();
+        if record {
+            self.steps_in_behavior += 1;
+            self.since_sample += 1;
+            if self.since_sample >= self.sample_every {
+                self.since_sample = 0;
+                let s = self.sample();
+                self.recording.push(s);
+            }
+        }
+        record && self.steps_in_behavior >= self.step_deadline
+    }
+
+    fn apply_motors(&mut self) {
+        let mb = &mut self.sets.multibody_joints;
+        for (h, target) in self.arm.joints.iter().zip(self.cmd) {
+            if let Some((m, link)) = mb.get_mut(*h)
+                && let Some(l) = m.link_mut(link)
+            {
+                l.joint.data.set_motor_position(
+                    JointAxis::AngX,
+                    target,
+                    scene::ARM_STIFFNESS,
+                    scene::ARM_DAMPING,
+                );
+            }
+        }
+        let [l, r] = self.finger_travel();
+        let mean = 0.5 * (l + r);
+        let target = match self.grip {
+            Grip::Hold(at) => at,
+            Grip::Close => mean - scene::FINGER_SQUEEZE,
+            Grip::Open => mean + scene::FINGER_SQUEEZE,
+        };
+        let mb = &mut self.sets.multibody_joints;
+        for h in self.arm.finger_joints {
+            if let Some((m, link)) = mb.get_mut(h)
+                && let Some(l) = m.link_mut(link)
+            {
+                l.joint.data.set_motor_position(
+                    JointAxis::LinX,
+                    target,
+                    scene::FINGER_STIFFNESS,
+                    scene::FINGER_DAMPING,
+                );
+            }
+        }
+    }
+
+    fn read_touch(&self) -> Touch {
+        let mut t = Touch::default();
+        let hand = self.bodies()[self.arm.links[4]].position();
+        let y = hand.transform_vector(Vector::Y);
+        let x = hand.transform_vector(Vector::X);
+        let np = &self.sets.narrow_phase;
+        for (i, &fc) in self.arm.finger_colliders.iter().enumerate() {
+            // Inner faces look towards the other finger.
+            let inner = if i == 0 { -y } else { y };
+            for pair in np.contact_pairs_with(fc) {
+                for m in pair.solver_manifolds() {
+                    let impulse: f32 = m.points.iter().map(|p| p.data.impulse).sum();
+                    if impulse <= 0.0 {
+                        continue;
+                    }
+                    let f = impulse / DT;
+                    // The manifold normal points from collider 1 to collider 2;
+                    // turn it to point from the finger to what it touches.
+                    let n = if pair.collider1 == fc {
+                        m.data.normal
+                    } else {
+                        -m.data.normal
+                    };
+                    let along = n.dot(inner);
+                    if along > 0.5 {
+                        t.sensors[2 * i] += f;
+                    } else if along < -0.5 {
+                        t.sensors[2 * i + 1] += f;
+                    } else if n.dot(x) > 0.5 {
+                        t.tips[i] += f;
+                    } else {
+                        t.edges += f;
+                    }
+                }
+            }
+        }
+        for pair in np.contact_pairs_with(self.arm.palm) {
+            for m in pair.solver_manifolds() {
+                let impulse: f32 = m.points.iter().map(|p| p.data.impulse).sum();
+                t.sensors[4] += impulse.max(0.0) / DT;
+            }
+        }
+        t
+    }
+
+    /// Whether some hand contact rose above its level at the start of the move.
+    fn touched(&self, baseline: &Touch) -> bool {
+        self.touch
+            .channels()
+            .iter()
+            .zip(baseline.channels())
+            .any(|(now, before)| *now > TOUCH_THRESHOLD + 1.25 * before)
+    }
+
+    /// Stops where the arm is: the targets become the measured joints.
+    fn hold_here(&mut self) {
+        self.cmd = self.measured_joints();
+    }
+
+    fn sample(&self) -> Sample {
+        Sample {
+            observation: self.observe(),
+            truth: self.truth(),
+        }
+    }
+
+    fn tracking_error(&self) -> f32 {
+        self.measured_joints()
+            .iter()
+            .zip(self.cmd)
+            .map(|(q, c)| (q - c).abs())
+            .fold(0.0, f32::max)
+    }
+
+    /// Arm joint positions (rad), as the joints' coordinates hold them.
+    pub fn measured_joints(&self) -> ArmPose {
+        let mut q = [0.0; 5];
+        for (out, h) in q.iter_mut().zip(self.arm.joints) {
+            if let Some((m, link)) = self.sets.multibody_joints.get(h)
+                && let Some(l) = m.link(link)
+            {
+                *out = l.joint.coords()[3];
+            }
+        }
+        q
+    }
+
+    fn finger_travel(&self) -> [f32; 2] {
+        let mut s = [0.0; 2];
+        for (out, h) in s.iter_mut().zip(self.arm.finger_joints) {
+            if let Some((m, link)) = self.sets.multibody_joints.get(h)
+                && let Some(l) = m.link(link)
+            {
+                *out = l.joint.coords()[0];
+            }
+        }
+        s
+    }
+
+    fn object_speed(&self) -> f32 {
+        let b = &self.bodies()[self.object.body];
+        b.linvel().length() + 0.1 * b.angvel().length()
+    }
+
+    fn check_finite(&mut self) {
+        let finite = self
+            .sets
+            .bodies
+            .iter()
+            .all(|(_, b)| b.translation().is_finite() && b.rotation().is_finite());
+        if !finite {
+            self.diverged = true;
+        }
+    }
+
+    fn bodies(&self) -> &RigidBodySet {
+        &self.sets.bodies
+    }
+
+    fn link_body(&self, link: Link) -> RigidBodyHandle {
+        match link {
+            Link::Waist => self.arm.links[0],
+            Link::UpperArm => self.arm.links[1],
+            Link::Forearm => self.arm.links[2],
+            Link::Wrist => self.arm.links[3],
+            Link::Hand => self.arm.links[4],
+            Link::LeftFinger => self.arm.fingers[0],
+            Link::RightFinger => self.arm.fingers[1],
+        }
+    }
+
+    fn random_placement(&mut self) -> Placement {
+        let [r0, r1] = PLACEMENT_DISTANCE;
+        let r = r0 as f64 + (r1 - r0) as f64 * self.rng.random::<f64>();
+        let bearing = PLACEMENT_BEARING as f64 * (2.0 * self.rng.random::<f64>() - 1.0);
+        let yaw = core::f64::consts::PI * (2.0 * self.rng.random::<f64>() - 1.0);
+        let (b, r) = (bearing as f32, r as f32);
+        Placement {
+            x: (r * cos(b)) as f64,
+            y: (r * sin(b)) as f64,
+            yaw,
+        }
+    }
+}
+
+impl End {
+    /// A settle that ended Done still reports the cause that stopped the path.
+    fn min_with(self, cause: End) -> End {
+        if self == End::Done { cause } else { self }
+    }
+}
+
+fn camera(p: Vector) -> [f32; 3] {
+    clamp_camera_point(world_to_camera(p.into()))
+}
+
+fn check_sample_every(every: u32) -> Result<u32, WorldError> {
+    match every {
+        0 => Ok(DEFAULT_SAMPLE_EVERY),
+        1..=MAX_SAMPLE_EVERY => Ok(every),
+        _ => Err(WorldError::SampleEvery(every)),
+    }
+}
+
+/// Checks an explicit placement against the reachable zone.
+pub fn validate_placement(p: Placement) -> Result<(), WorldError> {
+    let fail = |reason| WorldError::Placement {
+        x: p.x,
+        y: p.y,
+        yaw: p.yaw,
+        reason,
+    };
+    if !(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite()) {
+        return Err(fail("not finite"));
+    }
+    let r = (p.x * p.x + p.y * p.y).sqrt() as f32;
+    if r < REACH_DISTANCE[0] || r > REACH_DISTANCE[1] {
+        return Err(fail("distance from the waist axis out of range"));
+    }
+    if atan2(p.y as f32, p.x as f32).abs() > REACH_BEARING {
+        return Err(fail("bearing out of range"));
+    }
+    Ok(())
+}
+
+/// The pose at which `kind` rests on the table at `placement`: its main axis
+/// at the given yaw, tilted about its `v` axis by the angle that brings its
+/// centre of mass lowest (the spindle onto one end of its shaft, the mallet
+/// onto its handle's end; level for the others), its lowest corner 0.5 mm
+/// above the table.
+pub fn rest_pose(kind: ObjectKind, placement: Placement) -> Pose {
+    let corners = kind.local_corners();
+    let com = kind.centre_of_mass();
+    // Height of the centre of mass above the lowest corner, for a tilt t.
+    let height = |t: f32| {
+        let (s, c) = (sin(t), cos(t));
+        let z = |p: &[f32; 3]| -p[0] * s + p[2] * c;
+        let low = corners.iter().map(z).fold(f32::MAX, f32::min);
+        (z(&com) - low, low)
+    };
+    let mut best = (0.0f32, height(0.0).0);
+    for i in -600..=600 {
+        let t = i as f32 * 0.0005;
+        let h = height(t).0;
+        // Ties go to the first (negative) tilt; a margin keeps level objects level.
+        if h < best.1 - 1e-6 {
+            best = (t, h);
+        }
+    }
+    let tilt = best.0;
+    let low = height(tilt).1;
+    let rotation =
+        Rotation::from_rotation_z(placement.yaw as f32) * Rotation::from_rotation_y(tilt);
+    Pose::from_parts(
+        Vector::new(placement.x as f32, placement.y as f32, -low + 0.0005),
+        rotation,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn level_objects_rest_level_and_the_spindle_and_mallet_tilt() {
+        let p = Placement {
+            x: 0.3,
+            y: 0.0,
+            yaw: 0.0,
+        };
+        for kind in ObjectKind::ALL {
+            let pose = rest_pose(kind, p);
+            let tilted = (pose.rotation.to_scaled_axis().length()) > 0.01;
+            let expect = matches!(kind, ObjectKind::Spindle | ObjectKind::Mallet);
+            assert_eq!(tilted, expect, "{kind}");
+        }
+    }
+
+    #[test]
+    fn bad_placements_and_sampling_rates_are_refused() {
+        let bad = [
+            (f64::NAN, 0.0, 0.0),
+            (0.9, 0.0, 0.0),
+            (-0.3, 0.0, 0.0),
+            (0.3, 0.0, f64::INFINITY),
+        ];
+        for (x, y, yaw) in bad {
+            let err = World::new(ObjectKind::Stick, 1, 0, Some(Placement { x, y, yaw }));
+            assert!(
+                matches!(err, Err(WorldError::Placement { .. })),
+                "{x} {y} {yaw}"
+            );
+        }
+        assert!(matches!(
+            World::new(ObjectKind::Stick, 1, 5000, None),
+            Err(WorldError::SampleEvery(5000))
+        ));
+    }
+}
