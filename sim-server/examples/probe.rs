@@ -21,6 +21,10 @@ fn main() {
             .unwrap_or("b3(0) b7 b4(+20)"),
     )
     .unwrap();
+    if let Ok(last) = std::env::var("SEARCH") {
+        search(object, seed, last.parse().unwrap());
+        return;
+    }
     let mut world = World::new(object, seed, 0, None).unwrap();
     let t = world.truth();
     println!(
@@ -123,4 +127,34 @@ fn axes(t: &sim_server::TrueState) -> (f32, f32) {
     let obj = Rotation::from_array(t.object_rotation);
     let u = obj * Vector::X;
     ((hand * Vector::Y).dot(u), (hand * Vector::X).dot(Vector::Z))
+}
+
+/// Tries every sequence `a b last` of discrete actions 1..=13 ending in
+/// `last`, and prints those whose last behavior moved the object while its
+/// corners stayed within 2 cm in the hand frame.
+#[allow(dead_code)]
+pub fn search(object: ObjectKind, seed: u64, last: u32) {
+    for a in 1..=13u32 {
+        for b in 1..=13u32 {
+            let mut world = World::new(object, seed, 0, None).unwrap();
+            world.step_action(0).unwrap();
+            world.step_action(a).unwrap();
+            world.step_action(b).unwrap();
+            let r = world.step_action(last).unwrap();
+            let first = &r.trajectory[0].truth.object_position;
+            let end = &r.last().truth.object_position;
+            let moved = ((end[0] - first[0]).powi(2) + (end[1] - first[1]).powi(2)).sqrt();
+            let spread = hand_spread(&r);
+            if moved > 0.01 {
+                println!(
+                    "{} {} {}: moved {:.1} cm, I1 hand {:.2} cm",
+                    sim_server::ACTIONS[a as usize],
+                    sim_server::ACTIONS[b as usize],
+                    sim_server::ACTIONS[last as usize],
+                    moved * 100.0,
+                    spread * 100.0
+                );
+            }
+        }
+    }
 }

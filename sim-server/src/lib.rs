@@ -23,4 +23,6 @@ pub mod world;
 pub use behavior::{ACTIONS, Behavior, BehaviorError, BehaviorKind, parse_sequence};
 pub use catalogue::{CATALOGUE, ObjectKind};
 pub use observation::{FLAT_LEN, Observation};
-pub use world::{Outcome, Placement, Sample, StepResult, TrueState, World, WorldError};
+pub use world::{
+    Outcome, Placement, Sample, StepResult, TrueState, World, WorldError, hand_frame_spread,
+};

@@ -47,9 +47,13 @@ const SLOW_ZONE: f32 = 0.02;
 /// Clearance above the object's top for the transfer to a touch (m).
 const APPROACH_CLEARANCE: f32 = 0.05;
 /// A move that ends farther than this from its goal was blocked (rad).
-const BLOCKED_ERROR: f32 = 0.05;
+const BLOCKED_ERROR: f32 = 0.1;
 /// Steps to let a move settle after its path ends.
 const SETTLE_STEPS: u32 = 60;
+/// How far the hand backs off from a contact that stopped it (m).
+const BACK_OFF: f32 = 0.003;
+/// Steps the arm settles after backing off.
+const CONTACT_SETTLE_STEPS: u32 = 20;
 /// Steps a grasp keeps squeezing (or an opening keeps pressing) after its trigger.
 const GRIP_SETTLE_STEPS: u32 = 30;
 /// Time limits of the behaviors (steps).
@@ -855,9 +859,23 @@ impl World {
             .any(|(now, before)| *now > TOUCH_THRESHOLD + 1.25 * before)
     }
 
-    /// Stops where the arm is: the targets become the measured joints.
+    /// Stops at a contact: the targets become the measured pose raised by
+    /// [`BACK_OFF`], so that the hand rests on what it touched instead of
+    /// leaning its weight on it; then lets the arm settle there.
     fn hold_here(&mut self) {
-        self.cmd = self.measured_joints();
+        let q = self.measured_joints();
+        let p = robot::grip_point(&q);
+        self.cmd = robot::solve_ik([p[0], p[1], p[2] + BACK_OFF], self.cmd_pitch(), self.cmd[4])
+            .unwrap_or(q);
+        for _ in 0..CONTACT_SETTLE_STEPS {
+            if self.physics_step(true) {
+                break;
+            }
+        }
+    }
+
+    fn cmd_pitch(&self) -> f32 {
+        robot::hand_pitch(&self.cmd)
     }
 
     fn sample(&self) -> Sample {
@@ -951,6 +969,44 @@ impl End {
     fn min_with(self, cause: End) -> End {
         if self == End::Done { cause } else { self }
     }
+}
+
+/// The object's corners' spread relative to the hand, from the simulator's
+/// own poses: the mean over corners of the RMS distance of each corner from
+/// its mean position in the hand frame, over the samples (m). The invariant
+/// I1 of the paper, computed from the truth instead of perception.
+pub fn hand_frame_spread(samples: &[Sample], object: ObjectKind) -> f32 {
+    let local = object.local_corners();
+    let per_sample: Vec<Vec<Vector>> = samples
+        .iter()
+        .map(|s| {
+            let t = &s.truth;
+            let hand = Pose::from_parts(
+                Vector::from(t.hand_position),
+                Rotation::from_array(t.hand_rotation),
+            );
+            let obj = Pose::from_parts(
+                Vector::from(t.object_position),
+                Rotation::from_array(t.object_rotation),
+            );
+            local
+                .iter()
+                .map(|c| hand.inverse_transform_point(obj.transform_point(Vector::from(*c))))
+                .collect()
+        })
+        .collect();
+    let n = per_sample.len() as f32;
+    let mut total = 0.0;
+    for i in 0..local.len() {
+        let mean = per_sample.iter().fold(Vector::ZERO, |a, s| a + s[i]) / n;
+        let var: f32 = per_sample
+            .iter()
+            .map(|s| (s[i] - mean).length_squared())
+            .sum::<f32>()
+            / n;
+        total += var.sqrt();
+    }
+    total / local.len() as f32
 }
 
 fn camera(p: Vector) -> [f32; 3] {

@@ -1,0 +1,396 @@
+//! Pins the physics the paper depends on: which offsets of which objects a
+//! grasp lifts, binding by opening the gripper inside the frames, a held stick
+//! staying in the hand, touches that stop at the first contact. Every case
+//! runs over several random placements (seeds) and at the corners of the
+//! placement band, and judges the object's motion in the world and relative
+//! to the hand (I1 in the hand frame, from the simulator's own poses).
+
+use sim_server::world::{PLACEMENT_BEARING, PLACEMENT_DISTANCE};
+use sim_server::{
+    ObjectKind, Outcome, Placement, StepResult, World, hand_frame_spread, parse_sequence,
+};
+
+const SEEDS: [u64; 4] = [1, 2, 3, 4];
+
+/// The corners of the placement band: nearest and farthest, both edges of
+/// the bearing range, with the main axis pointing along the radius (so that
+/// offsets ±10 reach 0.17 and 0.45 m) or across it.
+fn band_corners() -> Vec<Placement> {
+    let [near, far] = PLACEMENT_DISTANCE.map(f64::from);
+    let b = PLACEMENT_BEARING as f64;
+    let at = |r: f64, bearing: f64, yaw: f64| Placement {
+        x: r * bearing.cos(),
+        y: r * bearing.sin(),
+        yaw,
+    };
+    vec![
+        at(near, -b, -b),
+        at(far, b, b),
+        at(far, -b, -b + std::f64::consts::FRAC_PI_2),
+        at(near, b, b + std::f64::consts::PI),
+    ]
+}
+
+/// Every starting condition a case runs from: random seeds, then the band's corners.
+fn placements() -> Vec<(u64, Option<Placement>)> {
+    let mut all: Vec<_> = SEEDS.iter().map(|&s| (s, None)).collect();
+    all.extend(band_corners().into_iter().map(|p| (0, Some(p))));
+    all
+}
+
+/// Runs h0 and then `sequence`; returns the results of the sequence's behaviors.
+fn run(object: ObjectKind, start: (u64, Option<Placement>), sequence: &str) -> Vec<StepResult> {
+    let mut world = World::new(object, start.0, 0, start.1).expect("world");
+    world.step_action(0).expect("h0");
+    parse_sequence(sequence)
+        .expect("sequence")
+        .into_iter()
+        .map(|b| world.step(b).expect("step"))
+        .collect()
+}
+
+/// How far the object rose during a behavior (m).
+fn rise(r: &StepResult) -> f32 {
+    r.last().truth.object_position[2] - r.trajectory[0].truth.object_position[2]
+}
+
+/// How far the object's origin moved on the table during a behavior (m).
+fn slide(r: &StepResult) -> f32 {
+    let a = r.trajectory[0].truth.object_position;
+    let b = r.last().truth.object_position;
+    ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt()
+}
+
+fn spread(r: &StepResult, object: ObjectKind) -> f32 {
+    hand_frame_spread(&r.trajectory, object)
+}
+
+/// Asserts that touch, close, lift raises the object at least 15 cm and
+/// keeps it in the hand, from every starting condition.
+fn assert_lifted(object: ObjectKind, offset: &str) {
+    for start in placements() {
+        let seq = format!("touch-object({offset}) close-gripper lift-arm(+20)");
+        let r = run(object, start, &seq);
+        let lift = &r[2];
+        let (h, s) = (rise(lift), spread(lift, object));
+        assert!(
+            h >= 0.15 && s < 0.02,
+            "{object} at {offset} from {start:?}: rose {h:.3} m, hand-frame spread {s:.4} m"
+        );
+    }
+}
+
+/// Asserts that touch, close, lift leaves the object on the table.
+fn assert_not_lifted(object: ObjectKind, offset: &str) {
+    for start in placements() {
+        let seq = format!("touch-object({offset}) close-gripper lift-arm(+20)");
+        let r = run(object, start, &seq);
+        let h = rise(&r[2]);
+        assert!(
+            h < 0.02,
+            "{object} at {offset} from {start:?}: rose {h:.3} m"
+        );
+    }
+}
+
+#[test]
+fn the_stick_is_lifted_at_every_offset() {
+    for offset in ["-10", "0", "+10"] {
+        assert_lifted(ObjectKind::Stick, offset);
+    }
+}
+
+#[test]
+fn the_dumbbell_is_lifted_at_its_middle_only() {
+    assert_lifted(ObjectKind::Dumbbell, "0");
+    assert_not_lifted(ObjectKind::Dumbbell, "-10");
+    assert_not_lifted(ObjectKind::Dumbbell, "+10");
+}
+
+#[test]
+fn the_spindle_is_lifted_beside_its_flange_not_on_it() {
+    assert_lifted(ObjectKind::Spindle, "-10");
+    assert_lifted(ObjectKind::Spindle, "+10");
+    assert_not_lifted(ObjectKind::Spindle, "0");
+}
+
+#[test]
+fn the_mallet_is_lifted_by_its_handle_not_by_its_head() {
+    assert_lifted(ObjectKind::Mallet, "0");
+    assert_not_lifted(ObjectKind::Mallet, "+10");
+    // Held at its handle's far end (−10, 17–22 cm from the centre of mass)
+    // the 20 N grip still holds it level: the mallet does not turn in the hand.
+    assert_lifted(ObjectKind::Mallet, "-10");
+}
+
+#[test]
+fn no_offset_lifts_the_beam() {
+    for offset in ["-10", "0", "+10"] {
+        assert_not_lifted(ObjectKind::Beam, offset);
+    }
+}
+
+#[test]
+fn the_beam_is_pushed_along_by_a_finger_beside_it() {
+    // touch-object(±10) lands the fingertips on the beam's top near one end;
+    // a first rotate-arm drags them off its top, and rotate-arm back pushes
+    // the beam with a finger's outer face. Which way works depends on how
+    // the beam lies, so every placement gets the four variants.
+    let mut variants = Vec::new();
+    for offset in ["+10", "-10"] {
+        for (away, back) in [("-20", "+20"), ("+20", "-20")] {
+            variants.push(format!(
+                "touch-object({offset}) rotate-arm({away}) rotate-arm({back})"
+            ));
+            variants.push(format!(
+                "touch-object({offset}) rotate-arm({away}) lower-arm(0) rotate-arm({back})"
+            ));
+        }
+    }
+    for start in placements() {
+        let mut best = 0.0f32;
+        for seq in &variants {
+            let r = run(ObjectKind::Beam, start, seq);
+            let push = r.last().unwrap();
+            assert!(rise(push) < 0.02, "the beam rose from {start:?}");
+            // Pushed, not held: the beam follows the wrist loosely (its
+            // corners spread 2–3.5 cm in the hand frame, about the paper's
+            // ε), so it does not count as bound every time.
+            if spread(push, ObjectKind::Beam) < 0.035 {
+                best = best.max(slide(push));
+            }
+        }
+        assert!(
+            best > 0.05,
+            "no variant pushed the beam along from {start:?} (best {best:.3} m)"
+        );
+    }
+}
+
+/// Touch between the legs, open, rotate: the frame moves with the wrist.
+fn assert_binds_by_opening(object: ObjectKind, offset: &str) {
+    for start in placements() {
+        for turn in ["+20", "-20"] {
+            let seq = format!("touch-object({offset}) open-gripper rotate-arm({turn})");
+            let r = run(object, start, &seq);
+            assert_eq!(
+                r[1].outcome,
+                Outcome::Touched,
+                "{object}: open-gripper met no leg"
+            );
+            let (d, s) = (slide(&r[2]), spread(&r[2], object));
+            assert!(
+                d > 0.05 && s < 0.02,
+                "{object} at {offset}, rotate-arm({turn}) from {start:?}: moved {d:.3} m, spread {s:.4} m"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_h_frame_binds_by_opening_between_its_legs() {
+    assert_binds_by_opening(ObjectKind::HFrame, "-10");
+    assert_binds_by_opening(ObjectKind::HFrame, "+10");
+}
+
+#[test]
+fn the_pi_frame_binds_by_opening_between_its_legs() {
+    assert_binds_by_opening(ObjectKind::PiFrame, "-10");
+}
+
+#[test]
+fn a_held_stick_stays_in_the_hand_until_reset_robot_drops_it() {
+    for start in placements() {
+        let r = run(
+            ObjectKind::Stick,
+            start,
+            "touch-object(0) close-gripper lift-arm(+20) rotate-arm(+20) rotate-wrist(+20) \
+             pitch-wrist(-20) rotate-arm(-20) rotate-wrist(-20) pitch-wrist(+20) reset-robot",
+        );
+        for step in &r[3..9] {
+            let s = spread(step, ObjectKind::Stick);
+            assert!(
+                s < 0.01,
+                "{} from {start:?}: spread {s:.4} m",
+                step.behavior
+            );
+            assert!(
+                step.last().truth.object_position[2] > 0.15,
+                "{} dropped it",
+                step.behavior
+            );
+        }
+        let dropped = r[9].last().truth.object_position[2];
+        assert!(
+            dropped < 0.03,
+            "reset-robot left the stick at {dropped:.3} m from {start:?}"
+        );
+    }
+}
+
+#[test]
+fn touch_object_stops_at_the_first_contact_without_pressing() {
+    let cases = [
+        (ObjectKind::Stick, "0"),
+        (ObjectKind::HFrame, "+10"),
+        (ObjectKind::Dumbbell, "+10"),
+        (ObjectKind::Beam, "0"),
+        (ObjectKind::Spindle, "0"),
+    ];
+    for (object, offset) in cases {
+        for start in placements() {
+            let r = run(object, start, &format!("touch-object({offset})"));
+            let touch = &r[0];
+            assert_eq!(touch.outcome, Outcome::Touched, "{object} from {start:?}");
+            let end = touch.last().truth;
+            let hand_force: f32 = end.touch.sensors.iter().sum::<f32>()
+                + end.touch.tips.iter().sum::<f32>()
+                + end.touch.edges;
+            assert!(
+                hand_force < 8.0,
+                "{object} at {offset} from {start:?}: the hand presses with {hand_force:.1} N"
+            );
+            // Nothing sinks into the table: the fingertips stay above it.
+            assert!(
+                end.grip_point[2] > -0.002,
+                "{object}: grip point at {:?}",
+                end.grip_point
+            );
+            assert!(
+                rise(touch).abs() < 0.01,
+                "{object}: the touch moved the object"
+            );
+        }
+    }
+}
+
+#[test]
+fn wrist_behaviors_before_touch_object_change_the_approach() {
+    use sim_server::robot::hand_pitch;
+    let start = (3, None);
+    let plain = run(ObjectKind::Stick, start, "touch-object(0)");
+    let pitched = run(ObjectKind::Stick, start, "pitch-wrist(+20) touch-object(0)");
+    let rolled = run(
+        ObjectKind::Stick,
+        start,
+        "rotate-wrist(+20) touch-object(0)",
+    );
+    let q = |r: &StepResult| r.last().truth.joints;
+    let p0 = hand_pitch(&q(&plain[0]));
+    let p1 = hand_pitch(&q(&pitched[1]));
+    assert!(
+        ((p1 - p0).to_degrees() - 20.0).abs() < 1.5,
+        "pitch {:.1}° vs {:.1}°",
+        p1.to_degrees(),
+        p0.to_degrees()
+    );
+    let r0 = q(&plain[0])[4];
+    let r1 = q(&rolled[1])[4];
+    assert!(
+        ((r1 - r0).to_degrees() - 20.0).abs() < 1.5,
+        "roll {r0} vs {r1}"
+    );
+    for r in [&pitched[1], &rolled[1]] {
+        assert_eq!(r.outcome, Outcome::Touched, "{}", r.behavior);
+    }
+}
+
+#[test]
+fn trajectories_start_before_the_first_step_and_end_with_the_final_state() {
+    let mut world = World::new(ObjectKind::Dumbbell, 9, 7, None).unwrap();
+    let before = world.observe();
+    let r = world.step_action(8).unwrap();
+    let t = &r.trajectory;
+    assert_eq!(t[0].observation, before);
+    assert_eq!(t.last().unwrap().observation, world.observe());
+    let dt = sim_server::scene::DT as f64;
+    for pair in t.windows(2).take(t.len() - 2) {
+        let gap = pair[1].observation.sim_time - pair[0].observation.sim_time;
+        assert!((gap - 7.0 * dt).abs() < 1e-9, "gap {gap}");
+    }
+    let expected = r.steps as usize / 7 + 1 + usize::from(r.steps % 7 != 0);
+    assert_eq!(t.len(), expected);
+}
+
+#[test]
+fn observations_have_the_spec_layout_and_stay_in_bounds() {
+    let (low, high) = sim_server::observation::flat_bounds();
+    for object in ObjectKind::ALL {
+        let mut world = World::new(object, 5, 0, None).unwrap();
+        assert!(!world.object_out_of_reach(), "{object} starts out of reach");
+        for action in 0..14 {
+            let r = world.step_action(action).unwrap();
+            for s in &r.trajectory {
+                let flat = s.observation.flat();
+                assert_eq!(flat.len(), 149);
+                assert_eq!(s.observation.corner_count, object.corner_count());
+                assert!(
+                    flat[77 + 3 * object.corner_count()..]
+                        .iter()
+                        .all(|&v| v == 0.0)
+                );
+                assert_eq!(&flat[74..77], &object.spec().color);
+                for (i, v) in flat.iter().enumerate() {
+                    assert!(*v >= low[i] && *v <= high[i], "{object}: float {i} = {v}");
+                }
+            }
+        }
+    }
+}
+
+/// FNV-1a over the bits of every float of every observation.
+fn digest(values: impl Iterator<Item = f32>) -> u64 {
+    values.fold(0xcbf2_9ce4_8422_2325u64, |h, v| {
+        v.to_bits().to_le_bytes().iter().fold(h, |h, b| {
+            (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
+        })
+    })
+}
+
+fn rollout_digest() -> u64 {
+    let mut world = World::new(ObjectKind::Dumbbell, 42, 0, None).unwrap();
+    let mut flat = world.observe().flat();
+    for action in [0, 8, 13, 10, 1, 3, 5, 0, 9, 12, 2] {
+        for s in world.step_action(action).unwrap().trajectory {
+            flat.extend(s.observation.flat());
+        }
+    }
+    digest(flat.into_iter())
+}
+
+#[test]
+fn the_same_seed_and_actions_give_bit_identical_observations() {
+    let a = rollout_digest();
+    assert_eq!(a, rollout_digest());
+    // The golden digest: the same on every x86-64 machine (rapier's
+    // enhanced-determinism and libm for the world's own maths). A change to
+    // the scene, the behaviors or the solver settings changes it on purpose;
+    // then update it here and say so in the commit.
+    assert_eq!(a, GOLDEN_DIGEST, "digest {a:#018x}");
+    let other = World::new(ObjectKind::Dumbbell, 43, 0, None)
+        .unwrap()
+        .observe();
+    let first = World::new(ObjectKind::Dumbbell, 42, 0, None)
+        .unwrap()
+        .observe();
+    assert_ne!(
+        other.corners, first.corners,
+        "different seeds, same placement"
+    );
+}
+
+const GOLDEN_DIGEST: u64 = 0xd85e_705b_0196_61f9;
+
+#[test]
+fn a_parameter_out_of_range_is_refused_and_nothing_runs() {
+    let mut world = World::new(ObjectKind::Stick, 1, 0, None).unwrap();
+    let t = world.sim_time();
+    let bad = sim_server::Behavior {
+        kind: sim_server::BehaviorKind::RotateArm,
+        parameter: 120.0,
+    };
+    let err = world.step(bad).unwrap_err();
+    assert!(err.to_string().contains("-90..=90 deg"), "{err}");
+    assert!(world.step_action(14).is_err());
+    assert_eq!(world.sim_time(), t);
+}
