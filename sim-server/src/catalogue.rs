@@ -85,6 +85,12 @@ pub struct ObjectSpec {
     pub boxes: &'static [ObjectBox],
     /// What the paper expects of it, in one line.
     pub note: &'static str,
+    /// Whether it rests tilted onto the end of its main axis at −u (the
+    /// mallet: its head and its handle's free end) rather than level. The
+    /// spindle stands level on its flange: tilted onto a shaft end, its
+    /// centre of mass lies 0.4 mm outside the flange edge, and it rocks
+    /// back onto the flange.
+    pub rests_on_end: bool,
 }
 
 /// The catalogue, in the paper's order.
@@ -95,6 +101,7 @@ pub const CATALOGUE: [ObjectSpec; 7] = [
         color: [0.85, 0.15, 0.15],
         boxes: &[BAR],
         note: "graspable at -10, 0, +10",
+        rests_on_end: false,
     },
     ObjectSpec {
         kind: ObjectKind::Spindle,
@@ -102,6 +109,7 @@ pub const CATALOGUE: [ObjectSpec; 7] = [
         color: [0.15, 0.65, 0.2],
         boxes: &[BAR, cm_box("flange", [0.0, 0.0, 0.0], [2.0, 9.0, 9.0])],
         note: "graspable at -10 and +10, not at 0",
+        rests_on_end: false,
     },
     ObjectSpec {
         kind: ObjectKind::Mallet,
@@ -112,6 +120,7 @@ pub const CATALOGUE: [ObjectSpec; 7] = [
             cm_box("head", [12.0, 0.0, 0.0], [6.0, 9.0, 6.0]),
         ],
         note: "graspable at 0, near its centre of mass; not at +10 (the head)",
+        rests_on_end: true,
     },
     ObjectSpec {
         kind: ObjectKind::Dumbbell,
@@ -123,6 +132,7 @@ pub const CATALOGUE: [ObjectSpec; 7] = [
             cm_box("block+", [12.0, 0.0, 0.0], [6.0, 9.0, 9.0]),
         ],
         note: "graspable only at 0",
+        rests_on_end: false,
     },
     ObjectSpec {
         kind: ObjectKind::Beam,
@@ -130,6 +140,7 @@ pub const CATALOGUE: [ObjectSpec; 7] = [
         color: [0.6, 0.35, 0.15],
         boxes: &[cm_box("beam", [0.0, 0.0, 0.0], [30.0, 10.0, 5.0])],
         note: "too wide for the gripper; can be pushed along",
+        rests_on_end: false,
     },
     ObjectSpec {
         kind: ObjectKind::HFrame,
@@ -141,6 +152,7 @@ pub const CATALOGUE: [ObjectSpec; 7] = [
             cm_box("crossbar", [0.0, 0.0, 0.0], [2.5, 7.5, 2.5]),
         ],
         note: "binds by opening the gripper between the legs",
+        rests_on_end: false,
     },
     ObjectSpec {
         kind: ObjectKind::PiFrame,
@@ -152,6 +164,7 @@ pub const CATALOGUE: [ObjectSpec; 7] = [
             cm_box("top", [13.75, 0.0, 0.0], [2.5, 12.5, 2.5]),
         ],
         note: "binds by opening the gripper between the legs",
+        rests_on_end: false,
     },
 ];
 

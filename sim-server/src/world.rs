@@ -325,9 +325,15 @@ impl World {
         // Let the object settle as physics has it (the spindle onto its
         // shaft's end, the mallet onto its handle's end).
         self.step_deadline = u32::MAX;
-        for i in 0..400 {
+        let mut still = 0;
+        for _ in 0..600 {
             self.physics_step(false);
-            if i >= 20 && self.object_speed() < 2e-3 {
+            still = if self.object_speed() < 2e-3 {
+                still + 1
+            } else {
+                0
+            };
+            if still >= 10 {
                 break;
             }
         }
@@ -1043,35 +1049,36 @@ pub fn validate_placement(p: Placement) -> Result<(), WorldError> {
 }
 
 /// The pose at which `kind` rests on the table at `placement`: its main axis
-/// at the given yaw, tilted about its `v` axis by the angle that brings its
-/// centre of mass lowest (the spindle onto one end of its shaft, the mallet
-/// onto its handle's end; level for the others), its lowest corner 0.5 mm
-/// above the table.
+/// at the given yaw; level, or for objects that rest on an end
+/// ([`ObjectSpec::rests_on_end`](crate::catalogue::ObjectSpec)) tilted about
+/// `v` until the end at −u reaches the table; its lowest corner 0.5 mm above
+/// the table. Physics then settles it from there.
 pub fn rest_pose(kind: ObjectKind, placement: Placement) -> Pose {
     let corners = kind.local_corners();
-    let com = kind.centre_of_mass();
-    // Height of the centre of mass above the lowest corner, for a tilt t.
-    let height = |t: f32| {
-        let (s, c) = (sin(t), cos(t));
-        let z = |p: &[f32; 3]| -p[0] * s + p[2] * c;
-        let low = corners.iter().map(z).fold(f32::MAX, f32::min);
-        (z(&com) - low, low)
+    let end_u = corners.iter().map(|c| c[0]).fold(f32::MAX, f32::min);
+    // Height of a corner for a tilt t about v (negative t lowers −u).
+    let z = |p: &[f32; 3], t: f32| -p[0] * sin(t) + p[2] * cos(t);
+    let lowest = |t: f32, at_end: bool| {
+        corners
+            .iter()
+            .filter(|c| (c[0] - end_u).abs() < 1e-6 || !at_end)
+            .map(|c| z(c, t))
+            .fold(f32::MAX, f32::min)
     };
-    let mut best = (0.0f32, height(0.0).0);
-    for i in -600..=600 {
-        let t = i as f32 * 0.0005;
-        let h = height(t).0;
-        // Ties go to the first (negative) tilt; a margin keeps level objects level.
-        if h < best.1 - 1e-6 {
-            best = (t, h);
+    let mut tilt = 0.0f32;
+    if kind.spec().rests_on_end {
+        while tilt > -0.6 && lowest(tilt, true) > lowest(tilt, false) + 1e-5 {
+            tilt -= 0.0005;
         }
     }
-    let tilt = best.0;
-    let low = height(tilt).1;
     let rotation =
         Rotation::from_rotation_z(placement.yaw as f32) * Rotation::from_rotation_y(tilt);
     Pose::from_parts(
-        Vector::new(placement.x as f32, placement.y as f32, -low + 0.0005),
+        Vector::new(
+            placement.x as f32,
+            placement.y as f32,
+            -lowest(tilt, false) + 0.0005,
+        ),
         rotation,
     )
 }
@@ -1081,7 +1088,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn level_objects_rest_level_and_the_spindle_and_mallet_tilt() {
+    fn level_objects_rest_level_and_the_mallet_tilts() {
         let p = Placement {
             x: 0.3,
             y: 0.0,
@@ -1090,7 +1097,7 @@ mod tests {
         for kind in ObjectKind::ALL {
             let pose = rest_pose(kind, p);
             let tilted = (pose.rotation.to_scaled_axis().length()) > 0.01;
-            let expect = matches!(kind, ObjectKind::Spindle | ObjectKind::Mallet);
+            let expect = kind == ObjectKind::Mallet;
             assert_eq!(tilted, expect, "{kind}");
         }
     }

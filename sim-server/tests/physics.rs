@@ -379,7 +379,7 @@ fn the_same_seed_and_actions_give_bit_identical_observations() {
     );
 }
 
-const GOLDEN_DIGEST: u64 = 0xd85e_705b_0196_61f9;
+const GOLDEN_DIGEST: u64 = 0x6659_c83e_b2b5_8827;
 
 #[test]
 fn a_parameter_out_of_range_is_refused_and_nothing_runs() {
@@ -393,4 +393,27 @@ fn a_parameter_out_of_range_is_refused_and_nothing_runs() {
     assert!(err.to_string().contains("-90..=90 deg"), "{err}");
     assert!(world.step_action(14).is_err());
     assert_eq!(world.sim_time(), t);
+}
+
+#[test]
+fn objects_settle_as_the_spec_describes() {
+    for object in ObjectKind::ALL {
+        for seed in SEEDS {
+            let world = World::new(object, seed, 0, None).unwrap();
+            let corners = world.object_corners();
+            let low = corners.iter().map(|c| c[2]).fold(f32::MAX, f32::min);
+            assert!(low.abs() < 0.003, "{object}: lowest corner at {low}");
+            // The −u end of the mallet's handle (the first box's first
+            // corners) rests on the table; the others lie level (the
+            // spindle on its flange).
+            let end = corners[0][2].min(corners[3][2]);
+            let tilted = corners[4][2] - corners[5][2];
+            if object.spec().rests_on_end {
+                assert!(end < 0.003, "{object}: its end is at {end}");
+                assert!(tilted.abs() > 0.005, "{object} lies level");
+            } else {
+                assert!(tilted.abs() < 0.002, "{object} tilts by {tilted}");
+            }
+        }
+    }
 }
