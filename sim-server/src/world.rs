@@ -449,6 +449,17 @@ impl World {
             && bearing.abs() <= REACH_BEARING)
     }
 
+    /// Advances the physics `n` steps with the motors holding their current
+    /// targets, outside any behavior (nothing is sampled). For benchmarks
+    /// and tests of the raw physics.
+    pub fn advance(&mut self, n: u32) {
+        self.step_deadline = u32::MAX;
+        for _ in 0..n {
+            self.physics_step(false);
+        }
+        self.check_finite();
+    }
+
     /// Runs a discrete action (SPEC §3).
     pub fn step_action(&mut self, index: u32) -> Result<StepResult, WorldError> {
         let b = Behavior::from_action(index)?;
