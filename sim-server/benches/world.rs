@@ -4,6 +4,7 @@
 //! held object stays in the hand under the chosen solver settings.
 //!
 //! `cargo bench -p sim-server`
+#![allow(missing_docs)] // criterion_group! generates an undocumented function.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use sim_server::{ObjectKind, World, hand_frame_spread, parse_sequence};
@@ -67,17 +68,26 @@ fn behaviors(c: &mut Criterion) {
     for &a in &mixed {
         steps += u64::from(w.step_action(a).unwrap().steps);
     }
-    eprintln!("mixed sequence: {steps} physics steps for {} behaviors", mixed.len());
+    eprintln!(
+        "mixed sequence: {steps} physics steps for {} behaviors",
+        mixed.len()
+    );
 }
 
 fn reset(c: &mut Criterion) {
     let mut g = c.benchmark_group("reset");
     for object in [ObjectKind::Stick, ObjectKind::Mallet, ObjectKind::PiFrame] {
         let mut w = World::new(object, 3, 0, None).unwrap();
-        g.bench_function(object.name(), |b| b.iter(|| w.reset(None, None, None).unwrap()));
+        g.bench_function(object.name(), |b| {
+            b.iter(|| w.reset(None, None, None).unwrap())
+        });
     }
     g.finish();
 }
 
-criterion_group!(benches, physics, behaviors, reset);
+criterion_group! {
+    name = benches;
+    config = Criterion::default();
+    targets = physics, behaviors, reset
+}
 criterion_main!(benches);

@@ -63,7 +63,11 @@ fn main() -> ExitCode {
             s[3],
             s[4],
             hand_frame_spread(&r.trajectory, object) * 100.0,
-            if r.object_out_of_reach { "  (out of reach)" } else { "" }
+            if r.object_out_of_reach {
+                "  (out of reach)"
+            } else {
+                ""
+            }
         );
     }
     ExitCode::SUCCESS

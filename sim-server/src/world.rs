@@ -444,8 +444,7 @@ impl World {
         let r = (p.x * p.x + p.y * p.y).sqrt();
         let bearing = atan2(p.y, p.x);
         !(p.z >= REACH_MIN_HEIGHT
-            && r >= REACH_DISTANCE[0]
-            && r <= REACH_DISTANCE[1]
+            && (REACH_DISTANCE[0]..=REACH_DISTANCE[1]).contains(&r)
             && bearing.abs() <= REACH_BEARING)
     }
 
@@ -1050,7 +1049,7 @@ pub fn validate_placement(p: Placement) -> Result<(), WorldError> {
         return Err(fail("not finite"));
     }
     let r = (p.x * p.x + p.y * p.y).sqrt() as f32;
-    if r < REACH_DISTANCE[0] || r > REACH_DISTANCE[1] {
+    if !(REACH_DISTANCE[0]..=REACH_DISTANCE[1]).contains(&r) {
         return Err(fail("distance from the waist axis out of range"));
     }
     if atan2(p.y as f32, p.x as f32).abs() > REACH_BEARING {

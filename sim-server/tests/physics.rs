@@ -308,7 +308,7 @@ fn trajectories_start_before_the_first_step_and_end_with_the_final_state() {
         let gap = pair[1].observation.sim_time - pair[0].observation.sim_time;
         assert!((gap - 7.0 * dt).abs() < 1e-9, "gap {gap}");
     }
-    let expected = r.steps as usize / 7 + 1 + usize::from(r.steps % 7 != 0);
+    let expected = r.steps as usize / 7 + 1 + usize::from(!r.steps.is_multiple_of(7));
     assert_eq!(t.len(), expected);
 }
 
