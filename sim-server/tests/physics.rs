@@ -417,3 +417,26 @@ fn objects_settle_as_the_spec_describes() {
         }
     }
 }
+
+#[test]
+fn an_object_carried_behind_the_robot_is_out_of_reach() {
+    let r = run(
+        ObjectKind::Stick,
+        (2, None),
+        "touch-object(0) close-gripper lift-arm(+20) rotate-arm(+90) rotate-arm(+90) reset-robot",
+    );
+    assert!(
+        !r[2].object_out_of_reach,
+        "a lifted stick in front is in reach"
+    );
+    let p = r[5].last().truth.object_position;
+    let bearing = p[1].atan2(p[0]).to_degrees();
+    assert!(
+        bearing.abs() > 100.0,
+        "the stick was dropped at bearing {bearing:.0}°"
+    );
+    assert!(
+        r[5].object_out_of_reach,
+        "dropped at bearing {bearing:.0}°, still in reach"
+    );
+}
