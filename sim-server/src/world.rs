@@ -529,7 +529,7 @@ impl World {
         let here = robot::grip_point(&self.cmd);
         let home = robot::grip_point(&start);
         if end != End::TimedOut && here[2] < home[2] - 0.01 {
-            end = self.cartesian([here[0], here[1], home[2]], LIFT_SPEED, false);
+            end = self.line([here[0], here[1], home[2]], LIFT_SPEED, None);
         }
         if end != End::TimedOut {
             end = self.joint_move(start);
@@ -576,7 +576,7 @@ impl World {
         // Rise clear of the object before moving across it.
         let here = robot::grip_point(&self.cmd);
         if here[2] < above {
-            let end = self.cartesian([here[0], here[1], above], LIFT_SPEED, false);
+            let end = self.line([here[0], here[1], above], LIFT_SPEED, None);
             if end != End::Done {
                 return end;
             }
@@ -591,15 +591,15 @@ impl World {
         // Descend: quickly to just above the top, then slowly to the first
         // contact, or until the arm can go no lower.
         let baseline = self.touch;
-        let end = self.guarded_cartesian(
+        let end = self.line(
             [point.x, point.y, top + SLOW_ZONE],
             APPROACH_SPEED,
-            &baseline,
+            Some(&baseline),
         );
         if end != End::Done {
             return end;
         }
-        match self.guarded_cartesian([point.x, point.y, -0.02], CONTACT_SPEED, &baseline) {
+        match self.line([point.x, point.y, -0.02], CONTACT_SPEED, Some(&baseline)) {
             // Reaching below the table top without a touch means the arm was
             // held back by something no sensor felt.
             End::Done => End::Blocked,
@@ -613,9 +613,9 @@ impl World {
         let goal = [here[0], here[1], height];
         if guarded {
             let baseline = self.touch;
-            self.guarded_cartesian(goal, APPROACH_SPEED, &baseline)
+            self.line(goal, APPROACH_SPEED, Some(&baseline))
         } else {
-            self.cartesian(goal, LIFT_SPEED, false)
+            self.line(goal, LIFT_SPEED, None)
         }
     }
 
@@ -651,16 +651,7 @@ impl World {
     }
 
     /// Moves the grip point along a straight line to `goal`, keeping the
-    /// hand's pitch and roll.
-    fn cartesian(&mut self, goal: [f32; 3], speed: f32, guarded: bool) -> End {
-        let baseline = self.touch;
-        self.line(goal, speed, guarded.then_some(&baseline))
-    }
-
-    fn guarded_cartesian(&mut self, goal: [f32; 3], speed: f32, baseline: &Touch) -> End {
-        self.line(goal, speed, Some(baseline))
-    }
-
+    /// hand's pitch and roll; with a guard, stops at a touch above it.
     fn line(&mut self, goal: [f32; 3], speed: f32, guard: Option<&Touch>) -> End {
         let pitch = robot::hand_pitch(&self.cmd);
         let roll = self.cmd[4];
@@ -683,17 +674,26 @@ impl World {
                     return self.settle(guard).min_with(End::Blocked);
                 }
             }
-            if self.physics_step(true) {
-                return End::TimedOut;
-            }
-            if let Some(b) = guard
-                && self.touched(b)
-            {
-                self.hold_here();
-                return End::Touched;
+            if let Some(end) = self.guarded_step(guard) {
+                return end;
             }
         }
         self.settle(guard)
+    }
+
+    /// One physics step of a move: TimedOut past the time limit, Touched
+    /// (after backing off) when the guard's trigger fires.
+    fn guarded_step(&mut self, guard: Option<&Touch>) -> Option<End> {
+        if self.physics_step(true) {
+            return Some(End::TimedOut);
+        }
+        if let Some(b) = guard
+            && self.touched(b)
+        {
+            self.hold_here();
+            return Some(End::Touched);
+        }
+        None
     }
 
     /// Holds the targets until the joints settle; Blocked if they stay far
@@ -703,14 +703,8 @@ impl World {
             if self.tracking_error() < 0.004 {
                 break;
             }
-            if self.physics_step(true) {
-                return End::TimedOut;
-            }
-            if let Some(b) = guard
-                && self.touched(b)
-            {
-                self.hold_here();
-                return End::Touched;
+            if let Some(end) = self.guarded_step(guard) {
+                return end;
             }
         }
         if self.tracking_error() > BLOCKED_ERROR {
