@@ -330,14 +330,11 @@ pub fn build_robot_scene(pose: &ArmPose, finger: f32) -> (PhysicsSets, ArmHandle
         // its coordinates mean what they say.
         mb.forward_kinematics(&s.bodies, true);
         let mut disp = vec![0.0; mb.ndofs()];
-        for (h, value) in joints.iter().zip(pose.iter()) {
-            let link = s.multibody_joints.get(*h).expect("joint").1;
-            let (mb, _) = s.multibody_joints.get(*h).expect("joint");
-            disp[mb.link(link).expect("link").assembly_id()] = *value;
-        }
-        for h in finger_joints {
-            let (mb, link) = s.multibody_joints.get(h).expect("joint");
-            disp[mb.link(link).expect("link").assembly_id()] = finger;
+        let targets = joints.iter().zip(pose.iter().copied());
+        let fingers = finger_joints.iter().map(|h| (h, finger));
+        for (h, value) in targets.chain(fingers) {
+            let (mb, link) = s.multibody_joints.get(*h).expect("joint");
+            disp[mb.link(link).expect("link").assembly_id()] = value;
         }
         let (mb, _) = s.multibody_joints.get_mut(joints[0]).expect("arm");
         mb.apply_displacements(&disp);

@@ -405,15 +405,11 @@ impl World {
         let hand = self.bodies()[self.arm.links[4]].position();
         let q = self.measured_joints();
         let fingers = self.finger_travel();
-        let tips: Vec<Vector> = self
-            .arm
-            .fingers
-            .iter()
-            .map(|&f| {
-                let p = self.bodies()[f].position();
-                p.transform_point(Vector::new(robot::GRIP_OFFSET, 0.0, 0.0))
-            })
-            .collect();
+        let tips = self.arm.fingers.map(|f| {
+            self.bodies()[f]
+                .position()
+                .transform_point(Vector::new(robot::GRIP_OFFSET, 0.0, 0.0))
+        });
         let grip = (tips[0] + tips[1]) * 0.5;
         TrueState {
             object_position: obj.translation.into(),

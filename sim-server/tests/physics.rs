@@ -65,14 +65,23 @@ fn spread(r: &StepResult, object: ObjectKind) -> f32 {
     hand_frame_spread(&r.trajectory, object)
 }
 
-/// Asserts that touch, close, lift raises the object at least 15 cm and
-/// keeps it in the hand, from every starting condition.
+/// Touch at `offset`, close, lift from every starting condition: for each,
+/// the start, how far the object rose and its hand-frame spread (m).
+fn grasp_and_lift(object: ObjectKind, offset: &str) -> Vec<((u64, Option<Placement>), f32, f32)> {
+    let seq = format!("touch-object({offset}) close-gripper lift-arm(+20)");
+    placements()
+        .into_iter()
+        .map(|start| {
+            let lift = &run(object, start, &seq)[2];
+            (start, rise(lift), spread(lift, object))
+        })
+        .collect()
+}
+
+/// Asserts that the grasp raises the object at least 15 cm and keeps it in
+/// the hand, from every starting condition.
 fn assert_lifted(object: ObjectKind, offset: &str) {
-    for start in placements() {
-        let seq = format!("touch-object({offset}) close-gripper lift-arm(+20)");
-        let r = run(object, start, &seq);
-        let lift = &r[2];
-        let (h, s) = (rise(lift), spread(lift, object));
+    for (start, h, s) in grasp_and_lift(object, offset) {
         assert!(
             h >= 0.15 && s < 0.02,
             "{object} at {offset} from {start:?}: rose {h:.3} m, hand-frame spread {s:.4} m"
@@ -80,12 +89,9 @@ fn assert_lifted(object: ObjectKind, offset: &str) {
     }
 }
 
-/// Asserts that touch, close, lift leaves the object on the table.
+/// Asserts that the grasp leaves the object on the table.
 fn assert_not_lifted(object: ObjectKind, offset: &str) {
-    for start in placements() {
-        let seq = format!("touch-object({offset}) close-gripper lift-arm(+20)");
-        let r = run(object, start, &seq);
-        let h = rise(&r[2]);
+    for (start, h, _) in grasp_and_lift(object, offset) {
         assert!(
             h < 0.02,
             "{object} at {offset} from {start:?}: rose {h:.3} m"
