@@ -2,8 +2,10 @@
 //! table, one of the paper's seven objects, tactile sensors and an overhead
 //! camera, and the exploratory behaviors as motor schemas, on rapier3d.
 //!
-//! The library knows nothing of the network; the `sim-server` binary serves
-//! it over gRPC.
+//! The world (`catalogue`, `behavior`, `robot`, `scene`, `world`,
+//! `observation`) knows nothing of the network; `sessions` holds many worlds,
+//! `service` translates gRPC to them, `server` serves it, and the
+//! `sim-server` binary wires that to its flags.
 //!
 //! ```
 //! use sim_server::{ObjectKind, World};
@@ -18,6 +20,9 @@ pub mod math;
 pub mod observation;
 pub mod robot;
 pub mod scene;
+pub mod server;
+pub mod service;
+pub mod sessions;
 pub mod world;
 
 pub use behavior::{ACTIONS, Behavior, BehaviorError, BehaviorKind, parse_sequence};

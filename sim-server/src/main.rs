@@ -1,0 +1,171 @@
+//! `sim-server`: serves the simulated world over gRPC, or checks that a
+//! server is healthy. Parses, wires and serves; nothing else.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use sim_server::server::{ServerConfig, serve};
+
+/// The binding-affordances simulation server.
+#[derive(Parser, Debug)]
+#[command(version, about)]
+struct Cli {
+    /// Address to listen on. Loopback by default; any other address exposes
+    /// the server to the network (use --token, and TLS).
+    #[arg(long, default_value = "127.0.0.1:50051")]
+    listen: SocketAddr,
+    /// Most sessions (worlds) held at once.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    max_sessions: u32,
+    /// Seconds after which an idle session is closed.
+    #[arg(long, default_value_t = 600, value_parser = clap::value_parser!(u64).range(1..=31_536_000))]
+    idle_timeout: u64,
+    /// Require `authorization: Bearer <TOKEN>` on every simulator rpc
+    /// (health and reflection stay open). Also read from SIM_SERVER_TOKEN.
+    #[arg(long, env = "SIM_SERVER_TOKEN", hide_env_values = true)]
+    token: Option<String>,
+    /// PEM certificate chain for TLS (with --tls-key).
+    #[arg(long, requires = "tls_key")]
+    tls_cert: Option<PathBuf>,
+    /// PEM private key for TLS (with --tls-cert).
+    #[arg(long, requires = "tls_cert")]
+    tls_key: Option<PathBuf>,
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Exit 0 when the server at --server answers its health check as
+    /// serving (for container health checks), 1 otherwise.
+    Health {
+        /// The server's URL.
+        #[arg(long, default_value = "http://127.0.0.1:50051")]
+        server: String,
+        /// Seconds to wait for an answer.
+        #[arg(long, default_value_t = 3)]
+        timeout: u64,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .init();
+    let runtime = match tokio::runtime::Runtime::new() {
+        Ok(rt) => rt,
+        Err(e) => {
+            eprintln!("error: cannot start the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let result = match cli.command {
+        Some(Command::Health {
+            ref server,
+            timeout,
+        }) => runtime.block_on(health(server.clone(), Duration::from_secs(timeout))),
+        None => runtime.block_on(run(cli)),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+async fn run(cli: Cli) -> anyhow::Result<()> {
+    let tls = match (&cli.tls_cert, &cli.tls_key) {
+        (Some(cert), Some(key)) => Some((
+            std::fs::read(cert)
+                .with_context(|| format!("reading --tls-cert {}", cert.display()))?,
+            std::fs::read(key).with_context(|| format!("reading --tls-key {}", key.display()))?,
+        )),
+        _ => None,
+    };
+    if cli.token.as_deref() == Some("") {
+        anyhow::bail!("--token is empty: give a token, or leave the flag out");
+    }
+    let config = ServerConfig {
+        max_sessions: cli.max_sessions as usize,
+        idle_timeout: Duration::from_secs(cli.idle_timeout),
+        token: cli.token,
+        tls,
+    };
+    let listener = tokio::net::TcpListener::bind(cli.listen)
+        .await
+        .with_context(|| format!("listening on {}", cli.listen))?;
+    let addr = listener.local_addr()?;
+    if !addr.ip().is_loopback() {
+        tracing::warn!(%addr, token = config.token.is_some(), tls = config.tls.is_some(),
+            "listening beyond loopback: the server is reachable from the network");
+    }
+    tracing::info!(%addr, max_sessions = config.max_sessions, idle_timeout_s = cli.idle_timeout,
+        token = config.token.is_some(), tls = config.tls.is_some(), "sim-server serving");
+    serve(listener, config, shutdown_signal()).await?;
+    tracing::info!("sim-server stopped");
+    Ok(())
+}
+
+/// Completes on SIGINT or SIGTERM.
+async fn shutdown_signal() {
+    let interrupt = tokio::signal::ctrl_c();
+    #[cfg(unix)]
+    {
+        let mut term =
+            match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+                Ok(s) => s,
+                Err(_) => {
+                    let _ = interrupt.await;
+                    return;
+                }
+            };
+        tokio::select! {
+            _ = interrupt => {},
+            _ = term.recv() => {},
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = interrupt.await;
+    }
+    tracing::info!("shutting down: finishing in-flight requests");
+}
+
+async fn health(server: String, timeout: Duration) -> anyhow::Result<()> {
+    use tonic_health::pb::health_check_response::ServingStatus;
+    use tonic_health::pb::{HealthCheckRequest, health_client::HealthClient};
+    let check = async {
+        let channel = tonic::transport::Endpoint::from_shared(server.clone())
+            .with_context(|| format!("{server:?} is not a valid URL"))?
+            .connect()
+            .await
+            .with_context(|| format!("cannot connect to {server}"))?;
+        let status = HealthClient::new(channel)
+            .check(HealthCheckRequest {
+                service: String::new(),
+            })
+            .await
+            .context("the health check failed")?
+            .into_inner()
+            .status();
+        anyhow::ensure!(
+            status == ServingStatus::Serving,
+            "the server reports {status:?}"
+        );
+        Ok(())
+    };
+    tokio::time::timeout(timeout, check)
+        .await
+        .map_err(|_| anyhow::anyhow!("no answer from {server} within {timeout:?}"))?
+}

@@ -1,0 +1,146 @@
+//! Serving the simulator over gRPC: the service with its token check and
+//! request bound, health and reflection (open without a token), optional
+//! TLS, idle-session expiry and graceful shutdown. The binary, the tests and
+//! embedding clients all serve through [`serve`].
+
+use std::future::Future;
+use std::sync::Arc;
+use std::time::Duration;
+
+use affordance_proto::v1::simulator_server::SimulatorServer;
+use tokio::net::TcpListener;
+use tonic::service::interceptor::InterceptedService;
+use tonic::transport::server::TcpIncoming;
+use tonic::transport::{Identity, Server, ServerTlsConfig};
+use tonic::{Request, Status};
+
+use crate::service::SimulatorService;
+use crate::sessions::Sessions;
+
+/// Largest request a client may send (bytes): the largest real request is a
+/// few hundred bytes.
+pub const MAX_REQUEST_BYTES: usize = 64 * 1024;
+
+/// How a server runs.
+#[derive(Clone, Debug)]
+pub struct ServerConfig {
+    /// Most sessions held at once.
+    pub max_sessions: usize,
+    /// Sessions idle for longer are closed.
+    pub idle_timeout: Duration,
+    /// With a token, every simulator rpc needs `authorization: Bearer <token>`.
+    pub token: Option<String>,
+    /// PEM certificate chain and private key, for TLS.
+    pub tls: Option<(Vec<u8>, Vec<u8>)>,
+}
+
+impl Default for ServerConfig {
+    fn default() -> Self {
+        ServerConfig {
+            max_sessions: 64,
+            idle_timeout: Duration::from_secs(600),
+            token: None,
+            tls: None,
+        }
+    }
+}
+
+/// Checks the bearer token of every simulator request.
+#[derive(Clone)]
+pub struct TokenCheck {
+    expected: Option<Arc<str>>,
+}
+
+impl tonic::service::Interceptor for TokenCheck {
+    fn call(&mut self, request: Request<()>) -> Result<Request<()>, Status> {
+        let Some(expected) = &self.expected else {
+            return Ok(request);
+        };
+        let given = request
+            .metadata()
+            .get("authorization")
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.strip_prefix("Bearer "));
+        match given {
+            Some(token) if constant_time_eq(token.as_bytes(), expected.as_bytes()) => Ok(request),
+            Some(_) => Err(Status::unauthenticated(
+                "the bearer token is wrong: send the server's --token as `authorization: Bearer <token>`",
+            )),
+            None => Err(Status::unauthenticated(
+                "this server needs a token: send `authorization: Bearer <token>` metadata",
+            )),
+        }
+    }
+}
+
+fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+}
+
+/// Serves on `listener` until `shutdown` completes, then drains in-flight
+/// requests and returns.
+pub async fn serve(
+    listener: TcpListener,
+    config: ServerConfig,
+    shutdown: impl Future<Output = ()> + Send,
+) -> anyhow::Result<()> {
+    let salt = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0)
+        ^ u64::from(std::process::id());
+    let sessions = Arc::new(Sessions::new(config.max_sessions, salt));
+
+    // Idle sessions expire.
+    let expiring = Arc::clone(&sessions);
+    let timeout = config.idle_timeout;
+    let reaper = tokio::spawn(async move {
+        let mut tick = tokio::time::interval(
+            (timeout / 4).clamp(Duration::from_millis(10), Duration::from_secs(5)),
+        );
+        loop {
+            tick.tick().await;
+            let n = expiring.expire(timeout);
+            if n > 0 {
+                tracing::info!(expired = n, "closed idle sessions");
+            }
+        }
+    });
+
+    let simulator = SimulatorServer::new(SimulatorService::new(Arc::clone(&sessions)))
+        .max_decoding_message_size(MAX_REQUEST_BYTES);
+    let check = TokenCheck {
+        expected: config.token.as_deref().map(Arc::from),
+    };
+    let (health, health_service) = tonic_health::server::health_reporter();
+    health
+        .set_serving::<SimulatorServer<SimulatorService>>()
+        .await;
+    // Both reflection versions: grpcio's Python client still asks v1alpha.
+    let reflection = || {
+        tonic_reflection::server::Builder::configure()
+            .register_encoded_file_descriptor_set(affordance_proto::FILE_DESCRIPTOR_SET)
+            .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
+    };
+    let reflection_v1 = reflection().build_v1()?;
+    let reflection_v1alpha = reflection().build_v1alpha()?;
+
+    let mut builder = Server::builder();
+    if let Some((cert, key)) = &config.tls {
+        builder =
+            builder.tls_config(ServerTlsConfig::new().identity(Identity::from_pem(cert, key)))?;
+    }
+    // Nagle's algorithm with delayed ACKs costs 40 ms a call: set nodelay on
+    // the incoming stream itself (the builder's setting does not reach it).
+    let incoming = TcpIncoming::from(listener).with_nodelay(Some(true));
+    let result = builder
+        .add_service(InterceptedService::new(simulator, check))
+        .add_service(health_service)
+        .add_service(reflection_v1)
+        .add_service(reflection_v1alpha)
+        .serve_with_incoming_shutdown(incoming, shutdown)
+        .await;
+    reaper.abort();
+    result?;
+    Ok(())
+}

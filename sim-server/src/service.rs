@@ -1,0 +1,352 @@
+//! The gRPC service: translates `affordance.v1` messages to the world's
+//! types and back, runs every world on the blocking pool (so one slow
+//! session never stalls the executor or another session), and maps every
+//! domain error to one status code with a message that names the remedy.
+
+use std::sync::Arc;
+
+use affordance_proto::v1;
+use affordance_proto::v1::simulator_server::Simulator;
+use tonic::{Request, Response, Status};
+
+use crate::behavior::{ACTIONS, BEHAVIORS, Behavior, BehaviorKind};
+use crate::catalogue::{CATALOGUE, ObjectKind, UnknownObject};
+use crate::observation::{CAMERA_POSITION, LAYOUT, Observation, flat_bounds};
+use crate::robot::{BODY_FRAMES, MARKERS, TACTILE_SENSORS};
+use crate::scene::DT;
+use crate::sessions::{SessionError, Sessions};
+use crate::world::{DEFAULT_SAMPLE_EVERY, Outcome, Placement, StepResult, World, WorldError};
+
+/// Everything a request can fail with, before it becomes a status.
+#[derive(Debug, thiserror::Error)]
+pub enum Fault {
+    /// The world refused the request.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// The session registry refused it.
+    #[error(transparent)]
+    Session(#[from] SessionError),
+    /// An object name not in the catalogue.
+    #[error(transparent)]
+    Object(#[from] UnknownObject),
+    /// A Step without an action.
+    #[error("the request has no action: set `discrete` (0..=13) or `behavior`")]
+    NoAction,
+    /// A behavior kind that is unspecified or unknown.
+    #[error("behavior kind {0} is not valid: use one of 1..=9 (RESET_ROBOT .. CLOSE_GRIPPER)")]
+    Kind(i32),
+    /// A bug on the server's side.
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+impl From<Fault> for Status {
+    fn from(f: Fault) -> Status {
+        let message = f.to_string();
+        match f {
+            Fault::World(WorldError::Diverged) => Status::failed_precondition(message),
+            Fault::World(_) | Fault::Object(_) | Fault::NoAction | Fault::Kind(_) => {
+                Status::invalid_argument(message)
+            }
+            Fault::Session(SessionError::NotFound(_)) => Status::not_found(message),
+            Fault::Session(SessionError::Full(_)) => Status::resource_exhausted(message),
+            Fault::Session(SessionError::Broken(_)) => Status::failed_precondition(message),
+            Fault::Internal(_) => Status::internal(message),
+        }
+    }
+}
+
+/// The `Simulator` service over a session registry.
+pub struct SimulatorService {
+    sessions: Arc<Sessions>,
+    spec: v1::Spec,
+}
+
+impl SimulatorService {
+    /// A service over `sessions`.
+    pub fn new(sessions: Arc<Sessions>) -> Self {
+        SimulatorService {
+            sessions,
+            spec: spec(),
+        }
+    }
+}
+
+/// Runs `f` on the blocking pool.
+async fn blocking<T: Send + 'static>(
+    f: impl FnOnce() -> Result<T, Fault> + Send + 'static,
+) -> Result<T, Fault> {
+    tokio::task::spawn_blocking(f)
+        .await
+        .map_err(|e| Fault::Internal(format!("the world's task failed: {e}")))?
+}
+
+fn placement(p: Option<v1::Placement>) -> Option<Placement> {
+    p.map(|p| Placement {
+        x: p.x,
+        y: p.y,
+        yaw: p.yaw,
+    })
+}
+
+fn kind_of(value: i32) -> Result<BehaviorKind, Fault> {
+    match v1::BehaviorKind::try_from(value) {
+        Ok(v1::BehaviorKind::ResetRobot) => Ok(BehaviorKind::ResetRobot),
+        Ok(v1::BehaviorKind::RotateArm) => Ok(BehaviorKind::RotateArm),
+        Ok(v1::BehaviorKind::RotateWrist) => Ok(BehaviorKind::RotateWrist),
+        Ok(v1::BehaviorKind::PitchWrist) => Ok(BehaviorKind::PitchWrist),
+        Ok(v1::BehaviorKind::TouchObject) => Ok(BehaviorKind::TouchObject),
+        Ok(v1::BehaviorKind::LiftArm) => Ok(BehaviorKind::LiftArm),
+        Ok(v1::BehaviorKind::LowerArm) => Ok(BehaviorKind::LowerArm),
+        Ok(v1::BehaviorKind::OpenGripper) => Ok(BehaviorKind::OpenGripper),
+        Ok(v1::BehaviorKind::CloseGripper) => Ok(BehaviorKind::CloseGripper),
+        Ok(v1::BehaviorKind::Unspecified) | Err(_) => Err(Fault::Kind(value)),
+    }
+}
+
+/// The proto's number of a behavior kind (the table order, from 1).
+fn kind_number(kind: BehaviorKind) -> i32 {
+    kind as i32 + 1
+}
+
+fn behavior_of(action: Option<v1::step_request::Action>) -> Result<Behavior, Fault> {
+    let b = match action.ok_or(Fault::NoAction)? {
+        v1::step_request::Action::Discrete(i) => {
+            Behavior::from_action(i).map_err(WorldError::from)?
+        }
+        v1::step_request::Action::Behavior(b) => {
+            let b = Behavior {
+                kind: kind_of(b.kind)?,
+                parameter: b.parameter,
+            };
+            b.validate().map_err(WorldError::from)?;
+            b
+        }
+    };
+    Ok(b)
+}
+
+fn observation(o: &Observation) -> v1::Observation {
+    v1::Observation {
+        values: o.flat(),
+        corner_count: o.corner_count as u32,
+        sim_time: o.sim_time,
+    }
+}
+
+fn outcome(o: Outcome) -> v1::Outcome {
+    match o {
+        Outcome::Completed => v1::Outcome::Completed,
+        Outcome::Touched => v1::Outcome::Touched,
+        Outcome::TimedOut => v1::Outcome::TimedOut,
+        Outcome::Blocked => v1::Outcome::Blocked,
+    }
+}
+
+fn step_response(r: StepResult, include_trajectory: bool) -> v1::StepResponse {
+    let last = r.last();
+    let t = last.truth;
+    let doubles = |v: &[f32]| v.iter().map(|&x| f64::from(x)).collect::<Vec<_>>();
+    v1::StepResponse {
+        observation: Some(observation(&last.observation)),
+        trajectory: if include_trajectory {
+            r.trajectory
+                .iter()
+                .map(|s| observation(&s.observation))
+                .collect()
+        } else {
+            Vec::new()
+        },
+        object_out_of_reach: r.object_out_of_reach,
+        outcome: outcome(r.outcome) as i32,
+        steps: r.steps,
+        true_state: Some(v1::TrueState {
+            object_position: doubles(&t.object_position),
+            object_rotation: doubles(&t.object_rotation),
+            joints: doubles(&t.joints),
+            fingers: doubles(&t.fingers),
+            grip_point: doubles(&t.grip_point),
+        }),
+    }
+}
+
+#[tonic::async_trait]
+impl Simulator for SimulatorService {
+    async fn get_spec(&self, _: Request<v1::GetSpecRequest>) -> Result<Response<v1::Spec>, Status> {
+        Ok(Response::new(self.spec.clone()))
+    }
+
+    async fn create_session(
+        &self,
+        request: Request<v1::CreateSessionRequest>,
+    ) -> Result<Response<v1::CreateSessionResponse>, Status> {
+        let req = request.into_inner();
+        let object: ObjectKind = req.object.parse().map_err(Fault::from)?;
+        self.sessions.check_capacity().map_err(Fault::from)?;
+        let place = placement(req.placement);
+        let world =
+            blocking(move || Ok(World::new(object, req.seed, req.sample_every, place)?)).await?;
+        let first = observation(&world.observe());
+        let session_id = self.sessions.insert(world).map_err(Fault::from)?;
+        tracing::debug!(%session_id, %object, seed = req.seed, "session created");
+        Ok(Response::new(v1::CreateSessionResponse {
+            session_id,
+            observation: Some(first),
+        }))
+    }
+
+    async fn reset(
+        &self,
+        request: Request<v1::ResetRequest>,
+    ) -> Result<Response<v1::ResetResponse>, Status> {
+        let req = request.into_inner();
+        let object = if req.object.is_empty() {
+            None
+        } else {
+            Some(req.object.parse::<ObjectKind>().map_err(Fault::from)?)
+        };
+        let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
+        let place = placement(req.placement);
+        let obs = blocking(move || {
+            let mut world = session.lock(&req.session_id, true)?;
+            world.reset(req.seed, object, place)?;
+            Ok(observation(&world.observe()))
+        })
+        .await?;
+        Ok(Response::new(v1::ResetResponse {
+            observation: Some(obs),
+        }))
+    }
+
+    async fn step(
+        &self,
+        request: Request<v1::StepRequest>,
+    ) -> Result<Response<v1::StepResponse>, Status> {
+        let req = request.into_inner();
+        let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
+        let behavior = behavior_of(req.action)?;
+        let include = req.include_trajectory;
+        let response = blocking(move || {
+            let mut world = session.lock(&req.session_id, false)?;
+            let result = world.step(behavior)?;
+            Ok(step_response(result, include))
+        })
+        .await?;
+        Ok(Response::new(response))
+    }
+
+    async fn close_session(
+        &self,
+        request: Request<v1::CloseSessionRequest>,
+    ) -> Result<Response<v1::CloseSessionResponse>, Status> {
+        let id = request.into_inner().session_id;
+        self.sessions.remove(&id).map_err(Fault::from)?;
+        tracing::debug!(session_id = %id, "session closed");
+        Ok(Response::new(v1::CloseSessionResponse {}))
+    }
+}
+
+/// The published specification, built from the world's tables.
+pub fn spec() -> v1::Spec {
+    let proto_behavior = |b: &Behavior| v1::Behavior {
+        kind: kind_number(b.kind),
+        parameter: b.parameter,
+    };
+    let (low, high) = flat_bounds();
+    v1::Spec {
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        actions: ACTIONS
+            .iter()
+            .enumerate()
+            .map(|(i, a)| v1::Action {
+                index: i as u32,
+                behavior: Some(proto_behavior(a)),
+                text: a.to_string(),
+            })
+            .collect(),
+        behaviors: BEHAVIORS
+            .iter()
+            .map(|b| v1::BehaviorSpec {
+                kind: kind_number(b.kind),
+                name: b.name.to_string(),
+                short_id: b.short.to_string(),
+                unit: b.unit.unwrap_or("").to_string(),
+                min: b.range[0],
+                max: b.range[1],
+                summary: b.summary.to_string(),
+            })
+            .collect(),
+        objects: CATALOGUE
+            .iter()
+            .map(|o| v1::ObjectSpec {
+                name: o.name.to_string(),
+                color: o.color.to_vec(),
+                corner_count: o.kind.corner_count() as u32,
+            })
+            .collect(),
+        layout: LAYOUT
+            .iter()
+            .map(|b| v1::LayoutBlock {
+                name: b.name.to_string(),
+                offset: b.offset as u32,
+                length: b.len as u32,
+                unit: b.unit.to_string(),
+            })
+            .collect(),
+        low,
+        high,
+        marker_names: MARKERS.iter().map(|m| m.name.to_string()).collect(),
+        tactile_names: TACTILE_SENSORS.iter().map(|s| s.to_string()).collect(),
+        frames: BODY_FRAMES
+            .iter()
+            .map(|f| v1::BodyFrameSpec {
+                name: f.name.to_string(),
+                markers: f.markers.iter().map(|&m| m as u32).collect(),
+            })
+            .collect(),
+        dt: f64::from(DT),
+        camera_position: CAMERA_POSITION.iter().map(|&c| f64::from(c)).collect(),
+        default_sample_every: DEFAULT_SAMPLE_EVERY,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn behavior_kinds_map_both_ways() {
+        for kind in BehaviorKind::ALL {
+            assert_eq!(kind_of(kind_number(kind)).unwrap(), kind);
+        }
+        assert!(matches!(kind_of(0), Err(Fault::Kind(0))));
+        assert!(matches!(kind_of(10), Err(Fault::Kind(10))));
+    }
+
+    #[test]
+    fn every_fault_has_its_code() {
+        use tonic::Code;
+        let cases = [
+            (Fault::NoAction, Code::InvalidArgument),
+            (Fault::World(WorldError::Diverged), Code::FailedPrecondition),
+            (
+                Fault::World(WorldError::SampleEvery(5000)),
+                Code::InvalidArgument,
+            ),
+            (
+                Fault::Session(SessionError::NotFound("x".into())),
+                Code::NotFound,
+            ),
+            (
+                Fault::Session(SessionError::Full(3)),
+                Code::ResourceExhausted,
+            ),
+            (Fault::Internal("x".into()), Code::Internal),
+        ];
+        for (fault, code) in cases {
+            let status = Status::from(fault);
+            assert_eq!(status.code(), code);
+            assert!(!status.message().is_empty());
+        }
+    }
+}
