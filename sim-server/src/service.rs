@@ -246,6 +246,11 @@ impl Simulator for SimulatorService {
     }
 }
 
+/// A constant as the decimal it was written as (0.005, not 0.004999999888).
+fn decimal(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(f64::from(x))
+}
+
 /// The published specification, built from the world's tables.
 pub fn spec() -> v1::Spec {
     let proto_behavior = |b: &Behavior| v1::Behavior {
@@ -304,8 +309,8 @@ pub fn spec() -> v1::Spec {
                 markers: f.markers.iter().map(|&m| m as u32).collect(),
             })
             .collect(),
-        dt: f64::from(DT),
-        camera_position: CAMERA_POSITION.iter().map(|&c| f64::from(c)).collect(),
+        dt: decimal(DT),
+        camera_position: CAMERA_POSITION.iter().map(|&c| decimal(c)).collect(),
         default_sample_every: DEFAULT_SAMPLE_EVERY,
     }
 }

@@ -1,4 +1,3 @@
-//! End-to-end tests across the components.
+//! End-to-end tests across the components; the tests are in `tests/`.
 //!
-//! The world's own physics tests live beside it, in `sim-server/tests/`;
-//! this crate will hold the tests that cross the network.
+//! The world's own physics tests live beside it, in `sim-server/tests/`.

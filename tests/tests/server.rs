@@ -1,0 +1,502 @@
+//! The gRPC server end to end: a server in this process on port 0 (with a
+//! shutdown channel), real clients over loopback. Proves sessions for every
+//! object, every action, the observation layout, trajectories on request,
+//! every error case with its status code, tokens, closing and expiry, and
+//! that concurrent sessions give what the same sessions give one by one.
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use affordance_proto::v1::simulator_client::SimulatorClient;
+use affordance_proto::v1::{self, step_request::Action};
+use sim_server::server::{ServerConfig, serve};
+use tokio::sync::oneshot;
+use tonic::transport::Channel;
+use tonic::{Code, Request};
+
+const OBJECTS: [(&str, u32); 7] = [
+    ("stick", 8),
+    ("spindle", 16),
+    ("mallet", 16),
+    ("dumbbell", 24),
+    ("beam", 8),
+    ("h-frame", 24),
+    ("pi-frame", 24),
+];
+
+/// A server on an ephemeral loopback port; stops when dropped.
+struct TestServer {
+    addr: SocketAddr,
+    stop: Option<oneshot::Sender<()>>,
+    task: Option<tokio::task::JoinHandle<()>>,
+}
+
+impl TestServer {
+    async fn start(config: ServerConfig) -> Self {
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let addr = listener.local_addr().unwrap();
+        let (stop, stopped) = oneshot::channel::<()>();
+        let task = tokio::spawn(async move {
+            serve(listener, config, async {
+                let _ = stopped.await;
+            })
+            .await
+            .unwrap();
+        });
+        TestServer {
+            addr,
+            stop: Some(stop),
+            task: Some(task),
+        }
+    }
+
+    async fn client(&self) -> SimulatorClient<Channel> {
+        SimulatorClient::connect(format!("http://{}", self.addr))
+            .await
+            .unwrap()
+    }
+
+    async fn shutdown(mut self) {
+        let _ = self.stop.take().unwrap().send(());
+        self.task.take().unwrap().await.unwrap();
+    }
+}
+
+impl Drop for TestServer {
+    fn drop(&mut self) {
+        if let Some(stop) = self.stop.take() {
+            let _ = stop.send(());
+        }
+    }
+}
+
+async fn create(
+    c: &mut SimulatorClient<Channel>,
+    object: &str,
+    seed: u64,
+) -> v1::CreateSessionResponse {
+    c.create_session(v1::CreateSessionRequest {
+        object: object.into(),
+        seed,
+        ..Default::default()
+    })
+    .await
+    .unwrap()
+    .into_inner()
+}
+
+fn discrete(session_id: &str, index: u32, include_trajectory: bool) -> v1::StepRequest {
+    v1::StepRequest {
+        session_id: session_id.into(),
+        action: Some(Action::Discrete(index)),
+        include_trajectory,
+    }
+}
+
+fn behavior(session_id: &str, kind: i32, parameter: f64) -> v1::StepRequest {
+    v1::StepRequest {
+        session_id: session_id.into(),
+        action: Some(Action::Behavior(v1::Behavior { kind, parameter })),
+        include_trajectory: false,
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_spec_describes_actions_objects_and_the_layout() {
+    let server = TestServer::start(ServerConfig::default()).await;
+    let spec = server
+        .client()
+        .await
+        .get_spec(v1::GetSpecRequest {})
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(spec.actions.len(), 14);
+    assert_eq!(spec.actions[8].text, "touch-object(0)");
+    assert_eq!(spec.behaviors.len(), 9);
+    let rotate = &spec.behaviors[1];
+    assert_eq!(
+        (rotate.name.as_str(), rotate.unit.as_str()),
+        ("rotate-arm", "deg")
+    );
+    assert!(rotate.min < -20.0 && rotate.max > 20.0);
+    let objects: Vec<(&str, u32)> = spec
+        .objects
+        .iter()
+        .map(|o| (o.name.as_str(), o.corner_count))
+        .collect();
+    assert_eq!(objects, OBJECTS);
+    assert_eq!(spec.low.len(), 149);
+    assert_eq!(spec.high.len(), 149);
+    assert!(spec.low.iter().zip(&spec.high).all(|(l, h)| l < h));
+    assert_eq!(spec.marker_names.len(), 23);
+    assert_eq!(spec.tactile_names[4], "palm");
+    let frames: Vec<&str> = spec.frames.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(frames, ["arm", "wrist"]);
+    assert_eq!(spec.dt, 0.005);
+    assert_eq!(spec.camera_position, [0.35, 0.0, 1.5]);
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sessions_for_every_object_by_seed_and_by_placement() {
+    let server = TestServer::start(ServerConfig::default()).await;
+    let mut c = server.client().await;
+    for (object, corners) in OBJECTS {
+        let by_seed = create(&mut c, object, 11).await;
+        let obs = by_seed.observation.unwrap();
+        assert_eq!(obs.values.len(), 149, "{object}");
+        assert_eq!(obs.corner_count, corners, "{object}");
+        let placed = c
+            .create_session(v1::CreateSessionRequest {
+                object: object.into(),
+                seed: 0,
+                sample_every: 0,
+                placement: Some(v1::Placement {
+                    x: 0.3,
+                    y: 0.05,
+                    yaw: 0.4,
+                }),
+            })
+            .await
+            .unwrap()
+            .into_inner();
+        let step = c
+            .step(discrete(&placed.session_id, 0, false))
+            .await
+            .unwrap()
+            .into_inner();
+        let origin = step.true_state.unwrap().object_position;
+        assert!(
+            (origin[0] - 0.3).abs() < 0.01 && (origin[1] - 0.05).abs() < 0.01,
+            "{object}: {origin:?}"
+        );
+    }
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_discrete_action_runs_and_trajectories_come_only_when_asked() {
+    let server = TestServer::start(ServerConfig::default()).await;
+    let mut c = server.client().await;
+    let s = create(&mut c, "stick", 3).await;
+    let mut previous = s.observation.unwrap();
+    for index in 0..14 {
+        let with = index % 2 == 0;
+        let r = c
+            .step(discrete(&s.session_id, index, with))
+            .await
+            .unwrap()
+            .into_inner();
+        let obs = r.observation.unwrap();
+        assert_eq!(obs.values.len(), 149);
+        assert_ne!(r.outcome, v1::Outcome::Unspecified as i32, "action {index}");
+        assert!(r.steps > 0);
+        assert!(obs.sim_time > previous.sim_time);
+        if with {
+            let t = &r.trajectory;
+            assert!(t.len() >= 2, "action {index}");
+            assert_eq!(t[0], previous, "action {index}: first sample");
+            assert_eq!(t[t.len() - 1], obs, "action {index}: last sample");
+        } else {
+            assert!(r.trajectory.is_empty(), "action {index}");
+        }
+        previous = obs;
+    }
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_requests_get_their_status_codes() {
+    let server = TestServer::start(ServerConfig {
+        max_sessions: 3,
+        ..Default::default()
+    })
+    .await;
+    let mut c = server.client().await;
+    let s = create(&mut c, "stick", 1).await.session_id;
+
+    let code_of = |r: Result<tonic::Response<v1::StepResponse>, tonic::Status>| {
+        let e = r.unwrap_err();
+        assert!(!e.message().is_empty());
+        (e.code(), e.message().to_string())
+    };
+    let cases: Vec<(v1::StepRequest, Code, &str)> = vec![
+        (
+            discrete(&s, 14, false),
+            Code::InvalidArgument,
+            "outside 0..=13",
+        ),
+        (behavior(&s, 0, 0.0), Code::InvalidArgument, "kind 0"),
+        (behavior(&s, 42, 0.0), Code::InvalidArgument, "kind 42"),
+        (
+            behavior(&s, v1::BehaviorKind::RotateArm as i32, 91.0),
+            Code::InvalidArgument,
+            "-90..=90",
+        ),
+        (
+            behavior(&s, v1::BehaviorKind::TouchObject as i32, f64::NAN),
+            Code::InvalidArgument,
+            "finite",
+        ),
+        (
+            behavior(&s, v1::BehaviorKind::CloseGripper as i32, f64::INFINITY),
+            Code::InvalidArgument,
+            "finite",
+        ),
+        (
+            v1::StepRequest {
+                session_id: s.clone(),
+                action: None,
+                include_trajectory: false,
+            },
+            Code::InvalidArgument,
+            "no action",
+        ),
+        (
+            discrete("no-such-session", 0, false),
+            Code::NotFound,
+            "does not exist",
+        ),
+    ];
+    for (req, code, needle) in cases {
+        let (got, message) = code_of(c.step(req).await);
+        assert_eq!(got, code, "{message}");
+        assert!(message.contains(needle), "{message:?} lacks {needle:?}");
+    }
+
+    let create_err = |object: &str, sample_every: u32, placement: Option<v1::Placement>| {
+        v1::CreateSessionRequest {
+            object: object.into(),
+            seed: 1,
+            sample_every,
+            placement,
+        }
+    };
+    let bad_creates = [
+        (create_err("hammer", 0, None), "unknown object"),
+        (create_err("stick", 5000, None), "sample_every"),
+        (
+            create_err(
+                "stick",
+                0,
+                Some(v1::Placement {
+                    x: 2.0,
+                    y: 0.0,
+                    yaw: 0.0,
+                }),
+            ),
+            "placement",
+        ),
+        (
+            create_err(
+                "stick",
+                0,
+                Some(v1::Placement {
+                    x: 0.3,
+                    y: 0.0,
+                    yaw: f64::NAN,
+                }),
+            ),
+            "not finite",
+        ),
+    ];
+    for (req, needle) in bad_creates {
+        let e = c.create_session(req).await.unwrap_err();
+        assert_eq!(e.code(), Code::InvalidArgument, "{}", e.message());
+        assert!(
+            e.message().contains(needle),
+            "{:?} lacks {needle:?}",
+            e.message()
+        );
+    }
+    let e = c
+        .reset(v1::ResetRequest {
+            session_id: s.clone(),
+            object: "anvil".into(),
+            ..Default::default()
+        })
+        .await
+        .unwrap_err();
+    assert_eq!(e.code(), Code::InvalidArgument);
+
+    // The session survived all of that.
+    c.step(discrete(&s, 8, false)).await.unwrap();
+
+    // Past --max-sessions.
+    create(&mut c, "beam", 1).await;
+    create(&mut c, "beam", 2).await;
+    let e = c
+        .create_session(create_err("beam", 0, None))
+        .await
+        .unwrap_err();
+    assert_eq!(e.code(), Code::ResourceExhausted, "{}", e.message());
+
+    // Closing frees a place; a closed session is gone.
+    c.close_session(v1::CloseSessionRequest {
+        session_id: s.clone(),
+    })
+    .await
+    .unwrap();
+    let e = c.step(discrete(&s, 0, false)).await.unwrap_err();
+    assert_eq!(e.code(), Code::NotFound);
+    let e = c
+        .close_session(v1::CloseSessionRequest { session_id: s })
+        .await
+        .unwrap_err();
+    assert_eq!(e.code(), Code::NotFound);
+    create(&mut c, "beam", 3).await;
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_token_guards_the_simulator_but_not_health() {
+    let server = TestServer::start(ServerConfig {
+        token: Some("s3cret".into()),
+        ..Default::default()
+    })
+    .await;
+    let mut c = server.client().await;
+    let e = c.get_spec(v1::GetSpecRequest {}).await.unwrap_err();
+    assert_eq!(e.code(), Code::Unauthenticated);
+    assert!(e.message().contains("Bearer"), "{}", e.message());
+
+    let with = |token: &str| {
+        let mut r = Request::new(v1::GetSpecRequest {});
+        r.metadata_mut()
+            .insert("authorization", format!("Bearer {token}").parse().unwrap());
+        r
+    };
+    let e = c.get_spec(with("wrong")).await.unwrap_err();
+    assert_eq!(e.code(), Code::Unauthenticated);
+    assert!(e.message().contains("wrong"), "{}", e.message());
+    c.get_spec(with("s3cret")).await.unwrap();
+
+    let channel = Channel::from_shared(format!("http://{}", server.addr))
+        .unwrap()
+        .connect()
+        .await
+        .unwrap();
+    let mut health = tonic_health_client(channel);
+    let status = health
+        .check(tonic_health_request())
+        .await
+        .unwrap()
+        .into_inner()
+        .status;
+    assert_eq!(status, 1, "SERVING");
+    server.shutdown().await;
+}
+
+fn tonic_health_client(channel: Channel) -> HealthClient {
+    HealthClient::new(channel)
+}
+
+fn tonic_health_request() -> HealthCheckRequest {
+    HealthCheckRequest {
+        service: String::new(),
+    }
+}
+
+use health::{HealthCheckRequest, HealthClient};
+
+/// A minimal client of `grpc.health.v1`, written against the public wire
+/// format, so the test does not lean on the server's own health crate.
+mod health {
+    use tonic::codegen::http::uri::PathAndQuery;
+    use tonic::transport::Channel;
+
+    #[derive(Clone, PartialEq, prost::Message)]
+    pub struct HealthCheckRequest {
+        #[prost(string, tag = "1")]
+        pub service: String,
+    }
+
+    #[derive(Clone, PartialEq, prost::Message)]
+    pub struct HealthCheckResponse {
+        #[prost(int32, tag = "1")]
+        pub status: i32,
+    }
+
+    pub struct HealthClient(tonic::client::Grpc<Channel>);
+
+    impl HealthClient {
+        pub fn new(channel: Channel) -> Self {
+            HealthClient(tonic::client::Grpc::new(channel))
+        }
+
+        pub async fn check(
+            &mut self,
+            request: HealthCheckRequest,
+        ) -> Result<tonic::Response<HealthCheckResponse>, tonic::Status> {
+            self.0
+                .ready()
+                .await
+                .map_err(|e| tonic::Status::unavailable(e.to_string()))?;
+            let codec = tonic_prost::ProstCodec::default();
+            let path = PathAndQuery::from_static("/grpc.health.v1.Health/Check");
+            self.0
+                .unary(tonic::Request::new(request), path, codec)
+                .await
+        }
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn idle_sessions_expire() {
+    let server = TestServer::start(ServerConfig {
+        idle_timeout: Duration::from_millis(200),
+        ..Default::default()
+    })
+    .await;
+    let mut c = server.client().await;
+    let s = create(&mut c, "stick", 1).await.session_id;
+    c.step(discrete(&s, 1, false)).await.unwrap();
+    tokio::time::sleep(Duration::from_millis(600)).await;
+    let e = c.step(discrete(&s, 0, false)).await.unwrap_err();
+    assert_eq!(e.code(), Code::NotFound, "{}", e.message());
+    server.shutdown().await;
+}
+
+/// Runs a fixed sequence in a new session; returns every observation.
+async fn rollout(mut c: SimulatorClient<Channel>, object: &str, seed: u64) -> Vec<Vec<f32>> {
+    let s = create(&mut c, object, seed).await;
+    let mut out = vec![s.observation.unwrap().values];
+    for index in [0, 8, 13, 10, 1, 12, 0] {
+        let r = c
+            .step(discrete(&s.session_id, index, true))
+            .await
+            .unwrap()
+            .into_inner();
+        out.extend(r.trajectory.into_iter().map(|o| o.values));
+    }
+    out
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn concurrent_sessions_match_the_same_sessions_run_one_by_one() {
+    let server = TestServer::start(ServerConfig::default()).await;
+    let runs: Vec<(&str, u64)> = OBJECTS
+        .iter()
+        .map(|o| o.0)
+        .chain(["dumbbell"])
+        .zip(20..)
+        .collect();
+    let mut sequential = Vec::new();
+    for &(object, seed) in &runs {
+        sequential.push(rollout(server.client().await, object, seed).await);
+    }
+    let mut tasks = Vec::new();
+    for &(object, seed) in &runs {
+        let c = server.client().await;
+        tasks.push(tokio::spawn(async move { rollout(c, object, seed).await }));
+    }
+    for (i, t) in tasks.into_iter().enumerate() {
+        assert_eq!(
+            t.await.unwrap(),
+            sequential[i],
+            "session {i} differs when run concurrently"
+        );
+    }
+    server.shutdown().await;
+}
