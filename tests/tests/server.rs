@@ -500,3 +500,40 @@ async fn concurrent_sessions_match_the_same_sessions_run_one_by_one() {
     }
     server.shutdown().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn tls_serves_clients_that_trust_the_certificate() {
+    use tonic::transport::{Certificate, ClientTlsConfig};
+    let cert = rcgen::generate_simple_self_signed(vec!["localhost".to_string()]).unwrap();
+    let cert_pem = cert.cert.pem().into_bytes();
+    let key_pem = cert.key_pair.serialize_pem().into_bytes();
+    let server = TestServer::start(ServerConfig {
+        tls: Some((cert_pem.clone(), key_pem)),
+        ..Default::default()
+    })
+    .await;
+    let url = format!("https://localhost:{}", server.addr.port());
+    let tls = ClientTlsConfig::new()
+        .ca_certificate(Certificate::from_pem(&cert_pem))
+        .domain_name("localhost");
+    let channel = Channel::from_shared(url.clone())
+        .unwrap()
+        .tls_config(tls)
+        .unwrap()
+        .connect()
+        .await
+        .unwrap();
+    let spec = SimulatorClient::new(channel)
+        .get_spec(v1::GetSpecRequest {})
+        .await
+        .unwrap();
+    assert_eq!(spec.into_inner().actions.len(), 14);
+    // A plain-text client gets nowhere.
+    let plain = format!("http://{}", server.addr);
+    let refused = match SimulatorClient::connect(plain).await {
+        Ok(mut c) => c.get_spec(v1::GetSpecRequest {}).await.is_err(),
+        Err(_) => true,
+    };
+    assert!(refused, "a plain-text client was served by a TLS server");
+    server.shutdown().await;
+}
