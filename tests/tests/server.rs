@@ -537,3 +537,56 @@ async fn tls_serves_clients_that_trust_the_certificate() {
     assert!(refused, "a plain-text client was served by a TLS server");
     server.shutdown().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn reset_places_again_keeps_or_changes_the_object_and_replays_a_seed() {
+    let server = TestServer::start(ServerConfig::default()).await;
+    let mut c = server.client().await;
+    let fresh = create(&mut c, "stick", 77).await;
+    let first = fresh.observation.unwrap();
+    let id = fresh.session_id;
+    c.step(discrete(&id, 8, false)).await.unwrap();
+    let reset = |seed: Option<u64>, object: &str| v1::ResetRequest {
+        session_id: id.clone(),
+        seed,
+        object: object.into(),
+        placement: None,
+    };
+    // The same seed gives the same placement and posture again.
+    let again = c
+        .reset(reset(Some(77), ""))
+        .await
+        .unwrap()
+        .into_inner()
+        .observation
+        .unwrap();
+    assert_eq!(again.values, first.values);
+    assert!(again.sim_time > first.sim_time);
+    // Without a seed, the next placement of the stream.
+    let next = c
+        .reset(reset(None, ""))
+        .await
+        .unwrap()
+        .into_inner()
+        .observation
+        .unwrap();
+    assert_ne!(next.values[77..], first.values[77..]);
+    // Another object.
+    let other = c
+        .reset(reset(None, "dumbbell"))
+        .await
+        .unwrap()
+        .into_inner()
+        .observation
+        .unwrap();
+    assert_eq!(other.corner_count, 24);
+    let e = c
+        .reset(v1::ResetRequest {
+            session_id: "nope".into(),
+            ..Default::default()
+        })
+        .await
+        .unwrap_err();
+    assert_eq!(e.code(), Code::NotFound);
+    server.shutdown().await;
+}
