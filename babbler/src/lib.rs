@@ -1,5 +1,10 @@
 //! The babbler: perception (body frames, invariants), the history and
-//! test-sequence learner, and the affordance table.
+//! test-sequence learner of the paper, and the affordance table.
 //!
-//! This crate is empty for now: the simulated world it will explore lives in
-//! `sim-server`.
+//! `perception`, `learner` and `table` know nothing of the network; `client`
+//! is the learner's environment over a `sim-server` session.
+
+pub mod client;
+pub mod learner;
+pub mod perception;
+pub mod table;

@@ -1,0 +1,320 @@
+//! A blocking client of one `sim-server` session, as the learner's [`Env`]:
+//! owns a current-thread tokio runtime and the tonic client, sends the token,
+//! trusts a CA for TLS, and retries with backoff when the server goes away —
+//! recreating the session when the server came back without it.
+
+use std::time::Duration;
+
+use affordance_proto::v1::simulator_client::SimulatorClient;
+use affordance_proto::v1::{self, step_request::Action};
+use sim_server::Behavior;
+use tonic::service::interceptor::InterceptedService;
+use tonic::transport::{Certificate, Channel, ClientTlsConfig, Endpoint};
+use tonic::{Code, Request, Status};
+
+use crate::learner::{Env, EnvError, StepData};
+
+/// Where a server is and how to reach it.
+#[derive(Clone, Debug)]
+pub struct Connection {
+    /// `http://host:port` or `https://host:port`.
+    pub url: String,
+    /// Bearer token, if the server wants one.
+    pub token: Option<String>,
+    /// PEM certificate of the CA to trust for `https`.
+    pub ca_cert: Option<Vec<u8>>,
+}
+
+/// Adds `authorization: Bearer <token>` to every request.
+#[derive(Clone)]
+pub struct Auth(Option<tonic::metadata::MetadataValue<tonic::metadata::Ascii>>);
+
+impl tonic::service::Interceptor for Auth {
+    fn call(&mut self, mut request: Request<()>) -> Result<Request<()>, Status> {
+        if let Some(v) = &self.0 {
+            request.metadata_mut().insert("authorization", v.clone());
+        }
+        Ok(request)
+    }
+}
+
+/// The client type.
+pub type Client = SimulatorClient<InterceptedService<Channel, Auth>>;
+
+impl Connection {
+    /// Connects (lazily: the first call opens the connection).
+    pub fn client(&self) -> Result<Client, EnvError> {
+        let mut endpoint = Endpoint::from_shared(self.url.clone())
+            .map_err(|e| EnvError(format!("{:?} is not a valid server URL: {e}", self.url)))?
+            .tcp_nodelay(true)
+            .connect_timeout(Duration::from_secs(5));
+        if self.url.starts_with("https://") {
+            let mut tls = ClientTlsConfig::new();
+            match &self.ca_cert {
+                Some(pem) => tls = tls.ca_certificate(Certificate::from_pem(pem)),
+                None => {
+                    return Err(EnvError(format!(
+                        "{} uses TLS: give the CA certificate to trust with --ca-cert",
+                        self.url
+                    )));
+                }
+            }
+            endpoint = endpoint
+                .tls_config(tls)
+                .map_err(|e| EnvError(format!("TLS for {}: {e}", self.url)))?;
+        }
+        let auth = match &self.token {
+            Some(t) => Some(
+                format!("Bearer {t}")
+                    .parse()
+                    .map_err(|_| EnvError("the token must be printable ASCII".into()))?,
+            ),
+            None => None,
+        };
+        Ok(SimulatorClient::with_interceptor(
+            endpoint.connect_lazy(),
+            Auth(auth),
+        ))
+    }
+}
+
+/// Whether a failed call may succeed when tried again (the server is
+/// restarting, or the network hiccuped).
+fn transient(s: &Status) -> bool {
+    matches!(
+        s.code(),
+        Code::Unavailable | Code::Unknown | Code::Cancelled | Code::DeadlineExceeded
+    )
+}
+
+/// Runs `call` until it succeeds, fails for good, or the retries run out.
+/// Backoff doubles from 0.25 s to 8 s, about a minute in all; `notify`
+/// says so on screen.
+pub async fn with_retry<T, F, Fut>(
+    what: &str,
+    url: &str,
+    notify: &dyn Fn(&str),
+    mut call: F,
+) -> Result<T, Status>
+where
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = Result<T, Status>>,
+{
+    let mut wait = Duration::from_millis(250);
+    let mut attempt = 0;
+    loop {
+        match call().await {
+            Ok(v) => return Ok(v),
+            Err(s) if transient(&s) && attempt < 10 => {
+                attempt += 1;
+                notify(&format!(
+                    "{what}: server {url} unavailable ({}); retry {attempt}/10 in {:.1} s",
+                    s.message(),
+                    wait.as_secs_f64()
+                ));
+                tokio::time::sleep(wait).await;
+                wait = (wait * 2).min(Duration::from_secs(8));
+            }
+            Err(s) => return Err(s),
+        }
+    }
+}
+
+fn env_error(what: &str, url: &str, s: Status) -> EnvError {
+    EnvError(format!("{what} on {url}: {} ({:?})", s.message(), s.code()))
+}
+
+/// One session on a server, as the learner's environment.
+pub struct GrpcEnv {
+    rt: tokio::runtime::Runtime,
+    client: Client,
+    url: String,
+    object: String,
+    seed: u64,
+    sample_every: u32,
+    session: String,
+    /// Simulated time of sessions this env had before the current one.
+    offset: f64,
+    last: f64,
+    notify: Box<dyn Fn(&str) + Send>,
+}
+
+impl GrpcEnv {
+    /// Creates a session for `object` on the server.
+    pub fn new(
+        conn: &Connection,
+        object: &str,
+        seed: u64,
+        sample_every: u32,
+        notify: Box<dyn Fn(&str) + Send>,
+    ) -> Result<Self, EnvError> {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .map_err(|e| EnvError(format!("cannot start a runtime: {e}")))?;
+        // The channel's connection tasks run on this runtime.
+        let client = {
+            let _inside = rt.enter();
+            conn.client()?
+        };
+        let mut env = GrpcEnv {
+            rt,
+            client,
+            url: conn.url.clone(),
+            object: object.to_string(),
+            seed,
+            sample_every,
+            session: String::new(),
+            offset: 0.0,
+            last: 0.0,
+            notify,
+        };
+        env.open()?;
+        Ok(env)
+    }
+
+    fn open(&mut self) -> Result<(), EnvError> {
+        let req = v1::CreateSessionRequest {
+            object: self.object.clone(),
+            seed: self.seed,
+            sample_every: self.sample_every,
+            placement: None,
+        };
+        let client = self.client.clone();
+        let r = self
+            .rt
+            .block_on(with_retry(
+                "CreateSession",
+                &self.url,
+                &*self.notify,
+                || {
+                    let mut c = client.clone();
+                    let req = req.clone();
+                    async move { c.create_session(req).await }
+                },
+            ))
+            .map_err(|s| env_error("CreateSession", &self.url, s))?
+            .into_inner();
+        self.offset += self.last;
+        self.last = r.observation.map(|o| o.sim_time).unwrap_or(0.0);
+        self.session = r.session_id;
+        Ok(())
+    }
+
+    /// The server's specification.
+    pub fn spec(&mut self) -> Result<v1::Spec, EnvError> {
+        let client = self.client.clone();
+        self.rt
+            .block_on(with_retry("GetSpec", &self.url, &*self.notify, || {
+                let mut c = client.clone();
+                async move { c.get_spec(v1::GetSpecRequest {}).await }
+            }))
+            .map(|r| r.into_inner())
+            .map_err(|s| env_error("GetSpec", &self.url, s))
+    }
+
+    /// Runs one behavior and returns the whole response.
+    pub fn step_raw(&mut self, b: Behavior) -> Result<Option<v1::StepResponse>, EnvError> {
+        let req = v1::StepRequest {
+            session_id: self.session.clone(),
+            action: Some(match b.action_index() {
+                Some(i) => Action::Discrete(i as u32),
+                None => Action::Behavior(v1::Behavior {
+                    kind: b.kind as i32 + 1,
+                    parameter: b.parameter,
+                }),
+            }),
+            include_trajectory: true,
+        };
+        let client = self.client.clone();
+        let result = self
+            .rt
+            .block_on(with_retry("Step", &self.url, &*self.notify, || {
+                let mut c = client.clone();
+                let req = req.clone();
+                async move { c.step(req).await }
+            }));
+        match result {
+            Ok(r) => {
+                let r = r.into_inner();
+                if let Some(o) = &r.observation {
+                    self.last = o.sim_time;
+                }
+                Ok(Some(r))
+            }
+            // The server came back without our session (restarted, or the
+            // session expired): open a new one. The world is new, so the
+            // caller must start over from h0.
+            Err(s) if s.code() == Code::NotFound => {
+                (self.notify)(&format!(
+                    "session lost on {} ({}); opening a new one",
+                    self.url,
+                    s.message()
+                ));
+                self.open()?;
+                Ok(None)
+            }
+            Err(s) => Err(env_error("Step", &self.url, s)),
+        }
+    }
+
+    /// Closes the session.
+    pub fn close(mut self) {
+        let req = v1::CloseSessionRequest {
+            session_id: std::mem::take(&mut self.session),
+        };
+        let mut c = self.client.clone();
+        let _ = self.rt.block_on(c.close_session(req));
+    }
+}
+
+impl Env for GrpcEnv {
+    fn step(&mut self, b: Behavior) -> Result<StepData, EnvError> {
+        let Some(r) = self.step_raw(b)? else {
+            // A new world: tell the learner to start over, as when the
+            // object leaves reach.
+            return Ok(StepData {
+                samples: Vec::new(),
+                corner_count: 0,
+                out_of_reach: true,
+            });
+        };
+        let corner_count = r.observation.as_ref().map(|o| o.corner_count).unwrap_or(0) as usize;
+        Ok(StepData {
+            samples: r.trajectory.into_iter().map(|o| o.values).collect(),
+            corner_count,
+            out_of_reach: r.object_out_of_reach,
+        })
+    }
+
+    fn new_placement(&mut self) -> Result<(), EnvError> {
+        let req = v1::ResetRequest {
+            session_id: self.session.clone(),
+            seed: None,
+            object: String::new(),
+            placement: None,
+        };
+        let client = self.client.clone();
+        let result = self
+            .rt
+            .block_on(with_retry("Reset", &self.url, &*self.notify, || {
+                let mut c = client.clone();
+                let req = req.clone();
+                async move { c.reset(req).await }
+            }));
+        match result {
+            Ok(r) => {
+                if let Some(o) = r.into_inner().observation {
+                    self.last = o.sim_time;
+                }
+                Ok(())
+            }
+            Err(s) if s.code() == Code::NotFound => self.open(),
+            Err(s) => Err(env_error("Reset", &self.url, s)),
+        }
+    }
+
+    fn sim_time(&self) -> f64 {
+        self.offset + self.last
+    }
+}

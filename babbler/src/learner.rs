@@ -1,0 +1,372 @@
+//! The learner of the paper (SPEC §5): behavioral babbling — a seeded random
+//! walk over the 13 exploratory actions with a history since the last h0 —
+//! and, when a behavior binds, test sequences of increasing length replayed
+//! from h0; the shortest that reproduces the binding enters the table. Works
+//! against any [`Env`]; knows nothing of the network.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sim_server::{ACTIONS, Behavior};
+
+use crate::perception::{Judgement, Perception};
+use crate::table::Table;
+
+/// What one behavior returned.
+#[derive(Clone, Debug, Default)]
+pub struct StepData {
+    /// The flat observations sampled during the behavior (first to last).
+    pub samples: Vec<Vec<f32>>,
+    /// Used corner slots.
+    pub corner_count: usize,
+    /// The object left the reachable zone.
+    pub out_of_reach: bool,
+}
+
+/// A failure of the environment (the server went away for good, ...).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct EnvError(pub String);
+
+/// What the learner acts on: one world.
+pub trait Env {
+    /// Runs one behavior.
+    fn step(&mut self, behavior: Behavior) -> Result<StepData, EnvError>;
+    /// Places the object anew (the next random placement).
+    fn new_placement(&mut self) -> Result<(), EnvError>;
+    /// Simulated seconds the world has run.
+    fn sim_time(&self) -> f64;
+}
+
+/// How the learner runs.
+#[derive(Clone, Debug)]
+pub struct LearnerConfig {
+    /// Seed of the random walk.
+    pub seed: u64,
+    /// Simulated seconds to spend babbling and testing.
+    pub budget: f64,
+    /// Longest test sequence, in behaviors after h0.
+    pub max_len: usize,
+    /// Re-tests of every entry, from h0 and fresh placements.
+    pub retests: u32,
+}
+
+/// Something the learner reports as it goes.
+#[derive(Clone, Debug)]
+pub enum Event {
+    /// A behavior ran.
+    Progress {
+        /// Simulated seconds of the budget used.
+        used: f64,
+        /// Behaviors run so far.
+        behaviors: u64,
+        /// Entries in the table.
+        entries: usize,
+    },
+    /// A sequence entered the table, or was found again.
+    Entry,
+}
+
+/// The first action the random walk draws from (h0 is index 0, never drawn).
+const FIRST_EXPLORATORY: usize = 1;
+
+/// The test windows of a history since the last h0: its last behavior, its
+/// last two, ... up to `max_len`, shortest first.
+pub fn test_windows(history: &[Behavior], max_len: usize) -> Vec<&[Behavior]> {
+    (1..=max_len.min(history.len()))
+        .map(|n| &history[history.len() - n..])
+        .collect()
+}
+
+/// The learner's counters.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Counts {
+    /// Simulated seconds of the budget used (babbling and tests).
+    pub used: f64,
+    /// Behaviors run (babbling and tests, h0 included).
+    pub behaviors: u64,
+    /// Test sequences replayed.
+    pub tests: u64,
+    /// New placements after the object left reach.
+    pub restarts: u64,
+}
+
+/// One learner run over one object.
+pub struct Learner<'a> {
+    config: LearnerConfig,
+    perception: &'a Perception,
+    rng: ChaCha8Rng,
+    /// Counters, carried over on resume.
+    pub counts: Counts,
+}
+
+impl<'a> Learner<'a> {
+    /// A learner; `counts` carries what an interrupted run had used.
+    pub fn new(config: LearnerConfig, perception: &'a Perception, counts: Counts) -> Self {
+        // A resumed run continues from a stream of its own, so that it does
+        // not replay the walk it already made.
+        let rng = ChaCha8Rng::seed_from_u64(config.seed ^ counts.behaviors.rotate_left(32));
+        Learner {
+            config,
+            perception,
+            rng,
+            counts,
+        }
+    }
+
+    fn step(&mut self, env: &mut dyn Env, b: Behavior) -> Result<(StepData, Judgement), EnvError> {
+        let before = env.sim_time();
+        let data = env.step(b)?;
+        self.counts.used += env.sim_time() - before;
+        self.counts.behaviors += 1;
+        let refs: Vec<&[f32]> = data.samples.iter().map(|s| s.as_slice()).collect();
+        let j = self.perception.judge(&refs, data.corner_count);
+        Ok((data, j))
+    }
+
+    fn new_placement(&mut self, env: &mut dyn Env) -> Result<(), EnvError> {
+        let before = env.sim_time();
+        env.new_placement()?;
+        self.counts.used += env.sim_time() - before;
+        self.counts.restarts += 1;
+        Ok(())
+    }
+
+    /// h0 then `window`: the judgement of its last behavior, or `None` when
+    /// the object left reach on the way.
+    fn replay(
+        &mut self,
+        env: &mut dyn Env,
+        window: &[Behavior],
+    ) -> Result<Option<Judgement>, EnvError> {
+        let (d, _) = self.step(env, ACTIONS[0])?;
+        if d.out_of_reach {
+            return Ok(None);
+        }
+        let mut last = None;
+        for &b in window {
+            let (d, j) = self.step(env, b)?;
+            if d.out_of_reach {
+                return Ok(None);
+            }
+            last = Some(j);
+        }
+        Ok(last)
+    }
+
+    /// Babbles until the budget is spent, filling `table`.
+    pub fn learn(
+        &mut self,
+        env: &mut dyn Env,
+        table: &mut Table,
+        on_event: &mut dyn FnMut(&Event, &Table, &Counts),
+    ) -> Result<(), EnvError> {
+        let mut history: Vec<Behavior> = Vec::new();
+        let mut need_reset = true;
+        while self.counts.used < self.config.budget {
+            if need_reset {
+                let (d, _) = self.step(env, ACTIONS[0])?;
+                history.clear();
+                need_reset = false;
+                if d.out_of_reach {
+                    self.new_placement(env)?;
+                    need_reset = true;
+                }
+                continue;
+            }
+            let index = self.rng.random_range(FIRST_EXPLORATORY..ACTIONS.len());
+            let b = ACTIONS[index];
+            let (d, j) = self.step(env, b)?;
+            history.push(b);
+            on_event(
+                &Event::Progress {
+                    used: self.counts.used,
+                    behaviors: self.counts.behaviors,
+                    entries: table.len(),
+                },
+                table,
+                &self.counts,
+            );
+            if d.out_of_reach {
+                self.new_placement(env)?;
+                need_reset = true;
+                continue;
+            }
+            if !j.bound() {
+                continue;
+            }
+            // The binding is seen: find the shortest sequence that reproduces it.
+            let windows: Vec<Vec<Behavior>> = test_windows(&history, self.config.max_len)
+                .into_iter()
+                .map(|w| w.to_vec())
+                .collect();
+            let mut after = None;
+            for w in windows {
+                if self.counts.used >= self.config.budget {
+                    break;
+                }
+                self.counts.tests += 1;
+                let result = self.replay(env, &w)?;
+                match result {
+                    None => {
+                        self.new_placement(env)?;
+                        after = None;
+                        break;
+                    }
+                    Some(j) => {
+                        after = Some(w.clone());
+                        if j.bound() {
+                            table.record(&w, &j.invariants, self.counts.used);
+                            on_event(&Event::Entry, table, &self.counts);
+                            break;
+                        }
+                    }
+                }
+            }
+            // Go on from where the last test left the world.
+            match after {
+                Some(w) => history = w,
+                None => need_reset = true,
+            }
+        }
+        Ok(())
+    }
+
+    /// Re-tests every entry `retests` times from h0 and fresh placements;
+    /// returns the simulated seconds it took (apart from the budget).
+    pub fn retest(&mut self, env: &mut dyn Env, table: &mut Table) -> Result<f64, EnvError> {
+        let start = env.sim_time();
+        let saved = self.counts.clone();
+        for i in 0..table.len() {
+            let sequence = table.entries[i].sequence.clone();
+            let mut bound = 0;
+            for _ in 0..self.config.retests {
+                self.new_placement(env)?;
+                if let Some(j) = self.replay(env, &sequence)?
+                    && j.bound()
+                {
+                    bound += 1;
+                }
+            }
+            table.entries[i].reproduction = Some((bound, self.config.retests));
+        }
+        // Re-tests are reported apart: the learner's own counters stay.
+        self.counts = saved;
+        Ok(env.sim_time() - start)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::perception::Layout;
+    use sim_server::{BehaviorKind, parse_sequence};
+
+    #[test]
+    fn windows_grow_from_the_last_behavior_and_stop_at_the_history_or_max_len() {
+        let h = parse_sequence("b0(+20) b3(0) b7 b4(+20) b0(-20)").unwrap();
+        let w = test_windows(&h, 4);
+        assert_eq!(w.len(), 4);
+        assert_eq!(w[0], &h[4..]);
+        assert_eq!(w[1], &h[3..]);
+        assert_eq!(w[3], &h[1..]);
+        assert_eq!(test_windows(&h[..2], 4).len(), 2);
+        assert!(test_windows(&[], 4).is_empty());
+    }
+
+    /// A toy world: the object "binds" (moves with a still frame) on
+    /// lift-arm when the two behaviors before it since h0 were
+    /// touch-object(0) and close-gripper.
+    struct Toy {
+        since_h0: Vec<Behavior>,
+        time: f64,
+        placements: u32,
+    }
+
+    fn sample(x: f32) -> Vec<f32> {
+        let mut v = vec![0.0f32; 149];
+        // Frame markers 0, 1, 2 at the origin, +x, +y; corner 0 at x.
+        v[3] = 1.0;
+        v[7] = 1.0;
+        v[77] = x;
+        v
+    }
+
+    impl Env for Toy {
+        fn step(&mut self, b: Behavior) -> Result<StepData, EnvError> {
+            self.time += 1.0;
+            if b.kind == BehaviorKind::ResetRobot {
+                self.since_h0.clear();
+            } else {
+                self.since_h0.push(b);
+            }
+            let n = self.since_h0.len();
+            let grasped = n >= 3
+                && self.since_h0[n - 3].to_string() == "touch-object(0)"
+                && self.since_h0[n - 2].kind == BehaviorKind::CloseGripper
+                && b.kind == BehaviorKind::LiftArm;
+            // Bound: frame and corner move 10 cm together; otherwise still.
+            let samples = if grasped {
+                let mut moved = sample(0.1);
+                for m in [0, 3, 6] {
+                    moved[m] += 0.1;
+                }
+                vec![sample(0.0), moved]
+            } else {
+                vec![sample(0.0), sample(0.0)]
+            };
+            Ok(StepData {
+                samples,
+                corner_count: 1,
+                out_of_reach: false,
+            })
+        }
+        fn new_placement(&mut self) -> Result<(), EnvError> {
+            self.placements += 1;
+            self.time += 0.5;
+            Ok(())
+        }
+        fn sim_time(&self) -> f64 {
+            self.time
+        }
+    }
+
+    #[test]
+    fn the_learner_finds_the_shortest_reproducing_sequence_and_counts_repeats() {
+        let layout = Layout {
+            markers_offset: 0,
+            corners_offset: 77,
+            frames: vec![("wrist".into(), [0, 1, 2])],
+        };
+        let perception = Perception::new(layout);
+        let config = LearnerConfig {
+            seed: 5,
+            budget: 20_000.0,
+            max_len: 4,
+            retests: 3,
+        };
+        let mut env = Toy {
+            since_h0: Vec::new(),
+            time: 0.0,
+            placements: 0,
+        };
+        let mut learner = Learner::new(config, &perception, Counts::default());
+        let mut table = Table::new(vec!["wrist".into()]);
+        learner
+            .learn(&mut env, &mut table, &mut |_, _, _| {})
+            .unwrap();
+        assert!(learner.counts.used >= 20_000.0);
+        let texts: Vec<String> = table.entries.iter().map(|e| e.text()).collect();
+        // Every binding needs the grasp before the lift: the shortest
+        // reproducing sequence is exactly those three.
+        assert_eq!(texts, ["touch-object(0) close-gripper lift-arm(+20)"]);
+        assert!(table.entries[0].times_found >= 1);
+        let used = learner.counts.used;
+        let extra = learner.retest(&mut env, &mut table).unwrap();
+        assert!(extra > 0.0);
+        assert_eq!(
+            learner.counts.used, used,
+            "re-tests are apart from the budget"
+        );
+        assert_eq!(table.entries[0].reproduction, Some((3, 3)));
+    }
+}

@@ -1,0 +1,562 @@
+//! `babbler`: learns the binding affordances of objects, runs a sequence, or
+//! verifies a learned table, against `sim-server`s given by address or one
+//! embedded in this process (still over gRPC on loopback). Parses, wires and
+//! prints; the learning is in the library.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use babbler::client::{Connection, GrpcEnv};
+use babbler::learner::{Counts, Event, Learner, LearnerConfig};
+use babbler::perception::{Layout, Perception};
+use babbler::table::{Provenance, Table, TableJson, markdown_report};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use sim_server::{ACTIONS, Behavior, ObjectKind, parse_sequence};
+
+/// Learns which behavior sequences bind an object to the robot's body.
+#[derive(Parser, Debug)]
+#[command(version, about)]
+struct Cli {
+    #[command(flatten)]
+    global: Global,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Args, Debug)]
+struct Global {
+    /// A sim-server to use (repeatable). With none, one is started in this
+    /// process and used over loopback gRPC.
+    #[arg(long = "server", global = true)]
+    servers: Vec<String>,
+    /// Bearer token for the servers (also BABBLER_TOKEN).
+    #[arg(long, global = true, env = "BABBLER_TOKEN", hide_env_values = true)]
+    token: Option<String>,
+    /// PEM certificate of the CA that signed the servers' TLS certificates.
+    #[arg(long, global = true)]
+    ca_cert: Option<PathBuf>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Babble with one object (or all seven in parallel) and write its
+    /// affordance table.
+    Learn(LearnArgs),
+    /// Run h0 and then a sequence; print every behavior's invariants.
+    Run(RunArgs),
+    /// Re-run a learned table's sequences and report which still bind.
+    Verify(VerifyArgs),
+}
+
+#[derive(Args, Debug)]
+struct LearnArgs {
+    /// An object name, or `all`.
+    #[arg(long)]
+    object: String,
+    /// Simulated minutes of babbling and tests per object.
+    #[arg(long, default_value_t = 30.0)]
+    sim_minutes: f64,
+    /// Seed; each object's seed derives from it.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Longest test sequence, in behaviors after h0.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=10))]
+    max_len: u32,
+    /// Re-tests of every entry, from h0 and fresh placements.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=1000))]
+    retests: u32,
+    /// Physics steps between samples.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    sample_every: u32,
+    /// Output folder.
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+    /// Continue an interrupted run from the tables in --out.
+    #[arg(long)]
+    resume: bool,
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    /// The object.
+    #[arg(long)]
+    object: String,
+    /// Seed of the placement.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+    /// The sequence, e.g. "touch-object(0) close-gripper lift-arm(+20)".
+    sequence: String,
+}
+
+#[derive(Args, Debug)]
+struct VerifyArgs {
+    /// A table written by `learn`.
+    #[arg(long)]
+    table: PathBuf,
+    /// Verify with another object than the table's.
+    #[arg(long)]
+    object: Option<String>,
+    /// Seed of the placements.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Replays of every entry.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    tries: u32,
+}
+
+/// A mistake in what the user typed: exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct Usage(String);
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .init();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if e.downcast_ref::<Usage>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+    }
+}
+
+fn parse_object(name: &str) -> anyhow::Result<ObjectKind> {
+    name.parse()
+        .map_err(|e: sim_server::catalogue::UnknownObject| Usage(e.to_string()).into())
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    // Check what was typed before starting anything.
+    match &cli.command {
+        Command::Learn(a) => {
+            if a.object != "all" {
+                parse_object(&a.object)?;
+            }
+            if !(a.sim_minutes.is_finite() && a.sim_minutes > 0.0 && a.sim_minutes <= 100_000.0) {
+                bail!(Usage(format!(
+                    "--sim-minutes {} must be a positive number of minutes",
+                    a.sim_minutes
+                )));
+            }
+        }
+        Command::Run(a) => {
+            parse_object(&a.object)?;
+            parse_sequence(&a.sequence).map_err(|e| Usage(format!("the sequence: {e}")))?;
+        }
+        Command::Verify(a) => {
+            if let Some(o) = &a.object {
+                parse_object(o)?;
+            }
+        }
+    }
+    let ca_cert = match &cli.global.ca_cert {
+        Some(p) => {
+            Some(std::fs::read(p).with_context(|| format!("reading --ca-cert {}", p.display()))?)
+        }
+        None => None,
+    };
+    // The embedded server, when no --server is given; it lives as long as
+    // this runtime.
+    let server_rt = tokio::runtime::Runtime::new().context("starting the runtime")?;
+    let urls = if cli.global.servers.is_empty() {
+        vec![embedded_server(&server_rt)?]
+    } else {
+        cli.global.servers.clone()
+    };
+    let connections: Vec<Connection> = urls
+        .iter()
+        .map(|url| Connection {
+            url: url.clone(),
+            token: cli.global.token.clone(),
+            ca_cert: ca_cert.clone(),
+        })
+        .collect();
+    match cli.command {
+        Command::Learn(a) => learn(&connections, a),
+        Command::Run(a) => run_sequence(&connections[0], a),
+        Command::Verify(a) => verify(&connections[0], a),
+    }
+}
+
+fn embedded_server(rt: &tokio::runtime::Runtime) -> anyhow::Result<String> {
+    let listener = rt
+        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
+        .context("binding the embedded server")?;
+    let addr = listener.local_addr()?;
+    let config = sim_server::server::ServerConfig {
+        max_sessions: 64,
+        ..Default::default()
+    };
+    rt.spawn(async move {
+        if let Err(e) = sim_server::server::serve(listener, config, std::future::pending()).await {
+            eprintln!("error: the embedded server stopped: {e:#}");
+        }
+    });
+    Ok(format!("http://{addr}"))
+}
+
+fn perception_of(env: &mut GrpcEnv) -> anyhow::Result<Perception> {
+    let spec = env.spec()?;
+    let layout = Layout::from_spec(&spec).map_err(anyhow::Error::msg)?;
+    Ok(Perception::new(layout))
+}
+
+/// Each object's seed, from the user's seed and the object.
+fn object_seed(seed: u64, object: ObjectKind) -> u64 {
+    let mut z = seed ^ (object as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// Writes `text` to `path` atomically (a temporary file, then a rename).
+fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
+struct ObjectRun {
+    json: TableJson,
+    table: Table,
+    wall: f64,
+}
+
+fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
+    let objects: Vec<ObjectKind> = if a.object == "all" {
+        ObjectKind::ALL.to_vec()
+    } else {
+        vec![parse_object(&a.object)?]
+    };
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let bars = MultiProgress::new();
+    let style = ProgressStyle::with_template("{prefix:>9} [{bar:30}] {pos:>5}/{len} sim s  {msg}")
+        .expect("a valid template")
+        .progress_chars("=> ");
+    let a = Arc::new(a);
+    let started = Instant::now();
+    let handles: Vec<_> = objects
+        .iter()
+        .enumerate()
+        .map(|(i, &object)| {
+            let conn = connections[i % connections.len()].clone();
+            let bar = bars.add(ProgressBar::new((a.sim_minutes * 60.0).ceil() as u64));
+            bar.set_style(style.clone());
+            bar.set_prefix(object.name());
+            let a = Arc::clone(&a);
+            let servers: Vec<String> = connections.iter().map(|c| c.url.clone()).collect();
+            std::thread::spawn(move || learn_object(&conn, object, &a, bar, servers))
+        })
+        .collect();
+    let mut runs = Vec::new();
+    let mut failed = Vec::new();
+    for (h, object) in handles.into_iter().zip(&objects) {
+        match h.join() {
+            Ok(Ok(run)) => runs.push(run),
+            Ok(Err(e)) => failed.push(format!("{object}: {e:#}")),
+            Err(_) => failed.push(format!("{object}: the learner crashed")),
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    for r in &runs {
+        println!("{}", r.table.render(&r.json.object));
+    }
+    let sim: f64 = runs
+        .iter()
+        .map(|r| r.json.sim_seconds + r.json.retest_sim_seconds)
+        .sum();
+    eprintln!(
+        "{} objects in {wall:.1} s wall: {sim:.0} simulated s, {:.0}x real time (slowest object {:.1} s)",
+        runs.len(),
+        sim / wall.max(1e-9),
+        runs.iter().map(|r| r.wall).fold(0.0, f64::max)
+    );
+    if objects.len() > 1 || a.object == "all" {
+        let tables: Vec<TableJson> = runs.iter().map(|r| r.json.clone()).collect();
+        write_atomic(&a.out.join("report.md"), &markdown_report(&tables))?;
+    }
+    if !failed.is_empty() {
+        bail!("{}", failed.join("; "));
+    }
+    Ok(())
+}
+
+fn learn_object(
+    conn: &Connection,
+    object: ObjectKind,
+    a: &LearnArgs,
+    bar: ProgressBar,
+    servers: Vec<String>,
+) -> anyhow::Result<ObjectRun> {
+    let started = Instant::now();
+    let name = object.name();
+    let json_path = a.out.join(format!("{name}.json"));
+    let seed = object_seed(a.seed, object);
+    let notice = bar.clone();
+    let mut env = GrpcEnv::new(
+        conn,
+        name,
+        seed,
+        a.sample_every,
+        Box::new(move |m: &str| notice.println(format!("{name}: {m}"))),
+    )?;
+    let perception = perception_of(&mut env)?;
+    let frames: Vec<String> = perception
+        .layout
+        .frames
+        .iter()
+        .map(|(n, _)| n.clone())
+        .collect();
+    let spec = env.spec()?;
+    let provenance = Provenance {
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        seed,
+        base_seed: a.seed,
+        budget_sim_seconds: a.sim_minutes * 60.0,
+        max_len: a.max_len as usize,
+        retests: a.retests,
+        epsilon_cm: perception.epsilon * 100.0,
+        moved_threshold_cm: perception.moved_threshold * 100.0,
+        sample_every: a.sample_every,
+        dt: spec.dt,
+        solver: format!(
+            "rapier3d, {} iterations, {} stabilization iterations, contacts at {} Hz",
+            sim_server::scene::SOLVER_ITERATIONS,
+            sim_server::scene::STABILIZATION_ITERATIONS,
+            sim_server::scene::CONTACT_FREQUENCY
+        ),
+        servers,
+    };
+
+    // Resume from a checkpoint: its entries and what it had used.
+    let (mut table, counts) = match (a.resume, std::fs::read_to_string(&json_path)) {
+        (true, Ok(text)) => {
+            let saved: TableJson = serde_json::from_str(&text)
+                .with_context(|| format!("reading the checkpoint {}", json_path.display()))?;
+            if saved.complete {
+                bar.finish_with_message(format!("done earlier: {} entries", saved.entries.len()));
+                let (table, _) = saved.table().map_err(anyhow::Error::msg)?;
+                return Ok(ObjectRun {
+                    json: saved,
+                    table,
+                    wall: 0.0,
+                });
+            }
+            bar.println(format!(
+                "{name}: resuming with {} entries after {:.0} simulated s",
+                saved.entries.len(),
+                saved.sim_seconds
+            ));
+            saved.table().map_err(anyhow::Error::msg)?
+        }
+        _ => (Table::new(frames), Counts::default()),
+    };
+    let config = LearnerConfig {
+        seed,
+        budget: a.sim_minutes * 60.0,
+        max_len: a.max_len as usize,
+        retests: a.retests,
+    };
+    let mut learner = Learner::new(config, &perception, counts);
+    let mut checkpoint_error = None;
+    let mut last_checkpoint = 0u64;
+    learner.learn(&mut env, &mut table, &mut |event, table, counts| {
+        bar.set_position(counts.used as u64);
+        bar.set_message(format!(
+            "{} behaviors, {} entries",
+            counts.behaviors,
+            table.len()
+        ));
+        let due = matches!(event, Event::Entry) || counts.behaviors >= last_checkpoint + 500;
+        if due {
+            last_checkpoint = counts.behaviors;
+            let json = TableJson::new(name, table, counts, 0.0, false, provenance.clone());
+            if let Err(e) = write_atomic(
+                &json_path,
+                &serde_json::to_string_pretty(&json).unwrap_or_default(),
+            ) {
+                checkpoint_error = Some(e);
+            }
+        }
+    })?;
+    if let Some(e) = checkpoint_error {
+        return Err(e);
+    }
+    bar.set_message(format!("re-testing {} entries", table.len()));
+    let retest_seconds = learner.retest(&mut env, &mut table)?;
+    let json = TableJson::new(
+        name,
+        &table,
+        &learner.counts,
+        retest_seconds,
+        true,
+        provenance,
+    );
+    write_atomic(&json_path, &serde_json::to_string_pretty(&json)?)?;
+    write_atomic(&a.out.join(format!("{name}.csv")), &json.csv())?;
+    bar.finish_with_message(format!(
+        "{} behaviors, {} entries, {:.1} s wall",
+        learner.counts.behaviors,
+        table.len(),
+        started.elapsed().as_secs_f64()
+    ));
+    env.close();
+    Ok(ObjectRun {
+        json,
+        table,
+        wall: started.elapsed().as_secs_f64(),
+    })
+}
+
+fn outcome_name(value: i32) -> &'static str {
+    match affordance_proto::v1::Outcome::try_from(value) {
+        Ok(affordance_proto::v1::Outcome::Completed) => "completed",
+        Ok(affordance_proto::v1::Outcome::Touched) => "touched",
+        Ok(affordance_proto::v1::Outcome::TimedOut) => "timed-out",
+        Ok(affordance_proto::v1::Outcome::Blocked) => "blocked",
+        _ => "unspecified",
+    }
+}
+
+fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
+    let object = parse_object(&a.object)?;
+    let sequence = parse_sequence(&a.sequence).map_err(|e| Usage(e.to_string()))?;
+    let mut env = GrpcEnv::new(
+        conn,
+        object.name(),
+        a.seed,
+        0,
+        Box::new(|m: &str| eprintln!("{m}")),
+    )?;
+    let perception = perception_of(&mut env)?;
+    let frames: Vec<String> = perception
+        .layout
+        .frames
+        .iter()
+        .map(|(n, _)| n.clone())
+        .collect();
+    let mut steps = Vec::new();
+    let all: Vec<Behavior> = std::iter::once(ACTIONS[0])
+        .chain(sequence.iter().copied())
+        .collect();
+    for (i, b) in all.iter().enumerate() {
+        let r = env
+            .step_raw(*b)?
+            .context("the server lost the session during the run")?;
+        if i == 0 {
+            continue; // h0 is not listed.
+        }
+        let samples: Vec<&[f32]> = r.trajectory.iter().map(|o| o.values.as_slice()).collect();
+        let corners = r.observation.as_ref().map(|o| o.corner_count).unwrap_or(0) as usize;
+        let j = perception.judge(&samples, corners);
+        let invariant_cm: serde_json::Map<String, serde_json::Value> = frames
+            .iter()
+            .zip(&j.invariants)
+            .map(|(f, v)| (f.clone(), serde_json::json!((v * 1e4).round() / 100.0)))
+            .collect();
+        steps.push(serde_json::json!({
+            "behavior": b.to_string(),
+            "invariant_cm": invariant_cm,
+            "gamma": j.gamma,
+            "moved": j.moved,
+            "bound": j.bound(),
+            "outcome": outcome_name(r.outcome),
+            "object_out_of_reach": r.object_out_of_reach,
+            "sim_time": r.observation.map(|o| o.sim_time).unwrap_or(0.0),
+        }));
+    }
+    env.close();
+    if a.json {
+        let out = serde_json::json!({"object": object.name(), "seed": a.seed, "steps": steps});
+        println!("{}", serde_json::to_string(&out)?);
+    } else {
+        let mut header = format!("{:<24}", "behavior");
+        for f in &frames {
+            header.push_str(&format!(" {:>9}", format!("I1 {f}")));
+        }
+        println!("{header}  gamma  moved  bound  outcome");
+        for s in &steps {
+            let mut line = format!("{:<24}", s["behavior"].as_str().unwrap_or(""));
+            for f in &frames {
+                line.push_str(&format!(
+                    " {:>6.2} cm",
+                    s["invariant_cm"][f].as_f64().unwrap_or(f64::NAN)
+                ));
+            }
+            let flag = |k: &str| s[k].as_bool().unwrap_or(false).to_string();
+            println!(
+                "{line}  {:<5}  {:<5}  {:<5}  {}",
+                flag("gamma"),
+                flag("moved"),
+                flag("bound"),
+                s["outcome"].as_str().unwrap_or("")
+            );
+        }
+    }
+    Ok(())
+}
+
+fn verify(conn: &Connection, a: VerifyArgs) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(&a.table)
+        .with_context(|| format!("reading {}", a.table.display()))?;
+    let saved: TableJson = serde_json::from_str(&text).map_err(|e| {
+        Usage(format!(
+            "{} is not a table written by learn: {e}",
+            a.table.display()
+        ))
+    })?;
+    let object = parse_object(a.object.as_deref().unwrap_or(&saved.object))?;
+    let (table, _) = saved
+        .table()
+        .map_err(|e| Usage(format!("{}: {e}", a.table.display())))?;
+    let mut env = GrpcEnv::new(
+        conn,
+        object.name(),
+        a.seed,
+        0,
+        Box::new(|m: &str| eprintln!("{m}")),
+    )?;
+    let perception = perception_of(&mut env)?;
+    let mut still = 0;
+    for e in &table.entries {
+        let mut bound = 0;
+        for _ in 0..a.tries {
+            babbler::learner::Env::new_placement(&mut env)?;
+            let mut last = None;
+            for b in std::iter::once(ACTIONS[0]).chain(e.sequence.iter().copied()) {
+                let d = babbler::learner::Env::step(&mut env, b)?;
+                let refs: Vec<&[f32]> = d.samples.iter().map(|s| s.as_slice()).collect();
+                last = Some(perception.judge(&refs, d.corner_count));
+            }
+            if last.is_some_and(|j| j.bound()) {
+                bound += 1;
+            }
+        }
+        if bound > 0 {
+            still += 1;
+        }
+        println!("{:<60} binds {bound}/{}", e.text(), a.tries);
+    }
+    println!("{object}: {still} of {} sequences still bind", table.len());
+    env.close();
+    Ok(())
+}

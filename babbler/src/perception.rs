@@ -1,0 +1,324 @@
+//! Perception (SPEC §5): body frames from three markers by Gram–Schmidt,
+//! camera coordinates converted into a frame, the invariant I1 per frame,
+//! "object moved", and binding. Works on the flat observations the server
+//! sends, laid out as its `Spec` says; knows nothing of the network.
+
+use nalgebra::{Matrix3, Vector3};
+
+/// The paper's ε: Γ = 1 when I1 < ε (m).
+pub const DEFAULT_EPSILON: f64 = 0.02;
+/// An object moved when some corner moved more than this between the first
+/// and last samples of a behavior, in camera coordinates (m).
+pub const DEFAULT_MOVED_THRESHOLD: f64 = 0.01;
+
+/// Where things are in a flat observation, and the frames to judge in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layout {
+    /// Offset of the first marker float.
+    pub markers_offset: usize,
+    /// Offset of the first corner float.
+    pub corners_offset: usize,
+    /// Each frame: its name and the indices of its three markers (origin,
+    /// x direction, plane).
+    pub frames: Vec<(String, [usize; 3])>,
+}
+
+impl Layout {
+    /// The layout of `sim-server`'s observation (SPEC §4), frames `arm` and
+    /// `wrist`, as its tables define them.
+    pub fn standard() -> Self {
+        use sim_server::observation::LAYOUT;
+        Layout {
+            markers_offset: LAYOUT[0].offset,
+            corners_offset: LAYOUT[3].offset,
+            frames: sim_server::robot::BODY_FRAMES
+                .iter()
+                .map(|f| (f.name.to_string(), f.markers))
+                .collect(),
+        }
+    }
+
+    /// The layout a server publishes in its `Spec`.
+    pub fn from_spec(spec: &affordance_proto::v1::Spec) -> Result<Self, String> {
+        let block = |name: &str| {
+            spec.layout
+                .iter()
+                .find(|b| b.name == name)
+                .map(|b| b.offset as usize)
+                .ok_or_else(|| format!("the server's spec has no {name:?} block"))
+        };
+        let frames = spec
+            .frames
+            .iter()
+            .map(|f| match f.markers.as_slice() {
+                [a, b, c] => Ok((f.name.clone(), [*a as usize, *b as usize, *c as usize])),
+                _ => Err(format!("frame {:?} does not have three markers", f.name)),
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Layout {
+            markers_offset: block("markers")?,
+            corners_offset: block("corners")?,
+            frames,
+        })
+    }
+
+    fn point(values: &[f32], offset: usize, i: usize) -> Vector3<f64> {
+        let at = offset + 3 * i;
+        Vector3::new(
+            f64::from(values[at]),
+            f64::from(values[at + 1]),
+            f64::from(values[at + 2]),
+        )
+    }
+
+    /// Marker `i` of an observation, camera coordinates.
+    pub fn marker(&self, values: &[f32], i: usize) -> Vector3<f64> {
+        Self::point(values, self.markers_offset, i)
+    }
+
+    /// Corner `i` of an observation, camera coordinates.
+    pub fn corner(&self, values: &[f32], i: usize) -> Vector3<f64> {
+        Self::point(values, self.corners_offset, i)
+    }
+}
+
+/// A body frame: origin and orthonormal axes (the columns), camera coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// Origin (the first marker).
+    pub origin: Vector3<f64>,
+    /// Axes as columns: x towards the second marker, y in the plane of the
+    /// third, z = x × y.
+    pub axes: Matrix3<f64>,
+}
+
+impl Frame {
+    /// The frame of three markers, by Gram–Schmidt; `None` when they are
+    /// (nearly) collinear.
+    pub fn from_markers(a: Vector3<f64>, b: Vector3<f64>, c: Vector3<f64>) -> Option<Self> {
+        let x = (b - a).try_normalize(1e-9)?;
+        let ac = c - a;
+        let y = (ac - x * x.dot(&ac)).try_normalize(1e-9)?;
+        let z = x.cross(&y);
+        Some(Frame {
+            origin: a,
+            axes: Matrix3::from_columns(&[x, y, z]),
+        })
+    }
+
+    /// A camera-coordinate point in this frame.
+    pub fn to_local(&self, p: Vector3<f64>) -> Vector3<f64> {
+        self.axes.transpose() * (p - self.origin)
+    }
+}
+
+/// I1 over points already in one frame: the mean over corners of the RMS
+/// distance of each corner from its mean position (population), metres.
+/// `points[s][c]` is corner `c` at sample `s`.
+pub fn spread(points: &[Vec<Vector3<f64>>]) -> f64 {
+    let n = points.len();
+    let Some(first) = points.first() else {
+        return 0.0;
+    };
+    let corners = first.len();
+    if corners == 0 {
+        return 0.0;
+    }
+    let mut total = 0.0;
+    for c in 0..corners {
+        let mean = points.iter().map(|s| s[c]).sum::<Vector3<f64>>() / n as f64;
+        let var = points
+            .iter()
+            .map(|s| (s[c] - mean).norm_squared())
+            .sum::<f64>()
+            / n as f64;
+        total += var.sqrt();
+    }
+    total / corners as f64
+}
+
+/// What perception makes of one behavior's samples.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Judgement {
+    /// I1 per frame, in the layout's frame order (m).
+    pub invariants: Vec<f64>,
+    /// Whether some corner moved more than the threshold (camera coordinates).
+    pub moved: bool,
+    /// Whether I1 < ε in some frame.
+    pub gamma: bool,
+}
+
+impl Judgement {
+    /// A behavior binds when the object moved and Γ = 1 in some frame.
+    pub fn bound(&self) -> bool {
+        self.moved && self.gamma
+    }
+}
+
+/// The perception of one object: the layout and the thresholds.
+#[derive(Clone, Debug)]
+pub struct Perception {
+    /// Where things are in an observation.
+    pub layout: Layout,
+    /// ε (m).
+    pub epsilon: f64,
+    /// The "moved" threshold (m).
+    pub moved_threshold: f64,
+}
+
+impl Perception {
+    /// Perception with the paper's thresholds.
+    pub fn new(layout: Layout) -> Self {
+        Perception {
+            layout,
+            epsilon: DEFAULT_EPSILON,
+            moved_threshold: DEFAULT_MOVED_THRESHOLD,
+        }
+    }
+
+    /// Judges the samples of one behavior (flat observations with
+    /// `corner_count` used corners). Samples whose frame is degenerate are
+    /// skipped for that frame.
+    pub fn judge(&self, samples: &[&[f32]], corner_count: usize) -> Judgement {
+        let l = &self.layout;
+        let invariants = l
+            .frames
+            .iter()
+            .map(|(_, [a, b, c])| {
+                let local: Vec<Vec<Vector3<f64>>> = samples
+                    .iter()
+                    .filter_map(|v| {
+                        let f =
+                            Frame::from_markers(l.marker(v, *a), l.marker(v, *b), l.marker(v, *c))?;
+                        Some(
+                            (0..corner_count)
+                                .map(|i| f.to_local(l.corner(v, i)))
+                                .collect(),
+                        )
+                    })
+                    .collect();
+                spread(&local)
+            })
+            .collect::<Vec<_>>();
+        let moved = match (samples.first(), samples.last()) {
+            (Some(first), Some(last)) => (0..corner_count)
+                .any(|i| (l.corner(last, i) - l.corner(first, i)).norm() > self.moved_threshold),
+            _ => false,
+        };
+        let gamma = invariants.iter().any(|&i| i < self.epsilon);
+        Judgement {
+            invariants,
+            moved,
+            gamma,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Rotation3;
+
+    /// A flat observation with the given markers and corners (others zero).
+    fn obs(
+        layout: &Layout,
+        markers: &[(usize, Vector3<f64>)],
+        corners: &[Vector3<f64>],
+    ) -> Vec<f32> {
+        let mut v = vec![0.0f32; 149];
+        for (i, p) in markers {
+            for k in 0..3 {
+                v[layout.markers_offset + 3 * i + k] = p[k] as f32;
+            }
+        }
+        for (i, p) in corners.iter().enumerate() {
+            for k in 0..3 {
+                v[layout.corners_offset + 3 * i + k] = p[k] as f32;
+            }
+        }
+        v
+    }
+
+    fn one_frame_layout() -> Layout {
+        Layout {
+            markers_offset: 0,
+            corners_offset: 77,
+            frames: vec![("f".into(), [0, 1, 2])],
+        }
+    }
+
+    #[test]
+    fn gram_schmidt_gives_an_orthonormal_right_handed_frame() {
+        let f = Frame::from_markers(
+            Vector3::new(1.0, 2.0, 3.0),
+            Vector3::new(3.0, 2.0, 3.0),
+            Vector3::new(2.0, 5.0, 3.5),
+        )
+        .unwrap();
+        let r = f.axes;
+        assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-12);
+        assert!((r.determinant() - 1.0).abs() < 1e-12);
+        assert!(Frame::from_markers(Vector3::zeros(), Vector3::x(), Vector3::x() * 2.0).is_none());
+    }
+
+    #[test]
+    fn an_object_fixed_to_a_moving_frame_has_zero_spread() {
+        let layout = one_frame_layout();
+        let p = Perception::new(layout.clone());
+        let body = [Vector3::new(0.1, 0.0, 0.0), Vector3::new(0.0, 0.2, 0.05)];
+        let samples: Vec<Vec<f32>> = (0..20)
+            .map(|s| {
+                let t = s as f64 * 0.1;
+                let rot = Rotation3::from_euler_angles(0.3 * t, -0.2 * t, 1.1 * t);
+                let shift = Vector3::new(0.5 * t, -0.1 * t, 0.2);
+                let m = [Vector3::zeros(), Vector3::x(), Vector3::y()].map(|m| rot * m + shift);
+                let corners: Vec<_> = body.iter().map(|c| rot * c + shift).collect();
+                obs(&layout, &[(0, m[0]), (1, m[1]), (2, m[2])], &corners)
+            })
+            .collect();
+        let refs: Vec<&[f32]> = samples.iter().map(|v| v.as_slice()).collect();
+        let j = p.judge(&refs, 2);
+        assert!(j.invariants[0] < 1e-6, "{:?}", j.invariants);
+        assert!(j.moved && j.gamma && j.bound());
+    }
+
+    #[test]
+    fn a_still_object_seen_from_a_rotating_frame_has_its_known_spread() {
+        // The frame turns a full circle about its z axis at the origin; a
+        // still corner at distance d from the axis traces a circle of
+        // radius d in the frame: RMS distance from its mean (the centre) = d.
+        let layout = one_frame_layout();
+        let p = Perception::new(layout.clone());
+        let d = 0.05;
+        let n = 36;
+        let samples: Vec<Vec<f32>> = (0..n)
+            .map(|s| {
+                let a = s as f64 * std::f64::consts::TAU / n as f64;
+                let rot = Rotation3::from_axis_angle(&Vector3::z_axis(), a);
+                let m = [Vector3::zeros(), rot * Vector3::x(), rot * Vector3::y()];
+                obs(
+                    &layout,
+                    &[(0, m[0]), (1, m[1]), (2, m[2])],
+                    &[Vector3::new(d, 0.0, 0.3)],
+                )
+            })
+            .collect();
+        let refs: Vec<&[f32]> = samples.iter().map(|v| v.as_slice()).collect();
+        let j = p.judge(&refs, 1);
+        assert!((j.invariants[0] - d).abs() < 1e-6, "{:?}", j.invariants);
+        assert!(!j.moved, "a still object did not move");
+        assert!(!j.bound());
+    }
+
+    #[test]
+    fn moved_is_judged_in_camera_coordinates_between_first_and_last() {
+        let layout = one_frame_layout();
+        let p = Perception::new(layout.clone());
+        let m = [(0, Vector3::zeros()), (1, Vector3::x()), (2, Vector3::y())];
+        let a = obs(&layout, &m, &[Vector3::new(0.0, 0.0, 1.0)]);
+        let b = obs(&layout, &m, &[Vector3::new(0.009, 0.0, 1.0)]);
+        let c = obs(&layout, &m, &[Vector3::new(0.011, 0.0, 1.0)]);
+        assert!(!p.judge(&[&a, &b], 1).moved);
+        assert!(p.judge(&[&a, &c], 1).moved);
+    }
+}
