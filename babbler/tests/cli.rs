@@ -1,0 +1,222 @@
+//! The `babbler` binary end to end, each run with its embedded server:
+//! learning the dumbbell on a short budget finds a grasp; an interrupted run
+//! resumes without losing or duplicating entries; `run --json` prints what
+//! SPEC §6 says; mistakes in what is typed exit with code 2.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn babbler() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_babbler"))
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("babbler-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn sequences(table: &serde_json::Value) -> Vec<String> {
+    table["entries"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            e["sequence"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|b| b.as_str().unwrap().to_string())
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect()
+}
+
+#[test]
+fn learning_the_dumbbell_finds_a_grasp_at_its_middle() {
+    let out = temp_dir("dumbbell");
+    let status = babbler()
+        .args([
+            "learn",
+            "--object",
+            "dumbbell",
+            "--sim-minutes",
+            "8",
+            "--seed",
+            "4",
+            "--retests",
+            "1",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let table = read_json(&out.join("dumbbell.json"));
+    assert_eq!(table["object"], "dumbbell");
+    assert_eq!(table["complete"], true);
+    assert!(table["sim_seconds"].as_f64().unwrap() >= 480.0);
+    assert_eq!(table["provenance"]["epsilon_cm"], 2.0);
+    let found = sequences(&table);
+    assert!(
+        found
+            .iter()
+            .any(|s| s.contains("touch-object(0)") && s.contains("close-gripper")),
+        "no grasp at the middle among {found:?}"
+    );
+    let mut unique = found.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), found.len(), "duplicated entries: {found:?}");
+    for e in table["entries"].as_array().unwrap() {
+        assert!(e["invariant_cm"]["arm"].is_number() && e["invariant_cm"]["wrist"].is_number());
+        assert!(e["reproduction_rate"].is_number());
+    }
+    assert!(out.join("dumbbell.csv").exists());
+}
+
+#[test]
+fn an_interrupted_run_resumes_without_losing_or_duplicating_entries() {
+    let out = temp_dir("resume");
+    let json = out.join("h-frame.json");
+    let mut child = babbler()
+        .args([
+            "learn",
+            "--object",
+            "h-frame",
+            "--sim-minutes",
+            "30",
+            "--seed",
+            "2",
+            "--retests",
+            "1",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Stop it once its checkpoint holds an entry.
+    let started = Instant::now();
+    let before = loop {
+        assert!(
+            started.elapsed() < Duration::from_secs(300),
+            "no entry was checkpointed"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it was interrupted"
+        );
+        if let Ok(text) = std::fs::read_to_string(&json)
+            && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
+            && !v["entries"].as_array().unwrap().is_empty()
+        {
+            break v;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(before["complete"], false);
+
+    let status = babbler()
+        .args([
+            "learn",
+            "--object",
+            "h-frame",
+            "--sim-minutes",
+            "30",
+            "--seed",
+            "2",
+            "--retests",
+            "1",
+            "--resume",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let after = read_json(&json);
+    assert_eq!(after["complete"], true);
+    let (old, new) = (sequences(&before), sequences(&after));
+    for s in &old {
+        assert!(new.contains(s), "resuming lost {s:?}");
+    }
+    let mut unique = new.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), new.len(), "duplicated entries: {new:?}");
+    assert!(after["sim_seconds"].as_f64().unwrap() >= 1800.0);
+    assert!(after["behaviors_run"].as_u64() > before["behaviors_run"].as_u64());
+}
+
+#[test]
+fn run_json_prints_one_object_with_a_step_per_behavior() {
+    let output = babbler()
+        .args([
+            "run",
+            "--object",
+            "stick",
+            "--seed",
+            "3",
+            "--json",
+            "b3(0) close-gripper lift-arm(+20)",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(v["object"], "stick");
+    assert_eq!(v["seed"], 3);
+    let steps = v["steps"].as_array().unwrap();
+    let names: Vec<&str> = steps
+        .iter()
+        .map(|s| s["behavior"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["touch-object(0)", "close-gripper", "lift-arm(+20)"]);
+    let lift = &steps[2];
+    assert_eq!(lift["moved"], true);
+    assert_eq!(lift["bound"], true);
+    assert!(lift["invariant_cm"]["wrist"].as_f64().unwrap() < 2.0);
+    assert_eq!(steps[0]["bound"], false);
+}
+
+#[test]
+fn typing_mistakes_exit_with_code_2_and_say_what_is_wrong() {
+    let cases: [&[&str]; 5] = [
+        &["run", "--object", "anvil", "b3(0)"],
+        &["run", "--object", "stick", "b3(0) grasp"],
+        &["learn", "--object", "hammer"],
+        &["learn", "--object", "stick", "--sim-minutes", "-3"],
+        &["learn", "--object", "stick", "--bogus"],
+    ];
+    for args in cases {
+        let output = babbler().args(args).output().unwrap();
+        assert_eq!(output.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&output.stderr);
+        assert!(!err.trim().is_empty(), "{args:?}: no message");
+        assert!(output.stdout.is_empty(), "{args:?}: wrote to stdout");
+    }
+    let output = babbler()
+        .args(["run", "--object", "stick", "b3(0) grasp"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&output.stderr).contains("behavior 2 (\"grasp\")"));
+}
