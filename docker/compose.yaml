@@ -1,7 +1,6 @@
-# Three simulation servers on one host, reachable by name on a private
-# network. `docker compose -f docker/compose.yaml up`
-# A babbler spread over them joins this file once the babbler exists:
-#   babbler learn --object all --server http://sim-1:50051 --server http://sim-2:50051 --server http://sim-3:50051
+# Three simulation servers and a babbler spread over them, on a private
+# network. `SIM_SERVER_TOKEN=... docker compose -f docker/compose.yaml up`
+# The tables land in ./results.
 name: binding-affordances
 x-sim: &sim
   build:
@@ -16,3 +15,24 @@ services:
   sim-1: *sim
   sim-2: *sim
   sim-3: *sim
+  babbler:
+    build:
+      context: ..
+      dockerfile: docker/babbler.Dockerfile
+    image: binding-affordances/babbler
+    environment:
+      BABBLER_TOKEN: ${SIM_SERVER_TOKEN:?set SIM_SERVER_TOKEN}
+    command:
+      - --server=http://sim-1:50051
+      - --server=http://sim-2:50051
+      - --server=http://sim-3:50051
+      - learn
+      - --object=all
+      - --out=/results
+      - --resume
+    volumes:
+      - ./results:/results
+    depends_on:
+      sim-1: {condition: service_healthy}
+      sim-2: {condition: service_healthy}
+      sim-3: {condition: service_healthy}
