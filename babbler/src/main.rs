@@ -300,6 +300,16 @@ fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A notice above the progress bars, or on stderr when they are hidden
+/// (stderr is not a terminal).
+fn say(bar: &ProgressBar, message: &str) {
+    if bar.is_hidden() {
+        eprintln!("{message}");
+    } else {
+        bar.println(message);
+    }
+}
+
 fn learn_object(
     conn: &Connection,
     object: ObjectKind,
@@ -317,7 +327,7 @@ fn learn_object(
         name,
         seed,
         a.sample_every,
-        Box::new(move |m: &str| notice.println(format!("{name}: {m}"))),
+        Box::new(move |m: &str| say(&notice, &format!("{name}: {m}"))),
     )?;
     let perception = perception_of(&mut env)?;
     let frames: Vec<String> = perception
@@ -361,11 +371,14 @@ fn learn_object(
                     wall: 0.0,
                 });
             }
-            bar.println(format!(
-                "{name}: resuming with {} entries after {:.0} simulated s",
-                saved.entries.len(),
-                saved.sim_seconds
-            ));
+            say(
+                &bar,
+                &format!(
+                    "{name}: resuming with {} entries after {:.0} simulated s",
+                    saved.entries.len(),
+                    saved.sim_seconds
+                ),
+            );
             saved.table().map_err(anyhow::Error::msg)?
         }
         _ => (Table::new(frames), Counts::default()),

@@ -220,3 +220,111 @@ fn typing_mistakes_exit_with_code_2_and_say_what_is_wrong() {
         .unwrap();
     assert!(String::from_utf8_lossy(&output.stderr).contains("behavior 2 (\"grasp\")"));
 }
+
+#[test]
+fn verify_reports_which_sequences_still_bind() {
+    let dir = temp_dir("verify");
+    let table = serde_json::json!({
+        "object": "stick", "seed": 1, "sim_seconds": 10.0, "retest_sim_seconds": 0.0,
+        "behaviors_run": 3, "tests_run": 1, "restarts": 0, "complete": true,
+        "entries": [
+            {"sequence": ["touch-object(0)", "close-gripper", "lift-arm(+20)"],
+             "invariant_cm": {"arm": 1.0, "wrist": 0.1}, "reproduction_rate": null, "retests": 0,
+             "times_found": 1, "found_at_sim_seconds": 5.0},
+            {"sequence": ["rotate-arm(+20)"],
+             "invariant_cm": {"arm": 0.1, "wrist": 0.1}, "reproduction_rate": null, "retests": 0,
+             "times_found": 1, "found_at_sim_seconds": 6.0}
+        ],
+        "behavior_counts": {}, "shared_by_all": [], "wrist_frame_detects_all": true,
+        "wrist_at_most_arm": 2,
+        "provenance": {"version": "0.1.0", "seed": 1, "base_seed": 0, "budget_sim_seconds": 10.0,
+            "max_len": 4, "retests": 0, "epsilon_cm": 2.0, "moved_threshold_cm": 1.0,
+            "sample_every": 10, "dt": 0.005, "solver": "s", "servers": []}
+    });
+    let path = dir.join("stick.json");
+    std::fs::write(&path, table.to_string()).unwrap();
+    let output = babbler()
+        .args(["verify", "--tries", "2", "--table"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        text.contains("touch-object(0) close-gripper lift-arm(+20)") && text.contains("binds 2/2"),
+        "{text}"
+    );
+    assert!(
+        text.contains("rotate-arm(+20)") && text.contains("binds 0/2"),
+        "{text}"
+    );
+    assert!(
+        text.contains("stick: 1 of 2 sequences still bind"),
+        "{text}"
+    );
+    std::fs::write(&path, "not json").unwrap();
+    let output = babbler()
+        .args(["verify", "--table"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+}
+
+#[test]
+fn a_server_that_goes_away_and_comes_back_is_retried() {
+    use sim_server::server::{ServerConfig, serve};
+    // Each server on a runtime of its own: dropping the runtime kills the
+    // server and its connections at once, as a crash would.
+    let start = |port: u16| {
+        let rt = tokio::runtime::Runtime::new().unwrap();
+        let listener = rt
+            .block_on(tokio::net::TcpListener::bind(("127.0.0.1", port)))
+            .unwrap();
+        let port = listener.local_addr().unwrap().port();
+        rt.spawn(serve(
+            listener,
+            ServerConfig::default(),
+            std::future::pending(),
+        ));
+        (port, rt)
+    };
+    let (port, first) = start(0);
+    let out = temp_dir("retry");
+    let child = babbler()
+        .args(["--server", &format!("http://127.0.0.1:{port}")])
+        .args([
+            "learn",
+            "--object",
+            "stick",
+            "--sim-minutes",
+            "10",
+            "--retests",
+            "0",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    first.shutdown_background();
+    std::thread::sleep(Duration::from_millis(1500));
+    let (_, _second) = start(port);
+    let output = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{err}");
+    assert!(
+        err.contains("unavailable") && err.contains("retry"),
+        "{err}"
+    );
+    assert!(err.contains("opening a new one"), "{err}");
+    let table = read_json(&out.join("stick.json"));
+    assert_eq!(table["complete"], true);
+    assert!(table["sim_seconds"].as_f64().unwrap() >= 600.0);
+}
