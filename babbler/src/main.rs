@@ -78,6 +78,11 @@ struct LearnArgs {
     /// Continue an interrupted run from the tables in --out.
     #[arg(long)]
     resume: bool,
+    /// Run the learner this many times per object, with derived seeds (in
+    /// --out/run-<r>/), and report in how many runs each sequence entered
+    /// the table.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    repeat: u32,
 }
 
 #[derive(Args, Debug)]
@@ -259,40 +264,71 @@ fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
         .enumerate()
         .map(|(i, &object)| {
             let conn = connections[i % connections.len()].clone();
-            let bar = bars.add(ProgressBar::new((a.sim_minutes * 60.0).ceil() as u64));
+            let bar = bars.add(ProgressBar::new(
+                (a.sim_minutes * 60.0 * f64::from(a.repeat)).ceil() as u64,
+            ));
             bar.set_style(style.clone());
             bar.set_prefix(object.name());
             let a = Arc::clone(&a);
             let servers: Vec<String> = connections.iter().map(|c| c.url.clone()).collect();
-            std::thread::spawn(move || learn_object(&conn, object, &a, bar, servers))
+            std::thread::spawn(move || {
+                (0..a.repeat)
+                    .map(|r| learn_object(&conn, object, &a, &bar, servers.clone(), r))
+                    .collect::<anyhow::Result<Vec<_>>>()
+            })
         })
         .collect();
-    let mut runs = Vec::new();
+    let mut per_object = Vec::new();
     let mut failed = Vec::new();
     for (h, object) in handles.into_iter().zip(&objects) {
         match h.join() {
-            Ok(Ok(run)) => runs.push(run),
+            Ok(Ok(r)) => per_object.push(r),
             Ok(Err(e)) => failed.push(format!("{object}: {e:#}")),
             Err(_) => failed.push(format!("{object}: the learner crashed")),
         }
     }
+    let runs: Vec<&ObjectRun> = per_object.iter().filter_map(|r| r.first()).collect();
     let wall = started.elapsed().as_secs_f64();
     for r in &runs {
         println!("{}", r.table.render(&r.json.object));
     }
-    let sim: f64 = runs
+    let sim: f64 = per_object
         .iter()
+        .flatten()
         .map(|r| r.json.sim_seconds + r.json.retest_sim_seconds)
         .sum();
     eprintln!(
-        "{} objects in {wall:.1} s wall: {sim:.0} simulated s, {:.0}x real time (slowest object {:.1} s)",
+        "{} objects x {} runs in {wall:.1} s wall: {sim:.0} simulated s, {:.0}x real time (slowest run {:.1} s)",
         runs.len(),
+        a.repeat,
         sim / wall.max(1e-9),
-        runs.iter().map(|r| r.wall).fold(0.0, f64::max)
+        per_object
+            .iter()
+            .flatten()
+            .map(|r| r.wall)
+            .fold(0.0, f64::max)
     );
-    if objects.len() > 1 || a.object == "all" {
+    let mut report = String::new();
+    if objects.len() > 1 || a.repeat > 1 {
         let tables: Vec<TableJson> = runs.iter().map(|r| r.json.clone()).collect();
-        write_atomic(&a.out.join("report.md"), &markdown_report(&tables))?;
+        report = markdown_report(&tables);
+    }
+    if a.repeat > 1 {
+        report.push_str(&format!("\n# Across {} runs\n", a.repeat));
+        for runs in &per_object {
+            let tables: Vec<TableJson> = runs.iter().map(|r| r.json.clone()).collect();
+            let summary = babbler::table::RepeatSummary::new(&tables);
+            println!("{}", summary.render());
+            report.push_str(&summary.markdown());
+            let name = &summary.object;
+            write_atomic(
+                &a.out.join(format!("{name}.repeat.json")),
+                &serde_json::to_string_pretty(&summary)?,
+            )?;
+        }
+    }
+    if !report.is_empty() {
+        write_atomic(&a.out.join("report.md"), &report)?;
     }
     if !failed.is_empty() {
         bail!("{}", failed.join("; "));
@@ -314,13 +350,21 @@ fn learn_object(
     conn: &Connection,
     object: ObjectKind,
     a: &LearnArgs,
-    bar: ProgressBar,
+    bar: &ProgressBar,
     servers: Vec<String>,
+    run: u32,
 ) -> anyhow::Result<ObjectRun> {
     let started = Instant::now();
     let name = object.name();
-    let json_path = a.out.join(format!("{name}.json"));
-    let seed = object_seed(a.seed, object);
+    let out = if a.repeat > 1 {
+        a.out.join(format!("run-{run}"))
+    } else {
+        a.out.clone()
+    };
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let json_path = out.join(format!("{name}.json"));
+    let seed = object_seed(a.seed.wrapping_add(u64::from(run)), object);
+    let done_before = a.sim_minutes * 60.0 * f64::from(run);
     let notice = bar.clone();
     let mut env = GrpcEnv::new(
         conn,
@@ -363,7 +407,7 @@ fn learn_object(
             let saved: TableJson = serde_json::from_str(&text)
                 .with_context(|| format!("reading the checkpoint {}", json_path.display()))?;
             if saved.complete {
-                bar.finish_with_message(format!("done earlier: {} entries", saved.entries.len()));
+                bar.set_message(format!("done earlier: {} entries", saved.entries.len()));
                 let (table, _) = saved.table().map_err(anyhow::Error::msg)?;
                 return Ok(ObjectRun {
                     json: saved,
@@ -372,7 +416,7 @@ fn learn_object(
                 });
             }
             say(
-                &bar,
+                bar,
                 &format!(
                     "{name}: resuming with {} entries after {:.0} simulated s",
                     saved.entries.len(),
@@ -393,7 +437,7 @@ fn learn_object(
     let mut checkpoint_error = None;
     let mut last_checkpoint = 0u64;
     learner.learn(&mut env, &mut table, &mut |event, table, counts| {
-        bar.set_position(counts.used as u64);
+        bar.set_position((done_before + counts.used) as u64);
         bar.set_message(format!(
             "{} behaviors, {} entries",
             counts.behaviors,
@@ -425,13 +469,20 @@ fn learn_object(
         provenance,
     );
     write_atomic(&json_path, &serde_json::to_string_pretty(&json)?)?;
-    write_atomic(&a.out.join(format!("{name}.csv")), &json.csv())?;
-    bar.finish_with_message(format!(
-        "{} behaviors, {} entries, {:.1} s wall",
+    write_atomic(&out.join(format!("{name}.csv")), &json.csv())?;
+    let message = format!(
+        "run {}/{}: {} behaviors, {} entries, {:.1} s wall",
+        run + 1,
+        a.repeat,
         learner.counts.behaviors,
         table.len(),
         started.elapsed().as_secs_f64()
-    ));
+    );
+    if run + 1 == a.repeat {
+        bar.finish_with_message(message);
+    } else {
+        bar.set_message(message);
+    }
     env.close();
     Ok(ObjectRun {
         json,

@@ -427,6 +427,90 @@ pub fn markdown_report(tables: &[TableJson]) -> String {
     out
 }
 
+/// One sequence across repeated runs.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RepeatedSequence {
+    /// The sequence, canonical long form.
+    pub sequence: String,
+    /// In how many runs it entered the table.
+    pub runs: usize,
+    /// Its mean reproduction rate over those runs (null without re-tests).
+    pub mean_reproduction_rate: Option<f64>,
+}
+
+/// `<object>.repeat.json`: what `learn --repeat R` found across its runs.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RepeatSummary {
+    /// The object.
+    pub object: String,
+    /// Number of runs.
+    pub runs: usize,
+    /// The seeds of the runs.
+    pub seeds: Vec<u64>,
+    /// Every sequence found, most runs first.
+    pub sequences: Vec<RepeatedSequence>,
+}
+
+impl RepeatSummary {
+    /// The summary of one object's runs.
+    pub fn new(tables: &[TableJson]) -> Self {
+        let mut by: BTreeMap<String, (usize, Vec<f64>)> = BTreeMap::new();
+        for t in tables {
+            for e in &t.entries {
+                let slot = by.entry(e.sequence.join(" ")).or_default();
+                slot.0 += 1;
+                slot.1.extend(e.reproduction_rate);
+            }
+        }
+        let mut sequences: Vec<RepeatedSequence> = by
+            .into_iter()
+            .map(|(sequence, (runs, rates))| RepeatedSequence {
+                sequence,
+                runs,
+                mean_reproduction_rate: (!rates.is_empty())
+                    .then(|| rates.iter().sum::<f64>() / rates.len() as f64),
+            })
+            .collect();
+        sequences.sort_by(|a, b| b.runs.cmp(&a.runs).then(a.sequence.cmp(&b.sequence)));
+        RepeatSummary {
+            object: tables.first().map(|t| t.object.clone()).unwrap_or_default(),
+            runs: tables.len(),
+            seeds: tables.iter().map(|t| t.seed).collect(),
+            sequences,
+        }
+    }
+
+    /// As text: the sequences found in more than one run, then a count of the rest.
+    pub fn render(&self) -> String {
+        let mut out = format!("{} across {} runs:\n", self.object, self.runs);
+        let once = self.sequences.iter().filter(|s| s.runs == 1).count();
+        for s in self.sequences.iter().filter(|s| s.runs > 1) {
+            out.push_str(&format!("  {:>3}/{}  {}\n", s.runs, self.runs, s.sequence));
+        }
+        out.push_str(&format!("  and {once} sequences found in one run only\n"));
+        out
+    }
+
+    /// As a Markdown section.
+    pub fn markdown(&self) -> String {
+        let mut out = format!(
+            "\n## {} across {} runs\n\n| sequence | runs | mean reproduction |\n|---|---|---|\n",
+            self.object, self.runs
+        );
+        for s in &self.sequences {
+            let rate = s
+                .mean_reproduction_rate
+                .map(|r| format!("{:.0}%", r * 100.0))
+                .unwrap_or_else(|| "—".into());
+            out.push_str(&format!(
+                "| {} | {}/{} | {rate} |\n",
+                s.sequence, s.runs, self.runs
+            ));
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -491,5 +575,48 @@ mod tests {
                 .contains("\"open-gripper touch-object(0) rotate-arm(-20)\",1.7,1.71,0.6,5,1,1.5")
         );
         assert!(markdown_report(&[j]).contains("| beam | 1 |"));
+    }
+
+    #[test]
+    fn repeated_runs_count_each_sequence_once_per_run() {
+        let p = Provenance {
+            version: "x".into(),
+            seed: 1,
+            base_seed: 0,
+            budget_sim_seconds: 1.0,
+            max_len: 4,
+            retests: 2,
+            epsilon_cm: 2.0,
+            moved_threshold_cm: 1.0,
+            sample_every: 10,
+            dt: 0.005,
+            solver: "s".into(),
+            servers: vec![],
+        };
+        let counts = crate::learner::Counts::default();
+        let run = |seqs: &[&str], rate: u32| {
+            let mut t = Table::new(vec!["arm".into(), "wrist".into()]);
+            for s in seqs {
+                t.record(&seq(s), &[0.01, 0.01], 0.0);
+                t.entries.last_mut().unwrap().reproduction = Some((rate, 2));
+            }
+            TableJson::new("stick", &t, &counts, 0.0, true, p.clone())
+        };
+        let summary = RepeatSummary::new(&[
+            run(&["b3(0) b7 b4(+20)", "b0(+20)"], 2),
+            run(&["b3(0) b7 b4(+20)"], 1),
+            run(&["b6"], 0),
+        ]);
+        assert_eq!(summary.runs, 3);
+        let first = &summary.sequences[0];
+        assert_eq!(
+            first.sequence,
+            "touch-object(0) close-gripper lift-arm(+20)"
+        );
+        assert_eq!(first.runs, 2);
+        assert_eq!(first.mean_reproduction_rate, Some(0.75));
+        assert_eq!(summary.sequences.len(), 3);
+        assert!(summary.render().contains("2/3  touch-object(0)"));
+        assert!(summary.markdown().contains("| 2/3 | 75% |"));
     }
 }
