@@ -220,7 +220,7 @@ impl GrpcEnv {
             action: Some(match b.action_index() {
                 Some(i) => Action::Discrete(i as u32),
                 None => Action::Behavior(v1::Behavior {
-                    kind: b.kind as i32 + 1,
+                    kind: b.kind.proto_number(),
                     parameter: b.parameter,
                 }),
             }),

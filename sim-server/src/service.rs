@@ -104,11 +104,6 @@ fn kind_of(value: i32) -> Result<BehaviorKind, Fault> {
     }
 }
 
-/// The proto's number of a behavior kind (the table order, from 1).
-fn kind_number(kind: BehaviorKind) -> i32 {
-    kind as i32 + 1
-}
-
 fn behavior_of(action: Option<v1::step_request::Action>) -> Result<Behavior, Fault> {
     let b = match action.ok_or(Fault::NoAction)? {
         v1::step_request::Action::Discrete(i) => {
@@ -254,7 +249,7 @@ fn decimal(x: f32) -> f64 {
 /// The published specification, built from the world's tables.
 pub fn spec() -> v1::Spec {
     let proto_behavior = |b: &Behavior| v1::Behavior {
-        kind: kind_number(b.kind),
+        kind: b.kind.proto_number(),
         parameter: b.parameter,
     };
     let (low, high) = flat_bounds();
@@ -272,7 +267,7 @@ pub fn spec() -> v1::Spec {
         behaviors: BEHAVIORS
             .iter()
             .map(|b| v1::BehaviorSpec {
-                kind: kind_number(b.kind),
+                kind: b.kind.proto_number(),
                 name: b.name.to_string(),
                 short_id: b.short.to_string(),
                 unit: b.unit.unwrap_or("").to_string(),
@@ -322,7 +317,7 @@ mod tests {
     #[test]
     fn behavior_kinds_map_both_ways() {
         for kind in BehaviorKind::ALL {
-            assert_eq!(kind_of(kind_number(kind)).unwrap(), kind);
+            assert_eq!(kind_of(kind.proto_number()).unwrap(), kind);
         }
         assert!(matches!(kind_of(0), Err(Fault::Kind(0))));
         assert!(matches!(kind_of(10), Err(Fault::Kind(10))));
