@@ -1,5 +1,5 @@
 //! The gRPC service: translates `affordance.v1` messages to the world's
-//! types and back, runs every world on the blocking pool (so one slow
+//! types and back, runs every world on its session's thread (so one slow
 //! session never stalls the executor or another session), and maps every
 //! domain error to one status code with a message that names the remedy.
 
@@ -51,6 +51,7 @@ impl From<Fault> for Status {
             Fault::Session(SessionError::NotFound(_)) => Status::not_found(message),
             Fault::Session(SessionError::Full(_)) => Status::resource_exhausted(message),
             Fault::Session(SessionError::Broken(_)) => Status::failed_precondition(message),
+            Fault::Session(SessionError::Thread(_)) => Status::resource_exhausted(message),
             Fault::Internal(_) => Status::internal(message),
         }
     }
@@ -202,12 +203,14 @@ impl Simulator for SimulatorService {
         };
         let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
         let place = placement(req.placement);
-        let obs = blocking(move || {
-            let mut world = session.lock(&req.session_id, true)?;
-            world.reset(req.seed, object, place)?;
-            Ok(observation(&world.observe()))
-        })
-        .await?;
+        let obs = session
+            .run(&req.session_id, move |world| -> Result<_, WorldError> {
+                world.reset(req.seed, object, place)?;
+                Ok(observation(&world.observe()))
+            })
+            .await
+            .map_err(Fault::from)?
+            .map_err(Fault::from)?;
         Ok(Response::new(v1::ResetResponse {
             observation: Some(obs),
         }))
@@ -221,12 +224,13 @@ impl Simulator for SimulatorService {
         let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
         let behavior = behavior_of(req.action)?;
         let include = req.include_trajectory;
-        let response = blocking(move || {
-            let mut world = session.lock(&req.session_id, false)?;
-            let result = world.step(behavior)?;
-            Ok(step_response(result, include))
-        })
-        .await?;
+        let response = session
+            .run(&req.session_id, move |world| -> Result<_, WorldError> {
+                Ok(step_response(world.step(behavior)?, include))
+            })
+            .await
+            .map_err(Fault::from)?
+            .map_err(Fault::from)?;
         Ok(Response::new(response))
     }
 

@@ -1,11 +1,12 @@
-//! The sessions of a server: many independent worlds, each behind its own
-//! lock, in a registry bounded in size, with idle sessions expiring. Knows
-//! nothing of the network; the gRPC service runs the worlds on the blocking
-//! pool through it.
+//! The sessions of a server: many independent worlds, each on a thread of
+//! its own (so its memory stays warm on one thread, and sessions run in
+//! parallel off the async executor), in a registry bounded in size, with
+//! idle sessions expiring. Knows nothing of the network.
 
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, mpsc};
 use std::time::{Duration, Instant};
 
 use crate::world::World;
@@ -23,30 +24,74 @@ pub enum SessionError {
         "the server already holds its maximum of {0} sessions; close one with CloseSession or wait for idle ones to expire"
     )]
     Full(usize),
-    /// An earlier request on this session crashed its world.
-    #[error("session {0:?} is broken by an internal error in an earlier request; reset it")]
+    /// A request crashed this session's world.
+    #[error("session {0:?} failed with an internal error; reset it to go on")]
     Broken(String),
+    /// The thread for a new session could not start.
+    #[error(
+        "cannot start a thread for a new session: {0}; close idle sessions or lower --max-sessions"
+    )]
+    Thread(String),
 }
 
-/// One session: a world and when it was last used.
+/// A request for a session's world, run on the session's thread.
+type Job = Box<dyn FnOnce(&mut World) + Send>;
+
+/// One session: the thread that owns its world, and when it was last used.
 pub struct Session {
-    world: Mutex<World>,
+    jobs: Mutex<mpsc::Sender<Job>>,
+    in_flight: AtomicUsize,
     last_used: Mutex<Instant>,
 }
 
 impl Session {
-    /// Locks the world for one request. A world whose lock was poisoned by a
-    /// panic is returned only when `resetting`, so that Reset can repair it.
-    pub fn lock(&self, id: &str, resetting: bool) -> Result<MutexGuard<'_, World>, SessionError> {
-        *self.last_used.lock().unwrap_or_else(|p| p.into_inner()) = Instant::now();
-        match self.world.lock() {
-            Ok(w) => Ok(w),
-            Err(poisoned) if resetting => {
-                self.world.clear_poison();
-                Ok(poisoned.into_inner())
+    fn start(world: World, name: String) -> std::io::Result<Self> {
+        let (tx, rx) = mpsc::channel::<Job>();
+        std::thread::Builder::new().name(name).spawn(move || {
+            let mut world = world;
+            // Ends when the session is dropped (the sender with it).
+            while let Ok(job) = rx.recv() {
+                if catch_unwind(AssertUnwindSafe(|| job(&mut world))).is_err() {
+                    // The world may be half-updated: refuse it until Reset.
+                    world.mark_diverged();
+                }
             }
-            Err(_) => Err(SessionError::Broken(id.to_string())),
-        }
+        })?;
+        Ok(Session {
+            jobs: Mutex::new(tx),
+            in_flight: AtomicUsize::new(0),
+            last_used: Mutex::new(Instant::now()),
+        })
+    }
+
+    /// Runs `f` on the session's world, on its thread, and waits for it
+    /// without blocking the executor.
+    pub async fn run<T: Send + 'static>(
+        &self,
+        id: &str,
+        f: impl FnOnce(&mut World) -> T + Send + 'static,
+    ) -> Result<T, SessionError> {
+        self.touch();
+        self.in_flight.fetch_add(1, Ordering::SeqCst);
+        let (tx, rx) = tokio::sync::oneshot::channel();
+        let job: Job = Box::new(move |w| {
+            let _ = tx.send(f(w));
+        });
+        let sent = self
+            .jobs
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .send(job)
+            .is_ok();
+        // A job that panicked drops its sender: the world is broken.
+        let result = if sent { rx.await.ok() } else { None };
+        self.in_flight.fetch_sub(1, Ordering::SeqCst);
+        self.touch();
+        result.ok_or_else(|| SessionError::Broken(id.to_string()))
+    }
+
+    fn touch(&self) {
+        *self.last_used.lock().unwrap_or_else(|p| p.into_inner()) = Instant::now();
     }
 
     fn idle_for(&self, now: Instant) -> Duration {
@@ -95,13 +140,9 @@ impl Sessions {
         }
         let n = self.counter.fetch_add(1, Ordering::Relaxed);
         let id = format!("s{n}-{:016x}", mix(self.salt ^ n));
-        map.insert(
-            id.clone(),
-            Arc::new(Session {
-                world: Mutex::new(world),
-                last_used: Mutex::new(Instant::now()),
-            }),
-        );
+        let session = Session::start(world, format!("world-{n}"))
+            .map_err(|e| SessionError::Thread(e.to_string()))?;
+        map.insert(id.clone(), Arc::new(session));
         Ok(id)
     }
 
@@ -127,7 +168,7 @@ impl Sessions {
         let now = Instant::now();
         let mut map = self.map();
         let before = map.len();
-        map.retain(|_, s| s.idle_for(now) <= timeout || s.world.try_lock().is_err());
+        map.retain(|_, s| s.idle_for(now) <= timeout || s.in_flight.load(Ordering::SeqCst) > 0);
         before - map.len()
     }
 
@@ -172,5 +213,31 @@ mod tests {
         std::thread::sleep(Duration::from_millis(20));
         assert_eq!(s.expire(Duration::from_millis(5)), 1);
         assert!(s.is_empty());
+    }
+
+    #[test]
+    fn a_request_that_panics_breaks_only_its_world_until_reset() {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .build()
+            .unwrap();
+        let s = Sessions::new(4, 1);
+        let a = s.insert(world()).unwrap();
+        let b = s.insert(world()).unwrap();
+        let sa = s.get(&a).unwrap();
+        let sb = s.get(&b).unwrap();
+        rt.block_on(async {
+            let r: Result<(), _> = sa.run(&a, |_| panic!("a bug")).await;
+            assert_eq!(r.unwrap_err(), SessionError::Broken(a.clone()));
+            assert!(sa.run(&a, |w| w.diverged()).await.unwrap());
+            assert!(
+                !sb.run(&b, |w| w.diverged()).await.unwrap(),
+                "the other session was disturbed"
+            );
+            sa.run(&a, |w| w.reset(None, None, None))
+                .await
+                .unwrap()
+                .unwrap();
+            assert!(!sa.run(&a, |w| w.diverged()).await.unwrap());
+        });
     }
 }

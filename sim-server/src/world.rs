@@ -372,6 +372,12 @@ impl World {
         self.steps
     }
 
+    /// Marks the world unusable until [`World::reset`] (after a failure
+    /// that may have left it half-updated).
+    pub fn mark_diverged(&mut self) {
+        self.diverged = true;
+    }
+
     /// Whether the physics diverged (cleared by [`World::reset`]).
     pub fn diverged(&self) -> bool {
         self.diverged
