@@ -96,6 +96,14 @@ fn overhead(url: &str) {
         total_local.as_secs_f64() * 1e3,
         total_remote.as_secs_f64() / total_local.as_secs_f64()
     );
+    for i in 0..14 {
+        println!(
+            "  {:<20} in-process {:>7.2} ms, gRPC {:>7.2} ms per call",
+            sim_server::ACTIONS[i].to_string(),
+            local[i].as_secs_f64() * 1e3 / ROUNDS as f64,
+            remote[i].as_secs_f64() * 1e3 / ROUNDS as f64
+        );
+    }
     let (worst, ratio) = (0..14)
         .map(|i| (i, remote[i].as_secs_f64() / local[i].as_secs_f64()))
         .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
