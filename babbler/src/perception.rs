@@ -24,20 +24,6 @@ pub struct Layout {
 }
 
 impl Layout {
-    /// The layout of `sim-server`'s observation (SPEC §4), frames `arm` and
-    /// `wrist`, as its tables define them.
-    pub fn standard() -> Self {
-        use sim_server::observation::LAYOUT;
-        Layout {
-            markers_offset: LAYOUT[0].offset,
-            corners_offset: LAYOUT[3].offset,
-            frames: sim_server::robot::BODY_FRAMES
-                .iter()
-                .map(|f| (f.name.to_string(), f.markers))
-                .collect(),
-        }
-    }
-
     /// The layout a server publishes in its `Spec`.
     pub fn from_spec(spec: &affordance_proto::v1::Spec) -> Result<Self, String> {
         let block = |name: &str| {
