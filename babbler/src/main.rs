@@ -218,10 +218,18 @@ fn embedded_server(rt: &tokio::runtime::Runtime) -> anyhow::Result<String> {
     Ok(format!("http://{addr}"))
 }
 
-fn perception_of(env: &mut GrpcEnv) -> anyhow::Result<Perception> {
+/// Opens a session for `object` and reads the server's layout for perception.
+fn open_session(
+    conn: &Connection,
+    object: &str,
+    seed: u64,
+    sample_every: u32,
+    notify: Box<dyn Fn(&str) + Send>,
+) -> anyhow::Result<(GrpcEnv, Perception)> {
+    let mut env = GrpcEnv::new(conn, object, seed, sample_every, notify)?;
     let spec = env.spec()?;
     let layout = Layout::from_spec(&spec).map_err(anyhow::Error::msg)?;
-    Ok(Perception::new(layout))
+    Ok((env, Perception::new(layout)))
 }
 
 /// Each object's seed, from the user's seed and the object.
@@ -366,20 +374,14 @@ fn learn_object(
     let seed = object_seed(a.seed.wrapping_add(u64::from(run)), object);
     let done_before = a.sim_minutes * 60.0 * f64::from(run);
     let notice = bar.clone();
-    let mut env = GrpcEnv::new(
+    let (mut env, perception) = open_session(
         conn,
         name,
         seed,
         a.sample_every,
         Box::new(move |m: &str| say(&notice, &format!("{name}: {m}"))),
     )?;
-    let perception = perception_of(&mut env)?;
-    let frames: Vec<String> = perception
-        .layout
-        .frames
-        .iter()
-        .map(|(n, _)| n.clone())
-        .collect();
+    let frames = perception.layout.frame_names();
     let spec = env.spec()?;
     let provenance = Provenance {
         version: env!("CARGO_PKG_VERSION").to_string(),
@@ -504,20 +506,14 @@ fn outcome_name(value: i32) -> &'static str {
 fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
     let object = parse_object(&a.object)?;
     let sequence = parse_sequence(&a.sequence).map_err(|e| Usage(e.to_string()))?;
-    let mut env = GrpcEnv::new(
+    let (mut env, perception) = open_session(
         conn,
         object.name(),
         a.seed,
         0,
         Box::new(|m: &str| eprintln!("{m}")),
     )?;
-    let perception = perception_of(&mut env)?;
-    let frames: Vec<String> = perception
-        .layout
-        .frames
-        .iter()
-        .map(|(n, _)| n.clone())
-        .collect();
+    let frames = perception.layout.frame_names();
     let mut steps = Vec::new();
     let all: Vec<Behavior> = std::iter::once(ACTIONS[0])
         .chain(sequence.iter().copied())
@@ -592,14 +588,13 @@ fn verify(conn: &Connection, a: VerifyArgs) -> anyhow::Result<()> {
     let (table, _) = saved
         .table()
         .map_err(|e| Usage(format!("{}: {e}", a.table.display())))?;
-    let mut env = GrpcEnv::new(
+    let (mut env, perception) = open_session(
         conn,
         object.name(),
         a.seed,
         0,
         Box::new(|m: &str| eprintln!("{m}")),
     )?;
-    let perception = perception_of(&mut env)?;
     let mut still = 0;
     for e in &table.entries {
         let mut bound = 0;

@@ -48,6 +48,11 @@ impl Layout {
         })
     }
 
+    /// The frames' names, in order.
+    pub fn frame_names(&self) -> Vec<String> {
+        self.frames.iter().map(|(n, _)| n.clone()).collect()
+    }
+
     fn point(values: &[f32], offset: usize, i: usize) -> Vector3<f64> {
         let at = offset + 3 * i;
         Vector3::new(
