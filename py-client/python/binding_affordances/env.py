@@ -1,0 +1,352 @@
+"""``BindingAffordancesEnv``: the simulator as a ``gymnasium.Env``."""
+
+from __future__ import annotations
+
+import os
+from typing import Any, SupportsFloat
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from ._core import Client
+from .errors import InvalidArgumentError
+
+__all__ = ["ACTION_TEXTS", "OBJECTS", "BindingAffordancesEnv"]
+
+#: The seven objects of the paper, by the names the server knows them by.
+OBJECTS = ("stick", "spindle", "mallet", "dumbbell", "beam", "h-frame", "pi-frame")
+
+#: The 14 discrete actions, by index (SPEC §3), in their canonical text.
+ACTION_TEXTS = (
+    "reset-robot",
+    "rotate-arm(+20)",
+    "rotate-arm(-20)",
+    "rotate-wrist(+20)",
+    "rotate-wrist(-20)",
+    "pitch-wrist(+20)",
+    "pitch-wrist(-20)",
+    "touch-object(-10)",
+    "touch-object(0)",
+    "touch-object(+10)",
+    "lift-arm(+20)",
+    "lower-arm(0)",
+    "open-gripper",
+    "close-gripper",
+)
+
+_OBS_MODES = ("flat", "dict")
+
+
+class BindingAffordancesEnv(gymnasium.Env):
+    r"""A robot arm explores an object with the behaviors of Stoytchev (2005).
+
+    ## Description
+
+    A CRS A251-like arm (five joints and a two-finger gripper) stands at the
+    edge of a table on which lies one of seven objects made of boxes: a
+    stick, a spindle, a mallet, a dumbbell, a beam (too wide to grasp), an
+    H-frame and a Π-frame (grasped from inside by opening the gripper). Each
+    action is a whole exploratory *behavior*: a motor schema that runs for
+    many physics steps (rapier3d, dt = 5 ms) until it completes, a touch
+    stops it, or a time limit passes. The reward marks the behaviors that
+    *bind* the object to the robot's body: the object moved, and it stayed
+    put in one of the robot's body frames while it moved (the object is
+    held, hooked, or pushed along).
+
+    The physics runs in a ``sim-server`` process reached over gRPC: by
+    default one embedded in this process, or a remote one (``address=``).
+
+    ## Action Space
+
+    ``Discrete(14)``; parameters in the paper's units.
+
+    | index | behavior            | what it does                                                         |
+    |-------|---------------------|----------------------------------------------------------------------|
+    | 0     | reset-robot         | back to the start posture above the table, gripper open (drops what it holds) |
+    | 1     | rotate-arm(+20)     | waist yaw +20°                                                       |
+    | 2     | rotate-arm(-20)     | waist yaw −20°                                                       |
+    | 3     | rotate-wrist(+20)   | wrist roll +20°                                                      |
+    | 4     | rotate-wrist(-20)   | wrist roll −20°                                                      |
+    | 5     | pitch-wrist(+20)    | wrist pitch +20°                                                     |
+    | 6     | pitch-wrist(-20)    | wrist pitch −20°                                                     |
+    | 7     | touch-object(-10)   | hand above the point 10 cm before the object's centre on its main axis, descend until the first contact |
+    | 8     | touch-object(0)     | the same above the centre                                            |
+    | 9     | touch-object(+10)   | the same 10 cm past the centre                                       |
+    | 10    | lift-arm(+20)       | move the hand vertically until the grip point is 20 cm above the table |
+    | 11    | lower-arm(0)        | move the hand down towards the table top, stopping at the first contact |
+    | 12    | open-gripper        | open until fully open or an outer sensor touches                     |
+    | 13    | close-gripper       | close until both inner sensors touch, then keep squeezing            |
+
+    ``env.unwrapped.step_behavior("rotate-arm(+12.5)")`` runs a behavior
+    with any parameter inside its published range.
+
+    ## Observation Space
+
+    ``obs_mode="flat"`` (default): ``Box(149,)`` float32, the paper's
+    observation o1…o55 in the camera frame of an overhead camera. The bounds
+    are the finite ones the server publishes (``GetSpec``).
+
+    | slice     | components | meaning                                                   | unit |
+    |-----------|------------|-----------------------------------------------------------|------|
+    | 0:69      | o1–o23     | X, Y, Z of 23 markers on the robot's body                  | m    |
+    | 69:74     | o24–o28    | tactile sensors: inner left, inner right, outer left, outer right, palm | N |
+    | 74:77     | o29–o31    | R, G, B of the object's colour                             | 0..1 |
+    | 77:149    | o32–o55    | X, Y, Z of up to 24 object corners; unused slots are zero  | m    |
+
+    ``obs_mode="dict"``: ``Dict`` with ``markers`` ``Box(23, 3)``,
+    ``touch`` ``Box(5,)``, ``color`` ``Box(3,)``, ``corners`` ``Box(24, 3)``
+    (float32, same units) and ``corner_mask`` ``MultiBinary(24)`` (1 for the
+    object's used corner slots: 8 to 24 by object).
+
+    ## Rewards
+
+    1.0 when the behavior bound the object, else 0.0: some corner moved more
+    than 1 cm in camera coordinates between the behavior's first and last
+    samples, and in the arm or the wrist frame the invariant I1 (the mean
+    over corners of the RMS distance of a corner from its mean position,
+    over the behavior's samples) is below ε = 2 cm. The terms are in
+    ``info``.
+
+    ## Starting State
+
+    ``reset`` places the object at random (origin 0.27–0.35 m from the
+    robot's base, bearing within ±45°, any yaw), lets it settle, and puts
+    the robot at its start posture with the gripper open. The placement is
+    drawn from ``np_random``: the same ``seed`` gives the same world, bit
+    for bit. ``options={"object": name}`` changes the object for this
+    episode; ``options={"placement": (x, y, yaw)}`` (m, m, rad; world
+    frame) places it exactly.
+
+    ## Episode End
+
+    - Termination: the object left the robot's reach (fell off the table,
+      or was carried or pushed beyond the reachable zone).
+    - Truncation: ``max_episode_steps`` behaviors (100 in the
+      registration; ``gymnasium.make(..., max_episode_steps=N)`` changes it).
+
+    ## Info
+
+    ``invariant_cm`` (dict: I1 per body frame, ``arm`` and ``wrist``, in
+    cm), ``moved``, ``bound``, ``behavior`` (the canonical text),
+    ``outcome`` (``completed``, ``touched``, ``timed-out`` or ``blocked``),
+    ``sim_time`` (simulated seconds since this episode's reset),
+    ``corner_count``, ``object``, ``steps`` (physics steps of the
+    behavior), ``true_state`` (object pose, joints, fingers, grip point —
+    for debugging; an agent should not need it) and, with
+    ``include_trajectory=True``, ``trajectory`` (samples × 149 float32).
+
+    ## Arguments
+
+    | argument             | default    | meaning                                                        |
+    |----------------------|------------|----------------------------------------------------------------|
+    | `object`             | `"stick"`  | one of the seven names, or `"random"` (drawn each episode)     |
+    | `address`            | `None`     | `None`: a server embedded in this process; else a URL such as `"http://host:50051"` or `"https://…"` |
+    | `token`              | `None`     | bearer token of a server started with `--token`                |
+    | `ca_cert`            | `None`     | for `https://`: the CA certificate to trust (a path, or PEM bytes) |
+    | `obs_mode`           | `"flat"`   | `"flat"` or `"dict"`                                           |
+    | `include_trajectory` | `False`    | put the behavior's samples in `info["trajectory"]`              |
+    | `sample_every`       | `0`        | physics steps between samples (0: the server's default, 10)     |
+
+    ``gymnasium.vector.AsyncVectorEnv`` works with the default (fork) start
+    method: each worker starts its own client and embedded server, and no
+    runtime exists before the fork.
+
+    ## Version History
+
+    - v0: first version.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}
+
+    def __init__(
+        self,
+        object: str = "stick",
+        address: str | None = None,
+        token: str | None = None,
+        ca_cert: str | bytes | os.PathLike[str] | None = None,
+        obs_mode: str = "flat",
+        include_trajectory: bool = False,
+        sample_every: int = 0,
+        render_mode: str | None = None,
+    ) -> None:
+        if obs_mode not in _OBS_MODES:
+            raise InvalidArgumentError(
+                f"obs_mode={obs_mode!r}: choose one of {', '.join(map(repr, _OBS_MODES))}"
+            )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise InvalidArgumentError(
+                f"render_mode={render_mode!r}: this environment renders no images yet"
+            )
+        if not isinstance(sample_every, (int, np.integer)) or not 0 <= sample_every <= 1000:
+            raise InvalidArgumentError(
+                f"sample_every={sample_every!r}: give an integer in 0..=1000 (0: the server's default)"
+            )
+        self._client = Client(address=address, token=token, ca_cert=_read_ca_cert(ca_cert))
+        spec = self._client.spec()
+        self.spec_from_server: dict[str, Any] = spec
+        names = tuple(o["name"] for o in spec["objects"])
+        if object != "random" and object not in names:
+            self._client.close()
+            raise InvalidArgumentError(
+                f"object={object!r}: choose one of {', '.join(names)}, or 'random'"
+            )
+        self.object_choice = object
+        self.objects = names
+        self.obs_mode = obs_mode
+        self.include_trajectory = bool(include_trajectory)
+        self.sample_every = int(sample_every)
+        self.render_mode = render_mode
+        self.frames = tuple(f["name"] for f in spec["frames"])
+
+        self._blocks = {b["name"]: (b["offset"], b["length"]) for b in spec["layout"]}
+        low = np.asarray(spec["low"], dtype=np.float32)
+        high = np.asarray(spec["high"], dtype=np.float32)
+        self._corner_slots = self._blocks["corners"][1] // 3
+        self.action_space = spaces.Discrete(len(spec["actions"]))
+        if obs_mode == "flat":
+            self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        else:
+            parts: dict[str, spaces.Space[Any]] = {}
+            for name, shape in self._dict_shapes().items():
+                off, n = self._blocks[name]
+                parts[name] = spaces.Box(
+                    low[off : off + n].reshape(shape),
+                    high[off : off + n].reshape(shape),
+                    dtype=np.float32,
+                )
+            parts["corner_mask"] = spaces.MultiBinary(self._corner_slots)
+            self.observation_space = spaces.Dict(parts)
+
+        self._session: str | None = None
+        self._object: str | None = None
+        self._episode_start = 0.0
+        #: Simulated seconds since the session was created (all episodes).
+        self.session_sim_time = 0.0
+
+    # -- gymnasium.Env -----------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"object", "placement"}
+        if unknown:
+            raise InvalidArgumentError(
+                f"reset options {sorted(unknown)}: the options are 'object' and 'placement'"
+            )
+        obj = options.get("object", self.object_choice)
+        if obj == "random":
+            obj = self.objects[int(self.np_random.integers(len(self.objects)))]
+        if obj not in self.objects:
+            raise InvalidArgumentError(
+                f"object={obj!r}: choose one of {', '.join(self.objects)}, or 'random'"
+            )
+        placement = options.get("placement")
+        if placement is not None:
+            try:
+                placement = tuple(float(v) for v in placement)
+            except (TypeError, ValueError):
+                placement = None
+                bad = True
+            else:
+                bad = len(placement) != 3
+            if bad:
+                raise InvalidArgumentError(
+                    f"placement={options['placement']!r}: give (x, y, yaw) in m, m, rad"
+                )
+        # The world's seed comes from np_random, so reset(seed=s) followed by
+        # any number of reset() calls replays exactly.
+        world_seed = int(self.np_random.integers(0, 2**63 - 1))
+        if self._session is None:
+            sid, values, count, t = self._client.create_session(
+                obj, world_seed, self.sample_every, placement
+            )
+            self._session = sid
+        else:
+            values, count, t = self._client.reset(self._session, world_seed, obj, placement)
+        self._object = obj
+        self._episode_start = t
+        self.session_sim_time = t
+        info = {"object": obj, "corner_count": count, "sim_time": 0.0}
+        return self._observation(values, count), info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        if not self.action_space.contains(action):
+            raise InvalidArgumentError(
+                f"action {action!r} is not in the action space: give an integer in 0..={self.action_space.n - 1}"
+            )
+        return self._step(action=int(action))
+
+    def step_behavior(self, behavior: str) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Runs one behavior given as text, e.g. ``"rotate-arm(+12.5)"`` or ``"b3(-4)"``,
+        with any parameter inside its published range; returns what ``step`` returns."""
+        return self._step(behavior=str(behavior))
+
+    def close(self) -> None:
+        client = getattr(self, "_client", None)
+        if client is None:
+            return
+        if self._session is not None:
+            try:
+                client.close_session(self._session)
+            except Exception:
+                # The server may be gone already; closing must not fail.
+                pass
+            self._session = None
+        client.close()
+        self._client = None
+
+    # -- helpers -----------------------------------------------------------
+
+    def _step(self, **which: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        if self._session is None:
+            raise gymnasium.error.ResetNeeded("call reset() before step()")
+        r = self._client.step(self._session, include_trajectory=self.include_trajectory, **which)
+        self.session_sim_time = r["sim_time"]
+        info = {
+            "behavior": r["behavior"],
+            "outcome": r["outcome"],
+            "invariant_cm": r["invariant_cm"],
+            "moved": r["moved"],
+            "bound": r["bound"],
+            "sim_time": r["sim_time"] - self._episode_start,
+            "corner_count": r["corner_count"],
+            "object": self._object,
+            "steps": r["steps"],
+            "true_state": r.get("true_state", {}),
+        }
+        if self.include_trajectory:
+            info["trajectory"] = r["trajectory"]
+        reward = 1.0 if r["bound"] else 0.0
+        terminated = bool(r["object_out_of_reach"])
+        return self._observation(r["observation"], r["corner_count"]), reward, terminated, False, info
+
+    def _dict_shapes(self) -> dict[str, tuple[int, ...]]:
+        return {
+            "markers": (self._blocks["markers"][1] // 3, 3),
+            "touch": (self._blocks["touch"][1],),
+            "color": (self._blocks["color"][1],),
+            "corners": (self._corner_slots, 3),
+        }
+
+    def _observation(self, values: np.ndarray, corner_count: int) -> Any:
+        if self.obs_mode == "flat":
+            return values
+        out: dict[str, np.ndarray] = {}
+        for name, shape in self._dict_shapes().items():
+            off, n = self._blocks[name]
+            out[name] = values[off : off + n].reshape(shape)
+        out["corner_mask"] = (np.arange(self._corner_slots) < corner_count).astype(np.int8)
+        return out
+
+
+def _read_ca_cert(ca_cert: str | bytes | os.PathLike[str] | None) -> bytes | None:
+    if ca_cert is None or isinstance(ca_cert, bytes):
+        return ca_cert
+    try:
+        with open(ca_cert, "rb") as f:
+            return f.read()
+    except OSError as e:
+        raise InvalidArgumentError(f"ca_cert={ca_cert!r}: cannot read the certificate: {e}") from e

@@ -1,0 +1,521 @@
+//! `Client`: one connection to a simulation server (or to one embedded in
+//! the process), blocking, for Python. Every rpc runs on the client's own
+//! current-thread runtime with the GIL released; every Step is judged with
+//! the babbler's perception.
+
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use affordance_proto::v1::{self, step_request::Action};
+use babbler::client::{Client as Rpc, Connection, GrpcEnv};
+use babbler::perception::{Layout, Perception};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use sim_server::{ACTIONS, Behavior, parse_sequence};
+use tokio::runtime::Runtime;
+use tokio::sync::oneshot;
+
+use crate::errors::{Cause, Failure};
+
+/// Canonical names of the outcomes, by proto number.
+fn outcome_name(value: i32) -> &'static str {
+    match v1::Outcome::try_from(value) {
+        Ok(v1::Outcome::Completed) => "completed",
+        Ok(v1::Outcome::Touched) => "touched",
+        Ok(v1::Outcome::TimedOut) => "timed-out",
+        Ok(v1::Outcome::Blocked) => "blocked",
+        _ => "unspecified",
+    }
+}
+
+fn runtime() -> Result<Runtime, Failure> {
+    // Current-thread: the channel (and an embedded server) run on the thread
+    // that waits for the answer, which is several times faster than handing
+    // each call to worker threads. Created per client, never before a fork.
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| Failure::new(Cause::Other, format!("cannot start a runtime: {e}")))
+}
+
+/// Starts a server on a free loopback port of `rt`; it stops when the
+/// returned sender is dropped.
+fn embedded_server(rt: &Runtime) -> Result<(String, oneshot::Sender<()>), Failure> {
+    let listener = rt
+        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
+        .map_err(|e| {
+            Failure::new(
+                Cause::Connection,
+                format!("cannot bind a loopback port: {e}"),
+            )
+        })?;
+    let addr = listener
+        .local_addr()
+        .map_err(|e| Failure::new(Cause::Connection, e.to_string()))?;
+    let (stop, stopped) = oneshot::channel::<()>();
+    let config = sim_server::server::ServerConfig::default();
+    rt.spawn(async move {
+        let shutdown = async move {
+            let _ = stopped.await;
+        };
+        if let Err(e) = sim_server::server::serve(listener, config, shutdown).await {
+            eprintln!("binding_affordances: the embedded server stopped: {e:#}");
+        }
+    });
+    Ok((format!("http://{addr}"), stop))
+}
+
+fn observation_parts(o: Option<v1::Observation>) -> Result<(Vec<f32>, u32, f64), Failure> {
+    let o = o.ok_or_else(|| Failure::new(Cause::Other, "the server sent no observation"))?;
+    Ok((o.values, o.corner_count, o.sim_time))
+}
+
+fn placement(p: Option<(f64, f64, f64)>) -> Result<Option<v1::Placement>, Failure> {
+    match p {
+        None => Ok(None),
+        Some((x, y, yaw)) if x.is_finite() && y.is_finite() && yaw.is_finite() => {
+            Ok(Some(v1::Placement { x, y, yaw }))
+        }
+        Some(p) => Err(Failure::invalid(format!(
+            "placement {p:?}: x, y (m) and yaw (rad) must be finite numbers"
+        ))),
+    }
+}
+
+/// The behavior to run: a discrete action index or a behavior's text
+/// (`"rotate-arm(+12.5)"`, `"b0(+12.5)"`), exactly one of them.
+fn chosen_behavior(action: Option<i64>, behavior: Option<&str>) -> Result<Behavior, Failure> {
+    match (action, behavior) {
+        (Some(i), None) => u32::try_from(i)
+            .ok()
+            .and_then(|i| Behavior::from_action(i).ok())
+            .ok_or_else(|| {
+                Failure::invalid(format!(
+                    "action {i} is not a discrete action: valid actions are 0..={}",
+                    ACTIONS.len() - 1
+                ))
+            }),
+        (None, Some(text)) => {
+            let seq = parse_sequence(text).map_err(|e| Failure::invalid(e.to_string()))?;
+            match seq.as_slice() {
+                [b] => Ok(*b),
+                _ => Err(Failure::invalid(format!(
+                    "behavior {text:?}: give exactly one behavior, such as \"rotate-arm(+20)\""
+                ))),
+            }
+        }
+        _ => Err(Failure::invalid(
+            "give exactly one of action= (0..=13) and behavior= (text such as \"rotate-arm(+20)\")",
+        )),
+    }
+}
+
+/// A blocking client of one simulation server.
+///
+/// Field order matters for drop: the channel goes before the server it talks
+/// to, and both before the runtime they run on.
+#[pyclass(frozen, module = "binding_affordances._core")]
+pub struct Client {
+    rpc: Rpc,
+    stop_server: Mutex<Option<oneshot::Sender<()>>>,
+    closed: AtomicBool,
+    url: String,
+    embedded: bool,
+    spec: v1::Spec,
+    perception: Perception,
+    rt: Runtime,
+}
+
+impl Client {
+    fn call<T, F, Fut>(&self, py: Python<'_>, what: &str, f: F) -> Result<T, Failure>
+    where
+        T: Send,
+        F: FnOnce(Rpc) -> Fut + Send,
+        Fut: Future<Output = Result<tonic::Response<T>, tonic::Status>>,
+    {
+        if self.closed.load(Ordering::Acquire) {
+            return Err(Failure::invalid(format!(
+                "{what}: the client is closed; make a new one"
+            )));
+        }
+        let rpc = self.rpc.clone();
+        py.detach(|| self.rt.block_on(f(rpc)))
+            .map(tonic::Response::into_inner)
+            .map_err(|s| Failure::from_status(what, &self.url, &s))
+    }
+}
+
+#[pymethods]
+impl Client {
+    /// Connects to the server at `address`, or starts one embedded in this
+    /// process when `address` is None, and reads its specification.
+    #[new]
+    #[pyo3(signature = (address = None, token = None, ca_cert = None))]
+    fn new(
+        py: Python<'_>,
+        address: Option<String>,
+        token: Option<String>,
+        ca_cert: Option<Vec<u8>>,
+    ) -> PyResult<Self> {
+        let rt = runtime()?;
+        let (url, stop, embedded) = match address {
+            Some(a) => {
+                if !(a.starts_with("http://") || a.starts_with("https://")) {
+                    return Err(Failure::invalid(format!(
+                        "address {a:?}: give a URL such as \"http://localhost:50051\" (or https:// with ca_cert)"
+                    ))
+                    .into());
+                }
+                (a, None, false)
+            }
+            None => {
+                let (url, stop) = embedded_server(&rt)?;
+                (url, Some(stop), true)
+            }
+        };
+        if let Some(t) = &token
+            && (t.is_empty() || !t.bytes().all(|b| (0x21..0x7f).contains(&b)))
+        {
+            return Err(
+                Failure::invalid("token must be non-empty printable ASCII without spaces").into(),
+            );
+        }
+        let conn = Connection {
+            url: url.clone(),
+            token,
+            ca_cert,
+        };
+        let rpc = {
+            let _inside = rt.enter();
+            conn.client().map_err(|e| Failure::invalid(e.0))?
+        };
+        let spec = {
+            let mut c = rpc.clone();
+            py.detach(|| {
+                rt.block_on(async {
+                    tokio::time::timeout(Duration::from_secs(10), c.get_spec(v1::GetSpecRequest {}))
+                        .await
+                })
+            })
+            .map_err(|_| {
+                Failure::new(
+                    Cause::Connection,
+                    format!(
+                        "GetSpec: no answer from {url} within 10 s; is sim-server running there?"
+                    ),
+                )
+            })?
+            .map_err(|s| Failure::from_status("GetSpec", &url, &s))?
+            .into_inner()
+        };
+        let layout = Layout::from_spec(&spec).map_err(|e| Failure::new(Cause::Other, e))?;
+        Ok(Client {
+            rpc,
+            stop_server: Mutex::new(stop),
+            closed: AtomicBool::new(false),
+            url,
+            embedded,
+            spec,
+            perception: Perception::new(layout),
+            rt,
+        })
+    }
+
+    /// The server's URL (for an embedded server, its loopback address).
+    #[getter]
+    fn address(&self) -> &str {
+        &self.url
+    }
+
+    /// Whether the server runs inside this process.
+    #[getter]
+    fn embedded(&self) -> bool {
+        self.embedded
+    }
+
+    /// The server's specification (`GetSpec`) as plain Python values.
+    fn spec<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = &self.spec;
+        let d = PyDict::new(py);
+        d.set_item("version", &s.version)?;
+        let actions = PyList::empty(py);
+        for a in &s.actions {
+            let x = PyDict::new(py);
+            x.set_item("index", a.index)?;
+            x.set_item("text", &a.text)?;
+            actions.append(x)?;
+        }
+        d.set_item("actions", actions)?;
+        let behaviors = PyList::empty(py);
+        for b in &s.behaviors {
+            let x = PyDict::new(py);
+            x.set_item("name", &b.name)?;
+            x.set_item("short_id", &b.short_id)?;
+            x.set_item("unit", &b.unit)?;
+            x.set_item("min", b.min)?;
+            x.set_item("max", b.max)?;
+            x.set_item("summary", &b.summary)?;
+            behaviors.append(x)?;
+        }
+        d.set_item("behaviors", behaviors)?;
+        let objects = PyList::empty(py);
+        for o in &s.objects {
+            let x = PyDict::new(py);
+            x.set_item("name", &o.name)?;
+            x.set_item("color", o.color.clone())?;
+            x.set_item("corner_count", o.corner_count)?;
+            objects.append(x)?;
+        }
+        d.set_item("objects", objects)?;
+        let layout = PyList::empty(py);
+        for b in &s.layout {
+            let x = PyDict::new(py);
+            x.set_item("name", &b.name)?;
+            x.set_item("offset", b.offset)?;
+            x.set_item("length", b.length)?;
+            x.set_item("unit", &b.unit)?;
+            layout.append(x)?;
+        }
+        d.set_item("layout", layout)?;
+        d.set_item("low", PyArray1::from_vec(py, s.low.clone()))?;
+        d.set_item("high", PyArray1::from_vec(py, s.high.clone()))?;
+        d.set_item("marker_names", s.marker_names.clone())?;
+        d.set_item("tactile_names", s.tactile_names.clone())?;
+        let frames = PyList::empty(py);
+        for f in &s.frames {
+            let x = PyDict::new(py);
+            x.set_item("name", &f.name)?;
+            x.set_item("markers", f.markers.clone())?;
+            frames.append(x)?;
+        }
+        d.set_item("frames", frames)?;
+        d.set_item("dt", s.dt)?;
+        d.set_item("camera_position", s.camera_position.clone())?;
+        d.set_item("default_sample_every", s.default_sample_every)?;
+        Ok(d)
+    }
+
+    /// Opens a session (a world with `object`); returns
+    /// `(session_id, observation, corner_count, sim_time)`.
+    #[pyo3(signature = (object, seed = 0, sample_every = 0, placement = None))]
+    fn create_session<'py>(
+        &self,
+        py: Python<'py>,
+        object: String,
+        seed: u64,
+        sample_every: u32,
+        placement: Option<(f64, f64, f64)>,
+    ) -> PyResult<(String, Bound<'py, PyArray1<f32>>, u32, f64)> {
+        let req = v1::CreateSessionRequest {
+            object,
+            seed,
+            sample_every,
+            placement: self::placement(placement)?,
+        };
+        let r = self.call(py, "CreateSession", |mut c| async move {
+            c.create_session(req).await
+        })?;
+        let (values, count, time) = observation_parts(r.observation)?;
+        Ok((r.session_id, PyArray1::from_vec(py, values), count, time))
+    }
+
+    /// Places the object again (a new world state, the robot at its start);
+    /// returns `(observation, corner_count, sim_time)`.
+    #[pyo3(signature = (session_id, seed = None, object = None, placement = None))]
+    fn reset<'py>(
+        &self,
+        py: Python<'py>,
+        session_id: String,
+        seed: Option<u64>,
+        object: Option<String>,
+        placement: Option<(f64, f64, f64)>,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, u32, f64)> {
+        let req = v1::ResetRequest {
+            session_id,
+            seed,
+            object: object.unwrap_or_default(),
+            placement: self::placement(placement)?,
+        };
+        let r = self.call(py, "Reset", |mut c| async move { c.reset(req).await })?;
+        let (values, count, time) = observation_parts(r.observation)?;
+        Ok((PyArray1::from_vec(py, values), count, time))
+    }
+
+    /// Runs one behavior, a discrete `action` or a `behavior` given as text,
+    /// and judges it. Returns a dict: observation, corner_count, sim_time,
+    /// outcome, object_out_of_reach, steps, behavior (canonical text),
+    /// invariant_cm (per frame), moved, bound, true_state, and trajectory
+    /// (samples × 149) when asked for.
+    #[pyo3(signature = (session_id, action = None, behavior = None, include_trajectory = false))]
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        session_id: String,
+        action: Option<i64>,
+        behavior: Option<&str>,
+        include_trajectory: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let b = chosen_behavior(action, behavior)?;
+        let req = v1::StepRequest {
+            session_id,
+            action: Some(match b.action_index() {
+                Some(i) => Action::Discrete(i as u32),
+                None => Action::Behavior(v1::Behavior {
+                    kind: b.kind.proto_number(),
+                    parameter: b.parameter,
+                }),
+            }),
+            // Perception needs the samples, whether or not Python sees them.
+            include_trajectory: true,
+        };
+        let r = self.call(py, "Step", |mut c| async move { c.step(req).await })?;
+        let (values, count, time) = observation_parts(r.observation)?;
+        let judgement = {
+            let samples: Vec<&[f32]> = r.trajectory.iter().map(|o| o.values.as_slice()).collect();
+            self.perception.judge(&samples, count as usize)
+        };
+        let d = PyDict::new(py);
+        d.set_item("observation", PyArray1::from_vec(py, values))?;
+        d.set_item("corner_count", count)?;
+        d.set_item("sim_time", time)?;
+        d.set_item("outcome", outcome_name(r.outcome))?;
+        d.set_item("object_out_of_reach", r.object_out_of_reach)?;
+        d.set_item("steps", r.steps)?;
+        d.set_item("behavior", b.to_string())?;
+        let inv = PyDict::new(py);
+        for ((name, _), i) in self
+            .perception
+            .layout
+            .frames
+            .iter()
+            .zip(&judgement.invariants)
+        {
+            inv.set_item(name, i * 100.0)?;
+        }
+        d.set_item("invariant_cm", inv)?;
+        d.set_item("moved", judgement.moved)?;
+        d.set_item("bound", judgement.bound())?;
+        if let Some(t) = &r.true_state {
+            let x = PyDict::new(py);
+            x.set_item("object_position", t.object_position.clone())?;
+            x.set_item("object_rotation", t.object_rotation.clone())?;
+            x.set_item("joints", t.joints.clone())?;
+            x.set_item("fingers", t.fingers.clone())?;
+            x.set_item("grip_point", t.grip_point.clone())?;
+            d.set_item("true_state", x)?;
+        }
+        if include_trajectory {
+            let width = self.spec.low.len();
+            let rows = r.trajectory.len();
+            let flat: Vec<f32> = r.trajectory.into_iter().flat_map(|o| o.values).collect();
+            let array = Array2::from_shape_vec((rows, width), flat).map_err(|e| {
+                Failure::new(
+                    Cause::Other,
+                    format!("the server sent a ragged trajectory: {e}"),
+                )
+            })?;
+            d.set_item("trajectory", array.into_pyarray(py))?;
+        }
+        Ok(d)
+    }
+
+    /// Closes a session (its world is freed).
+    fn close_session(&self, py: Python<'_>, session_id: String) -> PyResult<()> {
+        let req = v1::CloseSessionRequest { session_id };
+        self.call(py, "CloseSession", |mut c| async move {
+            c.close_session(req).await
+        })?;
+        Ok(())
+    }
+
+    /// Stops an embedded server (its sessions end). Calls after this fail.
+    fn close(&self) {
+        self.closed.store(true, Ordering::Release);
+        if let Ok(mut s) = self.stop_server.lock() {
+            s.take();
+        }
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Client(address={:?}, embedded={})", self.url, self.embedded)
+    }
+}
+
+/// Benchmark aid: runs `actions` through the Rust client (the babbler's
+/// `GrpcEnv`, as the babbler does), on a session with `object` and `seed` at
+/// `address`, and returns the wall seconds of each Step. The GIL is released
+/// throughout.
+#[pyfunction]
+#[pyo3(signature = (address, object, seed, actions))]
+pub fn bench_rust_steps(
+    py: Python<'_>,
+    address: String,
+    object: String,
+    seed: u64,
+    actions: Vec<u32>,
+) -> PyResult<Vec<f64>> {
+    let behaviors = actions
+        .iter()
+        .map(|&i| Behavior::from_action(i).map_err(|e| Failure::invalid(e.to_string())))
+        .collect::<Result<Vec<_>, _>>()?;
+    let result: Result<Vec<f64>, Failure> = py.detach(|| {
+        let conn = Connection {
+            url: address,
+            token: None,
+            ca_cert: None,
+        };
+        let mut env = GrpcEnv::new(&conn, &object, seed, 0, Box::new(|_| {}))
+            .map_err(|e| Failure::new(Cause::Connection, e.0))?;
+        let mut times = Vec::with_capacity(behaviors.len());
+        for b in behaviors {
+            let t = Instant::now();
+            env.step_raw(b)
+                .map_err(|e| Failure::new(Cause::Other, e.0))?;
+            times.push(t.elapsed().as_secs_f64());
+        }
+        env.close();
+        Ok(times)
+    });
+    Ok(result?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn behaviors_are_chosen_by_index_or_text() {
+        assert_eq!(
+            chosen_behavior(Some(8), None).unwrap().to_string(),
+            "touch-object(0)"
+        );
+        assert_eq!(
+            chosen_behavior(None, Some("b0(+12.5)"))
+                .unwrap()
+                .to_string(),
+            "rotate-arm(+12.5)"
+        );
+        for (a, b) in [
+            (Some(14), None),
+            (Some(-1), None),
+            (None, None),
+            (Some(1), Some("h0")),
+            (None, Some("h0 b7")),
+            (None, Some("rotate-arm(+400)")),
+            (None, Some("wave")),
+        ] {
+            let f = chosen_behavior(a, b).unwrap_err();
+            assert_eq!(f.cause, Cause::InvalidArgument, "{a:?} {b:?}");
+        }
+    }
+
+    #[test]
+    fn placements_must_be_finite() {
+        assert!(placement(Some((0.3, 0.0, 1.0))).unwrap().is_some());
+        assert!(placement(Some((f64::NAN, 0.0, 1.0))).is_err());
+        assert!(placement(None).unwrap().is_none());
+    }
+}
