@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Every check CI runs, step by step: formatting, lints, then every test.
+# Every check CI runs, step by step: formatting, lints, the Rust tests, then
+# the Python package installed into .venv and its tests.
 # Usage: bash scripts/check.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,5 +15,13 @@ cargo clippy --workspace --all-targets -- -D warnings
 
 step "tests (cargo test --workspace)"
 cargo test --workspace
+
+step "python environment (.venv: py-client, gymnasium, pytest)"
+[ -x .venv/bin/python ] || python3 -m venv .venv
+.venv/bin/python -m pip install --quiet --disable-pip-version-check ./py-client gymnasium pytest
+
+step "python tests (pytest py-client/tests)"
+cargo build --quiet -p sim-server --bin sim-server
+BINDING_AFFORDANCES_SIM_SERVER="$PWD/target/debug/sim-server" .venv/bin/python -m pytest -q py-client/tests
 
 step "all checks passed"

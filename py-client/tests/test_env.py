@@ -1,0 +1,251 @@
+"""The gymnasium environment: Gymnasium's checker, determinism, the reward of a
+grasp-and-lift, the structured observation, episode ends, and errors."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import binding_affordances as ba
+from binding_affordances import errors
+
+GRASP_AND_LIFT = (0, 8, 13, 10)  # h0, touch-object(0), close-gripper, lift-arm(+20)
+
+
+@pytest.fixture
+def stick():
+    env = gymnasium.make("BindingAffordances-v0", object="stick")
+    yield env
+    env.close()
+
+
+def rollout(env, seed, actions):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(a)
+        out.append(obs)
+    return out
+
+
+@pytest.mark.parametrize("obs_mode", ["flat", "dict"])
+def test_check_env_passes_without_warnings(obs_mode):
+    env = gymnasium.make("BindingAffordances-v0", object="dumbbell", obs_mode=obs_mode)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    env.close()
+    assert [str(w.message) for w in caught] == []
+
+
+def test_make_works_without_importing_the_package_first():
+    code = (
+        "import gymnasium, sys\n"
+        "env = gymnasium.make('binding_affordances:BindingAffordances-v0', object='beam')\n"
+        "obs, info = env.reset(seed=3)\n"
+        "assert 'binding_affordances' in sys.modules and obs.shape == (149,)\n"
+        "assert env.spec.max_episode_steps == 100\n"
+        "print(info['object'])\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "beam"
+
+
+def test_the_spaces_come_from_the_servers_spec(stick):
+    spec = stick.unwrapped.spec_from_server
+    assert stick.action_space == gymnasium.spaces.Discrete(14)
+    assert stick.observation_space.shape == (149,)
+    assert stick.observation_space.dtype == np.float32
+    assert np.array_equal(stick.observation_space.low, spec["low"])
+    assert np.array_equal(stick.observation_space.high, spec["high"])
+    assert np.all(np.isfinite(stick.observation_space.low))
+    assert tuple(a["text"] for a in spec["actions"]) == ba.ACTION_TEXTS
+    assert tuple(o["name"] for o in spec["objects"]) == ba.OBJECTS
+
+
+def test_same_seed_same_observations_and_different_seeds_differ():
+    actions = (8, 13, 10, 1, 3, 12)
+    a = gymnasium.make("BindingAffordances-v0", object="mallet")
+    b = gymnasium.make("BindingAffordances-v0", object="mallet")
+    first = rollout(a, 11, actions)
+    second = rollout(b, 11, actions)
+    other = rollout(b, 12, actions)
+    # And a reset in a session that has already run replays too.
+    again = rollout(a, 11, actions)
+    a.close()
+    b.close()
+    for x, y, z in zip(first, second, again):
+        assert np.array_equal(x, y)
+        assert np.array_equal(x, z)
+    assert not np.array_equal(first[0], other[0])
+
+
+def test_reset_without_a_seed_continues_the_seeded_stream():
+    env = gymnasium.make("BindingAffordances-v0", object="spindle")
+    env.reset(seed=5)
+    o1, _ = env.reset()
+    env.reset(seed=5)
+    o2, _ = env.reset()
+    o3, _ = env.reset()
+    env.close()
+    assert np.array_equal(o1, o2)
+    assert not np.array_equal(o2, o3)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_grasp_and_lift_of_the_stick_binds(stick, seed):
+    stick.reset(seed=seed)
+    rewards, infos = [], []
+    for a in GRASP_AND_LIFT:
+        _, r, terminated, truncated, info = stick.step(a)
+        rewards.append(r)
+        infos.append(info)
+        assert not terminated and not truncated
+    assert [i["behavior"] for i in infos] == [
+        "reset-robot",
+        "touch-object(0)",
+        "close-gripper",
+        "lift-arm(+20)",
+    ]
+    assert rewards[3] == 1.0
+    lift = infos[3]
+    assert lift["moved"] and lift["bound"]
+    assert set(lift["invariant_cm"]) == {"arm", "wrist"}
+    assert min(lift["invariant_cm"].values()) < 2.0
+    assert lift["true_state"]["object_position"][2] > 0.1
+    assert infos[1]["outcome"] == "touched"
+    # Touching alone leaves the stick where it was: no reward.
+    assert rewards[1] == 0.0 and not infos[1]["moved"]
+    times = [i["sim_time"] for i in infos]
+    assert times == sorted(times) and times[0] > 0
+
+
+def test_a_behavior_with_any_parameter_in_range(stick):
+    stick.reset(seed=4)
+    _, _, _, _, info = stick.unwrapped.step_behavior("b0(+12.5)")
+    assert info["behavior"] == "rotate-arm(+12.5)"
+    assert info["outcome"] == "completed"
+    with pytest.raises(errors.InvalidArgumentError, match="outside the valid range"):
+        stick.unwrapped.step_behavior("rotate-arm(+400)")
+    with pytest.raises(errors.InvalidArgumentError, match="exactly one behavior"):
+        stick.unwrapped.step_behavior("h0 b7")
+
+
+def test_dict_observations_split_the_flat_layout():
+    flat = gymnasium.make("BindingAffordances-v0", object="mallet")
+    structured = gymnasium.make("BindingAffordances-v0", object="mallet", obs_mode="dict")
+    f, _ = flat.reset(seed=9)
+    d, _ = structured.reset(seed=9)
+    assert structured.observation_space.contains(d)
+    assert d["markers"].shape == (23, 3) and d["corners"].shape == (24, 3)
+    assert np.array_equal(d["markers"].ravel(), f[0:69])
+    assert np.array_equal(d["touch"], f[69:74])
+    assert np.array_equal(d["color"], f[74:77])
+    assert np.array_equal(d["corners"].ravel(), f[77:149])
+    assert d["corner_mask"].sum() == 16 and d["corner_mask"][:16].all()
+    assert not f[77 + 16 * 3 :].any()
+    flat.close()
+    structured.close()
+
+
+def test_trajectory_on_request():
+    env = gymnasium.make("BindingAffordances-v0", object="stick", include_trajectory=True)
+    obs, _ = env.reset(seed=1)
+    obs2, _, _, _, info = env.step(8)
+    traj = info["trajectory"]
+    env.close()
+    assert traj.dtype == np.float32 and traj.shape[1] == 149 and traj.shape[0] >= 2
+    assert np.array_equal(traj[0], obs) and np.array_equal(traj[-1], obs2)
+
+
+def test_random_object_is_drawn_per_episode():
+    env = gymnasium.make("BindingAffordances-v0", object="random")
+    seen = set()
+    env.reset(seed=0)
+    for _ in range(12):
+        _, info = env.reset()
+        seen.add(info["object"])
+    env.close()
+    assert len(seen) >= 4 and seen <= set(ba.OBJECTS)
+
+
+def test_carried_behind_the_robot_and_dropped_terminates(stick):
+    stick.reset(seed=2)
+    for a in (8, 13, 10):
+        _, _, terminated, _, _ = stick.step(a)
+        assert not terminated
+    u = stick.unwrapped
+    u.step_behavior("rotate-arm(+90)")
+    u.step_behavior("rotate-arm(+90)")
+    _, _, terminated, _, info = stick.step(0)
+    assert terminated, info["true_state"]["object_position"]
+
+
+def test_truncated_by_the_episode_limit():
+    env = gymnasium.make("BindingAffordances-v0", object="beam", max_episode_steps=3)
+    env.reset(seed=0)
+    ends = [env.step(1)[3] for _ in range(3)]
+    env.close()
+    assert ends == [False, False, True]
+
+
+def test_placement_option_places_the_object(stick):
+    _, info = stick.reset(seed=0, options={"placement": (0.3, 0.05, 0.4)})
+    _, _, _, _, info = stick.step(0)
+    x, y, _ = info["true_state"]["object_position"]
+    assert abs(x - 0.3) < 0.01 and abs(y - 0.05) < 0.01
+
+
+def test_bad_arguments_raise_the_packages_errors():
+    with pytest.raises(errors.InvalidArgumentError, match="stick, spindle"):
+        gymnasium.make("BindingAffordances-v0", object="teapot")
+    with pytest.raises(errors.InvalidArgumentError, match="obs_mode"):
+        ba.BindingAffordancesEnv(obs_mode="pixels")
+    with pytest.raises(errors.InvalidArgumentError, match="URL"):
+        ba.BindingAffordancesEnv(address="localhost:50051")
+    with pytest.raises(errors.InvalidArgumentError, match="ca_cert"):
+        ba.BindingAffordancesEnv(address="https://localhost:1", ca_cert="/no/such/ca.pem")
+    with pytest.raises(errors.InvalidArgumentError, match="CA certificate"):
+        ba.BindingAffordancesEnv(address="https://localhost:1")
+    with pytest.raises(errors.InvalidArgumentError, match="sample_every"):
+        ba.BindingAffordancesEnv(sample_every=-1)
+    with pytest.raises(errors.ServerConnectionError, match="127.0.0.1:1"):
+        ba.BindingAffordancesEnv(address="http://127.0.0.1:1")
+    env = ba.BindingAffordancesEnv()
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        env.step(1)
+    env.reset(seed=0)
+    for bad in (14, -1, 2.5, "1"):
+        with pytest.raises(errors.InvalidArgumentError, match="0..=13"):
+            env.step(bad)
+    with pytest.raises(errors.InvalidArgumentError, match="options"):
+        env.reset(options={"colour": "red"})
+    with pytest.raises(errors.InvalidArgumentError, match="placement"):
+        env.reset(options={"placement": (0.3, 0.0)})
+    with pytest.raises(errors.InvalidArgumentError, match="placement"):
+        env.reset(options={"placement": (5.0, 0.0, 0.0)})
+    with pytest.raises(errors.InvalidArgumentError, match="finite"):
+        env.reset(options={"placement": (0.3, float("nan"), 0.0)})
+    # Every error is the package's, and also the matching built-in.
+    assert issubclass(errors.InvalidArgumentError, ValueError)
+    assert issubclass(errors.ServerConnectionError, ConnectionError)
+    env.close()
+
+
+def test_the_client_refuses_calls_after_close():
+    client = ba.Client()
+    sid, obs, count, t = client.create_session("stick", 1)
+    assert obs.shape == (149,) and count == 8
+    client.close_session(sid)
+    with pytest.raises(errors.SessionNotFoundError):
+        client.step(sid, action=1)
+    client.close()
+    with pytest.raises(errors.InvalidArgumentError, match="closed"):
+        client.create_session("stick", 1)
