@@ -445,14 +445,15 @@ impl Client {
 }
 
 /// Benchmark aid: runs `actions` through the Rust client (the babbler's
-/// `GrpcEnv`, as the babbler does), on a session with `object` and `seed` at
-/// `address`, and returns the wall seconds of each Step. The GIL is released
-/// throughout.
+/// `GrpcEnv`) on a session with `object` and `seed`, and returns the wall
+/// seconds of each Step. With `address` None it serves as the babbler does
+/// with no `--server`: a server on a runtime of its own in this process. The
+/// GIL is released throughout.
 #[pyfunction]
 #[pyo3(signature = (address, object, seed, actions))]
 pub fn bench_rust_steps(
     py: Python<'_>,
-    address: String,
+    address: Option<String>,
     object: String,
     seed: u64,
     actions: Vec<u32>,
@@ -462,8 +463,17 @@ pub fn bench_rust_steps(
         .map(|&i| Behavior::from_action(i).map_err(|e| Failure::invalid(e.to_string())))
         .collect::<Result<Vec<_>, _>>()?;
     let result: Result<Vec<f64>, Failure> = py.detach(|| {
+        let server_rt = tokio::runtime::Runtime::new()
+            .map_err(|e| Failure::new(Cause::Other, format!("cannot start a runtime: {e}")))?;
+        let (url, _stop) = match address {
+            Some(a) => (a, None),
+            None => {
+                let (url, stop) = embedded_server(&server_rt)?;
+                (url, Some(stop))
+            }
+        };
         let conn = Connection {
-            url: address,
+            url,
             token: None,
             ca_cert: None,
         };

@@ -70,5 +70,5 @@ class Client:
     def close(self) -> None:
         """Stop an embedded server; later calls raise InvalidArgumentError."""
 
-def bench_rust_steps(address: str, object: str, seed: int, actions: list[int]) -> list[float]:
+def bench_rust_steps(address: str | None, object: str, seed: int, actions: list[int]) -> list[float]:
     """Benchmark aid: the wall seconds of each Step of ``actions`` through the Rust client."""

@@ -221,6 +221,8 @@ class BindingAffordancesEnv(gymnasium.Env):
         self._session: str | None = None
         self._object: str | None = None
         self._episode_start = 0.0
+        #: The server-side seed of the current episode's world (from ``np_random``).
+        self.world_seed: int | None = None
         #: Simulated seconds since the session was created (all episodes).
         self.session_sim_time = 0.0
 
@@ -267,9 +269,10 @@ class BindingAffordancesEnv(gymnasium.Env):
         else:
             values, count, t = self._client.reset(self._session, world_seed, obj, placement)
         self._object = obj
+        self.world_seed = world_seed
         self._episode_start = t
         self.session_sim_time = t
-        info = {"object": obj, "corner_count": count, "sim_time": 0.0}
+        info = {"object": obj, "corner_count": count, "sim_time": 0.0, "world_seed": world_seed}
         return self._observation(values, count), info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
