@@ -88,6 +88,8 @@ pub struct Counts {
     pub tests: u64,
     /// New placements after the object left reach.
     pub restarts: u64,
+    /// Behaviors run up to and including the first one that bound.
+    pub first_binding: Option<u64>,
 }
 
 /// One learner run over one object.
@@ -194,6 +196,9 @@ impl<'a> Learner<'a> {
             if !j.bound() {
                 continue;
             }
+            self.counts
+                .first_binding
+                .get_or_insert(self.counts.behaviors);
             // The binding is seen: find the shortest sequence that reproduces it.
             let windows: Vec<Vec<Behavior>> = test_windows(&history, self.config.max_len)
                 .into_iter()
@@ -360,6 +365,9 @@ mod tests {
         // reproducing sequence is exactly those three.
         assert_eq!(texts, ["touch-object(0) close-gripper lift-arm(+20)"]);
         assert!(table.entries[0].times_found >= 1);
+        // The first binding came from babbling, before any test.
+        let first = learner.counts.first_binding.expect("a binding was seen");
+        assert!(first >= 4 && first <= learner.counts.behaviors, "{first}");
         let used = learner.counts.used;
         let extra = learner.retest(&mut env, &mut table).unwrap();
         assert!(extra > 0.0);

@@ -232,6 +232,10 @@ pub struct TableJson {
     pub tests_run: u64,
     /// New placements after the object left reach.
     pub restarts: u64,
+    /// Behaviors run (babbling and tests) up to and including the first one
+    /// that bound; absent when none did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_binding_behaviors: Option<u64>,
     /// Whether the budget was spent (false in a checkpoint of a run under way).
     pub complete: bool,
     /// The entries.
@@ -267,6 +271,7 @@ impl TableJson {
             behaviors_run: counts.behaviors,
             tests_run: counts.tests,
             restarts: counts.restarts,
+            first_binding_behaviors: counts.first_binding,
             complete,
             entries: table
                 .entries
@@ -318,6 +323,7 @@ impl TableJson {
             behaviors: self.behaviors_run,
             tests: self.tests_run,
             restarts: self.restarts,
+            first_binding: self.first_binding_behaviors,
         };
         Ok((table, counts))
     }
@@ -547,6 +553,7 @@ mod tests {
             behaviors: 40,
             tests: 3,
             restarts: 1,
+            first_binding: Some(17),
         };
         let p = Provenance {
             version: "x".into(),
