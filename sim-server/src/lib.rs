@@ -18,6 +18,7 @@ pub mod behavior;
 pub mod catalogue;
 pub mod math;
 pub mod observation;
+pub mod render;
 pub mod robot;
 pub mod scene;
 pub mod server;
@@ -28,6 +29,7 @@ pub mod world;
 pub use behavior::{ACTIONS, Behavior, BehaviorError, BehaviorKind, parse_sequence};
 pub use catalogue::{CATALOGUE, ObjectKind};
 pub use observation::{FLAT_LEN, Observation};
+pub use render::{Camera, CameraView, Image, RenderError};
 pub use world::{
     Outcome, Placement, Sample, StepResult, TrueState, World, WorldError, hand_frame_spread,
 };

@@ -357,6 +357,21 @@ impl World {
         self.object.kind
     }
 
+    /// The physics sets as they stand (read-only: for rendering and inspection).
+    pub fn physics(&self) -> &PhysicsSets {
+        &self.sets
+    }
+
+    /// Handles of the arm's bodies and colliders in [`World::physics`].
+    pub fn arm_handles(&self) -> &ArmHandles {
+        &self.arm
+    }
+
+    /// Handles of the placed object in [`World::physics`].
+    pub fn object_handles(&self) -> &ObjectHandles {
+        &self.object
+    }
+
     /// The seed the random stream last started from.
     pub fn seed(&self) -> u64 {
         self.seed
