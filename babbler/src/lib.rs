@@ -2,9 +2,11 @@
 //! test-sequence learner of the paper, and the affordance table.
 //!
 //! `perception`, `learner` and `table` know nothing of the network; `client`
-//! is the learner's environment over a `sim-server` session.
+//! is the learner's environment over a `sim-server` session; `plots` draws
+//! what a run found.
 
 pub mod client;
 pub mod learner;
 pub mod perception;
+pub mod plots;
 pub mod table;

@@ -83,6 +83,10 @@ struct LearnArgs {
     /// the table.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
     repeat: u32,
+    /// Also draw PNG plots into --out/plots/ (entries against simulated
+    /// time; I1 arm against wrist) and embed them in report.md.
+    #[arg(long)]
+    plots: bool,
 }
 
 #[derive(Args, Debug)]
@@ -334,6 +338,25 @@ fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
                 &serde_json::to_string_pretty(&summary)?,
             )?;
         }
+    }
+    if a.plots {
+        let tables: Vec<TableJson> = runs.iter().map(|r| r.json.clone()).collect();
+        let dir = a.out.join("plots");
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        babbler::plots::entries_over_time(&tables, &dir.join("entries.png"))?;
+        let epsilon = tables
+            .first()
+            .map(|t| t.provenance.epsilon_cm)
+            .unwrap_or(babbler::perception::DEFAULT_EPSILON * 100.0);
+        babbler::plots::arm_against_wrist(&tables, epsilon, &dir.join("invariants.png"))?;
+        if report.is_empty() {
+            let tables: Vec<TableJson> = runs.iter().map(|r| r.json.clone()).collect();
+            report = markdown_report(&tables);
+        }
+        report.push_str(
+            "\n# Plots\n\n![Entries found against simulated time](plots/entries.png)\n\n\
+             ![I1 in the arm frame against the wrist frame](plots/invariants.png)\n",
+        );
     }
     if !report.is_empty() {
         write_atomic(&a.out.join("report.md"), &report)?;

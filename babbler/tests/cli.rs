@@ -1,5 +1,6 @@
 //! The `babbler` binary end to end, each run with its embedded server:
-//! learning the dumbbell on a short budget finds a grasp; an interrupted run
+//! learning the dumbbell on a short budget finds a grasp (and draws its
+//! plots); an interrupted run
 //! resumes without losing or duplicating entries; `run --json` prints what
 //! SPEC §6 says; mistakes in what is typed exit with code 2.
 
@@ -53,6 +54,7 @@ fn learning_the_dumbbell_finds_a_grasp_at_its_middle() {
             "4",
             "--retests",
             "1",
+            "--plots",
         ])
         .arg("--out")
         .arg(&out)
@@ -61,6 +63,24 @@ fn learning_the_dumbbell_finds_a_grasp_at_its_middle() {
         .status()
         .unwrap();
     assert!(status.success());
+    // --plots: two valid PNGs, embedded in the report.
+    for name in ["entries.png", "invariants.png"] {
+        let file = std::fs::File::open(out.join("plots").join(name)).unwrap();
+        let reader = png::Decoder::new(std::io::BufReader::new(file))
+            .read_info()
+            .unwrap();
+        let info = reader.info();
+        assert_eq!(
+            (info.width, info.height),
+            babbler::plots::PLOT_SIZE,
+            "{name}"
+        );
+        let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+        assert!(
+            report.contains(&format!("(plots/{name})")),
+            "{name} not in the report"
+        );
+    }
     let table = read_json(&out.join("dumbbell.json"));
     assert_eq!(table["object"], "dumbbell");
     assert_eq!(table["complete"], true);

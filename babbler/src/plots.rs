@@ -1,0 +1,261 @@
+//! Plots of what a learner run found, as PNG (plotters on a bitmap, the
+//! DejaVu font compiled in so no system fonts are needed): the entries found
+//! against simulated time for each object, and I1 in the arm frame against
+//! I1 in the wrist frame for every entry.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::table::TableJson;
+
+/// Size of every plot (pixels).
+pub const PLOT_SIZE: (u32, u32) = (900, 560);
+
+/// A plot that could not be drawn or written.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// plotters failed to draw.
+    #[error("drawing {what}: {message}")]
+    Draw {
+        /// Which plot.
+        what: &'static str,
+        /// plotters' message.
+        message: String,
+    },
+    /// The PNG could not be written.
+    #[error("writing {path}: {message}")]
+    Write {
+        /// Where.
+        path: String,
+        /// Why.
+        message: String,
+    },
+}
+
+fn fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The compiled-in font is valid; a failure would only leave labels out.
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
+/// A colour per series that reads on white.
+fn series_color(i: usize) -> RGBColor {
+    const COLORS: [RGBColor; 7] = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(214, 39, 40),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+    ];
+    COLORS[i % COLORS.len()]
+}
+
+/// Encodes an RGB buffer as PNG.
+pub fn encode_png(width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>, String> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, width, height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header().map_err(|e| e.to_string())?;
+        w.write_image_data(rgb).map_err(|e| e.to_string())?;
+    }
+    Ok(out)
+}
+
+fn write_png(path: &Path, rgb: &[u8]) -> Result<(), PlotError> {
+    let (w, h) = PLOT_SIZE;
+    let bytes = encode_png(w, h, rgb).map_err(|message| PlotError::Write {
+        path: path.display().to_string(),
+        message,
+    })?;
+    std::fs::write(path, bytes).map_err(|e| PlotError::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+fn draw_error<E: std::fmt::Display>(what: &'static str) -> impl Fn(E) -> PlotError {
+    move |e| PlotError::Draw {
+        what,
+        message: e.to_string(),
+    }
+}
+
+/// The entries of each table against the simulated minutes at which they
+/// were first found, as a step line per object, to `path`.
+pub fn entries_over_time(tables: &[TableJson], path: &Path) -> Result<(), PlotError> {
+    fonts();
+    let what = "entries over time";
+    let err = draw_error(what);
+    let (w, h) = PLOT_SIZE;
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, PLOT_SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(&err)?;
+        let minutes = tables
+            .iter()
+            .map(|t| t.provenance.budget_sim_seconds.max(t.sim_seconds) / 60.0)
+            .fold(1.0, f64::max);
+        let most = tables
+            .iter()
+            .map(|t| t.entries.len())
+            .max()
+            .unwrap_or(0)
+            .max(1);
+        let mut chart = ChartBuilder::on(&root)
+            .caption("Affordance-table entries found", ("sans-serif", 24))
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(52)
+            .build_cartesian_2d(0.0..minutes, 0.0..(most as f64 * 1.1).ceil())
+            .map_err(&err)?;
+        chart
+            .configure_mesh()
+            .x_desc("simulated minutes (babbling and tests)")
+            .y_desc("entries")
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 17))
+            .draw()
+            .map_err(&err)?;
+        for (i, t) in tables.iter().enumerate() {
+            let mut found: Vec<f64> = t
+                .entries
+                .iter()
+                .map(|e| e.found_at_sim_seconds / 60.0)
+                .collect();
+            found.sort_by(f64::total_cmp);
+            let mut points = vec![(0.0, 0.0)];
+            for (n, m) in found.iter().enumerate() {
+                points.push((*m, n as f64));
+                points.push((*m, (n + 1) as f64));
+            }
+            points.push((t.sim_seconds / 60.0, found.len() as f64));
+            let color = series_color(i);
+            chart
+                .draw_series(LineSeries::new(points, color.stroke_width(2)))
+                .map_err(&err)?
+                .label(format!("{} ({})", t.object, t.entries.len()))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(3))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()
+            .map_err(&err)?;
+        root.present().map_err(&err)?;
+    }
+    write_png(path, &rgb)
+}
+
+/// I1 in the arm frame against I1 in the wrist frame (cm) for every entry,
+/// a colour per object, with ε marked, to `path`.
+pub fn arm_against_wrist(
+    tables: &[TableJson],
+    epsilon_cm: f64,
+    path: &Path,
+) -> Result<(), PlotError> {
+    fonts();
+    let what = "I1 arm against wrist";
+    let err = draw_error(what);
+    let (w, h) = PLOT_SIZE;
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, PLOT_SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(&err)?;
+        let pairs = |t: &TableJson| -> Vec<(f64, f64)> {
+            t.entries
+                .iter()
+                .filter_map(|e| Some((*e.invariant_cm.get("arm")?, *e.invariant_cm.get("wrist")?)))
+                .collect()
+        };
+        let top = tables
+            .iter()
+            .flat_map(|t| pairs(t).into_iter().flat_map(|(a, b)| [a, b]))
+            .fold(epsilon_cm * 1.5, f64::max)
+            * 1.05;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "Invariant I1 of every entry: arm frame against wrist frame",
+                ("sans-serif", 22),
+            )
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(52)
+            .build_cartesian_2d(0.0..top, 0.0..top)
+            .map_err(&err)?;
+        chart
+            .configure_mesh()
+            .x_desc("I1 in the arm frame (cm)")
+            .y_desc("I1 in the wrist frame (cm)")
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 17))
+            .draw()
+            .map_err(&err)?;
+        let grey = RGBColor(150, 150, 150);
+        chart
+            .draw_series(LineSeries::new(
+                vec![(0.0, 0.0), (top, top)],
+                grey.stroke_width(1),
+            ))
+            .map_err(&err)?
+            .label("wrist = arm")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], grey.stroke_width(1))
+            });
+        let red = RGBColor(200, 60, 60);
+        chart
+            .draw_series([
+                PathElement::new(
+                    vec![(epsilon_cm, 0.0), (epsilon_cm, top)],
+                    red.stroke_width(1),
+                ),
+                PathElement::new(
+                    vec![(0.0, epsilon_cm), (top, epsilon_cm)],
+                    red.stroke_width(1),
+                ),
+            ])
+            .map_err(&err)?
+            .label(format!("ε = {epsilon_cm} cm"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], red.stroke_width(1)));
+        for (i, t) in tables.iter().enumerate() {
+            let color = series_color(i);
+            chart
+                .draw_series(
+                    pairs(t)
+                        .into_iter()
+                        .map(|p| Circle::new(p, 5, color.mix(0.75).filled())),
+                )
+                .map_err(&err)?
+                .label(t.object.clone())
+                .legend(move |(x, y)| Circle::new((x + 9, y), 5, color.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()
+            .map_err(&err)?;
+        root.present().map_err(&err)?;
+    }
+    write_png(path, &rgb)
+}
