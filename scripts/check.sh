@@ -16,9 +16,9 @@ cargo clippy --workspace --all-targets -- -D warnings
 step "tests (cargo test --workspace)"
 cargo test --workspace
 
-step "python environment (.venv: py-client, gymnasium, pytest)"
+step "python environment (.venv: py-client with its video extra, gymnasium, pytest)"
 [ -x .venv/bin/python ] || python3 -m venv .venv
-.venv/bin/python -m pip install --quiet --disable-pip-version-check ./py-client gymnasium pytest
+.venv/bin/python -m pip install --quiet --disable-pip-version-check "./py-client[video]" gymnasium pytest
 
 step "python tests (pytest py-client/tests)"
 cargo build --quiet -p sim-server --bin sim-server

@@ -38,6 +38,9 @@ impl tonic::service::Interceptor for Auth {
     }
 }
 
+/// Largest response a client accepts (bytes).
+pub const MAX_RESPONSE_BYTES: usize = 256 << 20;
+
 /// The client type.
 pub type Client = SimulatorClient<InterceptedService<Channel, Auth>>;
 
@@ -71,10 +74,12 @@ impl Connection {
             ),
             None => None,
         };
-        Ok(SimulatorClient::with_interceptor(
-            endpoint.connect_lazy(),
-            Auth(auth),
-        ))
+        // Steps with rendered frames run to megabytes; the default bound
+        // on a response is 4 MiB.
+        Ok(
+            SimulatorClient::with_interceptor(endpoint.connect_lazy(), Auth(auth))
+                .max_decoding_message_size(MAX_RESPONSE_BYTES),
+        )
     }
 }
 
@@ -215,6 +220,17 @@ impl GrpcEnv {
 
     /// Runs one behavior and returns the whole response.
     pub fn step_raw(&mut self, b: Behavior) -> Result<Option<v1::StepResponse>, EnvError> {
+        self.step_with_frames(b, None)
+    }
+
+    /// Runs one behavior, with frames drawn during it when `frames` asks,
+    /// and returns the whole response (None: the session was lost and a new
+    /// one opened).
+    pub fn step_with_frames(
+        &mut self,
+        b: Behavior,
+        frames: Option<v1::FrameRequest>,
+    ) -> Result<Option<v1::StepResponse>, EnvError> {
         let req = v1::StepRequest {
             session_id: self.session.clone(),
             action: Some(match b.action_index() {
@@ -225,6 +241,7 @@ impl GrpcEnv {
                 }),
             }),
             include_trajectory: true,
+            frames,
         };
         let client = self.client.clone();
         let result = self
@@ -256,6 +273,21 @@ impl GrpcEnv {
             }
             Err(s) => Err(env_error("Step", &self.url, s)),
         }
+    }
+
+    /// Draws the session's world as it is now.
+    pub fn render(&mut self, settings: v1::RenderSettings) -> Result<v1::Image, EnvError> {
+        let req = v1::RenderRequest {
+            session_id: self.session.clone(),
+            settings: Some(settings),
+        };
+        let mut c = self.client.clone();
+        self.rt
+            .block_on(c.render(req))
+            .map_err(|s| env_error("Render", &self.url, s))?
+            .into_inner()
+            .image
+            .ok_or_else(|| EnvError("Render: the server sent no image".into()))
     }
 
     /// Closes the session.

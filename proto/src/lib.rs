@@ -26,6 +26,7 @@ mod tests {
             session_id: "s".into(),
             action: Some(v1::step_request::Action::Discrete(13)),
             include_trajectory: true,
+            frames: None,
         };
         let back = v1::StepRequest::decode(req.encode_to_vec().as_slice()).unwrap();
         assert_eq!(back, req);

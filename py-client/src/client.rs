@@ -10,8 +10,8 @@ use std::time::{Duration, Instant};
 use affordance_proto::v1::{self, step_request::Action};
 use babbler::client::{Client as Rpc, Connection, GrpcEnv};
 use babbler::perception::{Layout, Perception};
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1};
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray3};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use sim_server::{ACTIONS, Behavior, parse_sequence};
@@ -370,6 +370,7 @@ impl Client {
             }),
             // Perception needs the samples, whether or not Python sees them.
             include_trajectory: true,
+            frames: None,
         };
         let r = self.call(py, "Step", |mut c| async move { c.step(req).await })?;
         let (values, count, time) = observation_parts(r.observation)?;
@@ -420,6 +421,38 @@ impl Client {
             d.set_item("trajectory", array.into_pyarray(py))?;
         }
         Ok(d)
+    }
+
+    /// Draws the session's world now from `camera` (`"overhead"` or
+    /// `"oblique"`): an `height × width × 3` uint8 array.
+    #[pyo3(signature = (session_id, camera = "overhead", width = 320, height = 240))]
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        session_id: String,
+        camera: &str,
+        width: u32,
+        height: u32,
+    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let req = v1::RenderRequest {
+            session_id,
+            settings: Some(v1::RenderSettings {
+                camera: camera.to_string(),
+                width,
+                height,
+                format: v1::ImageFormat::Rgb as i32,
+            }),
+        };
+        let r = self.call(py, "Render", |mut c| async move { c.render(req).await })?;
+        let image = r
+            .image
+            .ok_or_else(|| Failure::new(Cause::Other, "Render: the server sent no image"))?;
+        let array =
+            Array3::from_shape_vec((image.height as usize, image.width as usize, 3), image.data)
+                .map_err(|e| {
+                    Failure::new(Cause::Other, format!("Render: a malformed image: {e}"))
+                })?;
+        Ok(array.into_pyarray(py))
     }
 
     /// Closes a session (its world is freed).

@@ -80,6 +80,7 @@ fn overhead(url: &str) {
                 session_id: id.clone(),
                 action: Some(Action::Discrete(i as u32)),
                 include_trajectory: true,
+                frames: None,
             };
             let start = Instant::now();
             std::hint::black_box(rt.block_on(c.step(req)).unwrap());
@@ -188,6 +189,7 @@ fn scaling(url: &str) {
                                         session_id: id.clone(),
                                         action: Some(Action::Discrete((i + round) % 14)),
                                         include_trajectory: false,
+                                        frames: None,
                                     })
                                     .await
                                     .unwrap()

@@ -663,6 +663,58 @@ pub fn render_with(world: &World, camera: &Camera) -> Image {
     }
 }
 
+/// Most frames one behavior records (a 12 s behavior sampled every step
+/// would otherwise make thousands).
+pub const MAX_FRAMES: usize = 240;
+
+/// Frames drawn during one behavior, at its samples.
+#[derive(Clone, Debug)]
+pub(crate) struct FrameRecorder {
+    camera: Camera,
+    every: u32,
+    samples: u32,
+    last_drawn: bool,
+    /// Each frame with the simulated time of the state it shows.
+    pub(crate) frames: Vec<(f64, Image)>,
+}
+
+impl FrameRecorder {
+    pub(crate) fn new(camera: Camera, every: u32) -> Self {
+        FrameRecorder {
+            camera,
+            every,
+            samples: 0,
+            last_drawn: false,
+            frames: Vec::new(),
+        }
+    }
+
+    fn draw(&mut self, world: &World) {
+        let image = render_with(world, &self.camera);
+        if self.frames.len() >= MAX_FRAMES {
+            self.frames.pop();
+        }
+        self.frames.push((world.sim_time(), image));
+    }
+
+    /// A sample was recorded.
+    pub(crate) fn sampled(&mut self, world: &World) {
+        self.last_drawn = self.samples.is_multiple_of(self.every);
+        if self.last_drawn {
+            self.draw(world);
+        }
+        self.samples += 1;
+    }
+
+    /// The behavior ended: its last sample has a frame.
+    pub(crate) fn finish(&mut self, world: &World) {
+        if !self.last_drawn {
+            self.draw(world);
+            self.last_drawn = true;
+        }
+    }
+}
+
 impl World {
     /// Draws the world from `view` as a `width` × `height` image (see
     /// [`render`]).

@@ -12,6 +12,9 @@ use tonic::{Request, Response, Status};
 use crate::behavior::{ACTIONS, BEHAVIORS, Behavior, BehaviorKind};
 use crate::catalogue::{CATALOGUE, ObjectKind, UnknownObject};
 use crate::observation::{CAMERA_POSITION, LAYOUT, Observation, flat_bounds};
+use crate::render::{
+    Camera, CameraView, DEFAULT_HEIGHT, DEFAULT_WIDTH, Image, RenderError, render_with,
+};
 use crate::robot::{BODY_FRAMES, MARKERS, TACTILE_SENSORS};
 use crate::scene::DT;
 use crate::sessions::{SessionError, Sessions};
@@ -35,6 +38,12 @@ pub enum Fault {
     /// A behavior kind that is unspecified or unknown.
     #[error("behavior kind {0} is not valid: use one of 1..=9 (RESET_ROBOT .. CLOSE_GRIPPER)")]
     Kind(i32),
+    /// A picture that cannot be drawn as asked.
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    /// An image format that is not in the enum.
+    #[error("image format {0} is not valid: use PNG (1) or RGB (2)")]
+    Format(i32),
     /// A bug on the server's side.
     #[error("internal error: {0}")]
     Internal(String),
@@ -52,7 +61,8 @@ impl From<Fault> for Status {
             Fault::Session(SessionError::Full(_)) => Status::resource_exhausted(message),
             Fault::Session(SessionError::Broken(_)) => Status::failed_precondition(message),
             Fault::Session(SessionError::Thread(_)) => Status::resource_exhausted(message),
-            Fault::Internal(_) => Status::internal(message),
+            Fault::Render(RenderError::Png(_)) | Fault::Internal(_) => Status::internal(message),
+            Fault::Render(_) | Fault::Format(_) => Status::invalid_argument(message),
         }
     }
 }
@@ -139,6 +149,62 @@ fn outcome(o: Outcome) -> v1::Outcome {
     }
 }
 
+/// The camera and format a request asks for (defaults: overhead, 320 × 240, PNG).
+fn render_settings(s: Option<v1::RenderSettings>) -> Result<(Camera, v1::ImageFormat), Fault> {
+    let s = s.unwrap_or_default();
+    let view = if s.camera.is_empty() {
+        CameraView::Overhead
+    } else {
+        s.camera.parse()?
+    };
+    let (width, height) = match (s.width, s.height) {
+        (0, 0) => (DEFAULT_WIDTH, DEFAULT_HEIGHT),
+        size => size,
+    };
+    let format = match v1::ImageFormat::try_from(s.format) {
+        Ok(v1::ImageFormat::Unspecified | v1::ImageFormat::Png) => v1::ImageFormat::Png,
+        Ok(v1::ImageFormat::Rgb) => v1::ImageFormat::Rgb,
+        Err(_) => return Err(Fault::Format(s.format)),
+    };
+    Ok((Camera::new(view, width, height)?, format))
+}
+
+fn proto_image(
+    sim_time: f64,
+    image: Image,
+    format: v1::ImageFormat,
+) -> Result<v1::Image, RenderError> {
+    let data = match format {
+        v1::ImageFormat::Rgb => image.rgb.clone(),
+        _ => image.to_png()?,
+    };
+    Ok(v1::Image {
+        width: image.width,
+        height: image.height,
+        format: format as i32,
+        data,
+        sim_time,
+    })
+}
+
+/// Why a job on a world's thread failed.
+#[derive(Debug, thiserror::Error)]
+enum JobError {
+    #[error(transparent)]
+    World(#[from] WorldError),
+    #[error(transparent)]
+    Render(#[from] RenderError),
+}
+
+impl From<JobError> for Fault {
+    fn from(e: JobError) -> Fault {
+        match e {
+            JobError::World(e) => Fault::World(e),
+            JobError::Render(e) => Fault::Render(e),
+        }
+    }
+}
+
 fn step_response(r: StepResult, include_trajectory: bool) -> v1::StepResponse {
     let last = r.last();
     let t = last.truth;
@@ -163,6 +229,7 @@ fn step_response(r: StepResult, include_trajectory: bool) -> v1::StepResponse {
             fingers: doubles(&t.fingers),
             grip_point: doubles(&t.grip_point),
         }),
+        frames: Vec::new(),
     }
 }
 
@@ -224,14 +291,44 @@ impl Simulator for SimulatorService {
         let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
         let behavior = behavior_of(req.action)?;
         let include = req.include_trajectory;
+        let frames = match req.frames {
+            Some(f) => Some((render_settings(f.settings)?, f.every)),
+            None => None,
+        };
         let response = session
-            .run(&req.session_id, move |world| -> Result<_, WorldError> {
-                Ok(step_response(world.step(behavior)?, include))
+            .run(&req.session_id, move |world| -> Result<_, JobError> {
+                let Some(((camera, format), every)) = frames else {
+                    return Ok(step_response(world.step(behavior)?, include));
+                };
+                let (result, images) = world.step_with_frames(behavior, &camera, every)?;
+                let mut response = step_response(result, include);
+                response.frames = images
+                    .into_iter()
+                    .map(|(t, image)| proto_image(t, image, format))
+                    .collect::<Result<_, _>>()?;
+                Ok(response)
             })
             .await
             .map_err(Fault::from)?
             .map_err(Fault::from)?;
         Ok(Response::new(response))
+    }
+
+    async fn render(
+        &self,
+        request: Request<v1::RenderRequest>,
+    ) -> Result<Response<v1::RenderResponse>, Status> {
+        let req = request.into_inner();
+        let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
+        let (camera, format) = render_settings(req.settings)?;
+        let image = session
+            .run(&req.session_id, move |world| {
+                proto_image(world.sim_time(), render_with(world, &camera), format)
+            })
+            .await
+            .map_err(Fault::from)?
+            .map_err(Fault::from)?;
+        Ok(Response::new(v1::RenderResponse { image: Some(image) }))
     }
 
     async fn close_session(

@@ -9,6 +9,7 @@ use crate::behavior::{Behavior, BehaviorError, BehaviorKind};
 use crate::catalogue::{MAX_CORNERS, ObjectKind};
 use crate::math::{atan2, cos, radians, sin, wrap_angle};
 use crate::observation::{Observation, clamp_camera_point, world_to_camera};
+use crate::render::{Camera, FrameRecorder, Image};
 use crate::robot::{
     self, ArmPose, IkFailure, JOINTS, Link, MARKERS, MAX_OPENING, START_OPENING, TACTILE_CAP,
 };
@@ -252,6 +253,7 @@ pub struct World {
     diverged: bool,
     // Recording of the running behavior.
     recording: Vec<Sample>,
+    frames: Option<FrameRecorder>,
     since_sample: u32,
     step_deadline: u32,
     steps_in_behavior: u32,
@@ -288,6 +290,7 @@ impl World {
             steps: 0,
             diverged: false,
             recording: Vec::new(),
+            frames: None,
             since_sample: 0,
             step_deadline: 0,
             steps_in_behavior: 0,
@@ -488,7 +491,8 @@ impl World {
         if self.diverged {
             return Err(WorldError::Diverged);
         }
-        self.recording = vec![self.sample()];
+        self.recording.clear();
+        self.push_sample();
         self.since_sample = 0;
         self.steps_in_behavior = 0;
         let p = behavior.parameter;
@@ -519,8 +523,11 @@ impl World {
             self.physics_step(true);
         }
         if self.since_sample != 0 || self.recording.len() < 2 {
-            let s = self.sample();
-            self.recording.push(s);
+            self.push_sample();
+        }
+        if let Some(mut r) = self.frames.take() {
+            r.finish(self);
+            self.frames = Some(r);
         }
         self.check_finite();
         if self.diverged {
@@ -789,11 +796,36 @@ impl World {
             self.since_sample += 1;
             if self.since_sample >= self.sample_every {
                 self.since_sample = 0;
-                let s = self.sample();
-                self.recording.push(s);
+                self.push_sample();
             }
         }
         record && self.steps_in_behavior >= self.step_deadline
+    }
+
+    /// Records a sample of the running behavior, and its frame when one is due.
+    fn push_sample(&mut self) {
+        let s = self.sample();
+        self.recording.push(s);
+        if let Some(mut r) = self.frames.take() {
+            r.sampled(self);
+            self.frames = Some(r);
+        }
+    }
+
+    /// Runs one behavior as [`World::step`] does, and draws a frame through
+    /// `camera` at its first sample, every `every` samples after it, and at
+    /// its last (at most [`MAX_FRAMES`](crate::render::MAX_FRAMES) frames; past that the last replaces
+    /// the one before it), each with the simulated time it shows.
+    pub fn step_with_frames(
+        &mut self,
+        behavior: Behavior,
+        camera: &Camera,
+        every: u32,
+    ) -> Result<(StepResult, Vec<(f64, Image)>), WorldError> {
+        self.frames = Some(FrameRecorder::new(*camera, every.max(1)));
+        let result = self.step(behavior);
+        let frames = self.frames.take().map(|r| r.frames).unwrap_or_default();
+        Ok((result?, frames))
     }
 
     fn apply_motors(&mut self) {

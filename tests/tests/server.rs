@@ -2,7 +2,8 @@
 //! shutdown channel), real clients over loopback. Proves sessions for every
 //! object, every action, the observation layout, trajectories on request,
 //! every error case with its status code, tokens, closing and expiry, and
-//! that concurrent sessions give what the same sessions give one by one.
+//! that concurrent sessions give what the same sessions give one by one;
+//! Render and the frames of a Step.
 
 use std::net::SocketAddr;
 use std::time::Duration;
@@ -90,6 +91,7 @@ fn discrete(session_id: &str, index: u32, include_trajectory: bool) -> v1::StepR
         session_id: session_id.into(),
         action: Some(Action::Discrete(index)),
         include_trajectory,
+        frames: None,
     }
 }
 
@@ -98,6 +100,7 @@ fn behavior(session_id: &str, kind: i32, parameter: f64) -> v1::StepRequest {
         session_id: session_id.into(),
         action: Some(Action::Behavior(v1::Behavior { kind, parameter })),
         include_trajectory: false,
+        frames: None,
     }
 }
 
@@ -249,6 +252,7 @@ async fn bad_requests_get_their_status_codes() {
                 session_id: s.clone(),
                 action: None,
                 include_trajectory: false,
+                frames: None,
             },
             Code::InvalidArgument,
             "no action",
@@ -588,5 +592,156 @@ async fn reset_places_again_keeps_or_changes_the_object_and_replays_a_seed() {
         .await
         .unwrap_err();
     assert_eq!(e.code(), Code::NotFound);
+    server.shutdown().await;
+}
+
+fn decode_png(data: &[u8]) -> (u32, u32, Vec<u8>) {
+    let mut reader = png::Decoder::new(std::io::Cursor::new(data))
+        .read_info()
+        .unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn render_draws_the_world_as_png_or_raw_rgb() {
+    let server = TestServer::start(ServerConfig::default()).await;
+    let mut c = server.client().await;
+    let id = create(&mut c, "dumbbell", 3).await.session_id;
+    let render = |camera: &str, width, height, format: v1::ImageFormat| v1::RenderRequest {
+        session_id: id.clone(),
+        settings: Some(v1::RenderSettings {
+            camera: camera.into(),
+            width,
+            height,
+            format: format as i32,
+        }),
+    };
+    // Defaults: overhead, 320 × 240, PNG.
+    let png = c
+        .render(v1::RenderRequest {
+            session_id: id.clone(),
+            settings: None,
+        })
+        .await
+        .unwrap()
+        .into_inner()
+        .image
+        .unwrap();
+    assert_eq!(
+        (png.width, png.height, png.format),
+        (320, 240, v1::ImageFormat::Png as i32)
+    );
+    let raw = c
+        .render(render("overhead", 320, 240, v1::ImageFormat::Rgb))
+        .await
+        .unwrap()
+        .into_inner()
+        .image
+        .unwrap();
+    assert_eq!(raw.data.len(), 320 * 240 * 3);
+    let (w, h, decoded) = decode_png(&png.data);
+    assert_eq!((w, h), (320, 240));
+    assert_eq!(decoded, raw.data, "PNG and raw RGB are the same picture");
+    let oblique = c
+        .render(render("oblique", 64, 48, v1::ImageFormat::Rgb))
+        .await
+        .unwrap()
+        .into_inner()
+        .image
+        .unwrap();
+    assert_eq!(
+        (oblique.width, oblique.height, oblique.data.len()),
+        (64, 48, 64 * 48 * 3)
+    );
+    for (req, needle) in [
+        (render("sideways", 0, 0, v1::ImageFormat::Png), "camera"),
+        (render("", 8, 240, v1::ImageFormat::Png), "16..=2048"),
+        (render("", 320, 0, v1::ImageFormat::Png), "16..=2048"),
+        (render("", 4000, 240, v1::ImageFormat::Png), "16..=2048"),
+    ] {
+        let e = c.render(req).await.unwrap_err();
+        assert_eq!(e.code(), Code::InvalidArgument, "{e:?}");
+        assert!(e.message().contains(needle), "{}", e.message());
+    }
+    let mut bad_format = render("", 0, 0, v1::ImageFormat::Png);
+    bad_format.settings.as_mut().unwrap().format = 9;
+    let e = c.render(bad_format).await.unwrap_err();
+    assert_eq!(e.code(), Code::InvalidArgument);
+    let e = c
+        .render(v1::RenderRequest {
+            session_id: "nope".into(),
+            settings: None,
+        })
+        .await
+        .unwrap_err();
+    assert_eq!(e.code(), Code::NotFound);
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn step_returns_frames_from_inside_the_behavior() {
+    let server = TestServer::start(ServerConfig::default()).await;
+    let mut c = server.client().await;
+    let id = create(&mut c, "stick", 2).await.session_id;
+    let with_frames = |index: u32, every: u32| {
+        let mut req = discrete(&id, index, true);
+        req.frames = Some(v1::FrameRequest {
+            every,
+            settings: Some(v1::RenderSettings {
+                camera: "oblique".into(),
+                width: 80,
+                height: 60,
+                format: v1::ImageFormat::Rgb as i32,
+            }),
+        });
+        req
+    };
+    // rotate-arm(+20): frames at the first sample, every 4th, and the last.
+    let r = c.step(with_frames(1, 4)).await.unwrap().into_inner();
+    let samples = r.trajectory.len();
+    assert_eq!(
+        r.frames.len(),
+        samples.div_ceil(4) + usize::from((samples - 1) % 4 != 0)
+    );
+    assert!(r.frames.len() >= 3, "{} frames", r.frames.len());
+    for f in &r.frames {
+        assert_eq!((f.width, f.height, f.data.len()), (80, 60, 80 * 60 * 3));
+    }
+    let times: Vec<f64> = r.frames.iter().map(|f| f.sim_time).collect();
+    assert!(times.windows(2).all(|w| w[0] < w[1]), "{times:?}");
+    assert_eq!(times[0], r.trajectory[0].sim_time);
+    assert_eq!(
+        *times.last().unwrap(),
+        r.observation.as_ref().unwrap().sim_time
+    );
+    assert_ne!(
+        r.frames[0].data,
+        r.frames.last().unwrap().data,
+        "the arm moved"
+    );
+    // The frames do not change the physics: the same seed and behavior
+    // without frames ends in the same observation.
+    let other = create(&mut c, "stick", 2).await.session_id;
+    let plain = c
+        .step(discrete(&other, 1, false))
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(plain.observation, r.observation);
+    assert!(plain.frames.is_empty());
+    // Bad settings are refused before the behavior runs.
+    let mut bad = with_frames(1, 1);
+    bad.frames
+        .as_mut()
+        .unwrap()
+        .settings
+        .as_mut()
+        .unwrap()
+        .width = 5;
+    let e = c.step(bad).await.unwrap_err();
+    assert_eq!(e.code(), Code::InvalidArgument);
     server.shutdown().await;
 }

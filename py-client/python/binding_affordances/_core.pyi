@@ -64,6 +64,11 @@ class Client:
         ``object_out_of_reach``, ``steps``, ``behavior``, ``invariant_cm``,
         ``moved``, ``bound``, ``true_state`` and, when asked, ``trajectory``."""
 
+    def render(
+        self, session_id: str, camera: str = "overhead", width: int = 320, height: int = 240
+    ) -> npt.NDArray[np.uint8]:
+        """The session's world now, ``height × width × 3`` uint8, from ``"overhead"`` or ``"oblique"``."""
+
     def close_session(self, session_id: str) -> None:
         """Close a session and free its world."""
 

@@ -36,6 +36,7 @@ ACTION_TEXTS = (
 )
 
 _OBS_MODES = ("flat", "dict")
+_CAMERAS = ("overhead", "oblique")
 
 
 class BindingAffordancesEnv(gymnasium.Env):
@@ -147,17 +148,28 @@ class BindingAffordancesEnv(gymnasium.Env):
     | `obs_mode`           | `"flat"`   | `"flat"` or `"dict"`                                           |
     | `include_trajectory` | `False`    | put the behavior's samples in `info["trajectory"]`              |
     | `sample_every`       | `0`        | physics steps between samples (0: the server's default, 10)     |
+    | `render_mode`        | `None`     | `"rgb_array"`: `render()` returns the scene as `H × W × 3` uint8 |
+    | `render_camera`      | `"oblique"`| `"oblique"` (shows the arm and the object) or `"overhead"` (the observation's camera) |
+    | `render_size`        | `(320, 240)` | `(width, height)` of rendered images, 16..=2048 each           |
 
     ``gymnasium.vector.AsyncVectorEnv`` works with the default (fork) start
     method: each worker starts its own client and embedded server, and no
     runtime exists before the fork.
+
+    ## Rendering
+
+    ``render_mode="rgb_array"``: ``render()`` draws the world as it is after
+    the last ``reset``/``step`` on the server's CPU renderer (no GPU or
+    display needed): boxes with Lambert shading and shadows.
+    ``metadata["render_fps"]`` is 2, one behavior per frame; it works with
+    ``gymnasium.wrappers.RecordVideo`` (``pip install './py-client[video]'``).
 
     ## Version History
 
     - v0: first version.
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 2}
 
     def __init__(
         self,
@@ -169,6 +181,8 @@ class BindingAffordancesEnv(gymnasium.Env):
         include_trajectory: bool = False,
         sample_every: int = 0,
         render_mode: str | None = None,
+        render_camera: str = "oblique",
+        render_size: tuple[int, int] = (320, 240),
     ) -> None:
         if obs_mode not in _OBS_MODES:
             raise InvalidArgumentError(
@@ -176,7 +190,19 @@ class BindingAffordancesEnv(gymnasium.Env):
             )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise InvalidArgumentError(
-                f"render_mode={render_mode!r}: this environment renders no images yet"
+                f"render_mode={render_mode!r}: choose None or one of {self.metadata['render_modes']}"
+            )
+        if render_camera not in _CAMERAS:
+            raise InvalidArgumentError(
+                f"render_camera={render_camera!r}: choose one of {', '.join(map(repr, _CAMERAS))}"
+            )
+        try:
+            width, height = (int(v) for v in render_size)
+        except (TypeError, ValueError):
+            width = height = -1
+        if not (16 <= width <= 2048 and 16 <= height <= 2048):
+            raise InvalidArgumentError(
+                f"render_size={render_size!r}: give (width, height), each within 16..=2048 pixels"
             )
         if not isinstance(sample_every, (int, np.integer)) or not 0 <= sample_every <= 1000:
             raise InvalidArgumentError(
@@ -197,6 +223,8 @@ class BindingAffordancesEnv(gymnasium.Env):
         self.include_trajectory = bool(include_trajectory)
         self.sample_every = int(sample_every)
         self.render_mode = render_mode
+        self.render_camera = render_camera
+        self.render_size = (width, height)
         self.frames = tuple(f["name"] for f in spec["frames"])
 
         self._blocks = {b["name"]: (b["offset"], b["length"]) for b in spec["layout"]}
@@ -286,6 +314,16 @@ class BindingAffordancesEnv(gymnasium.Env):
         """Runs one behavior given as text, e.g. ``"rotate-arm(+12.5)"`` or ``"b3(-4)"``,
         with any parameter inside its published range; returns what ``step`` returns."""
         return self._step(behavior=str(behavior))
+
+    def render(self) -> np.ndarray | None:
+        """With ``render_mode="rgb_array"``: the scene now from ``render_camera``,
+        ``height × width × 3`` uint8 (drawn by the server's CPU renderer)."""
+        if self.render_mode is None:
+            return None
+        if self._session is None:
+            raise gymnasium.error.ResetNeeded("call reset() before render()")
+        width, height = self.render_size
+        return self._client.render(self._session, self.render_camera, width, height)
 
     def close(self) -> None:
         client = getattr(self, "_client", None)
