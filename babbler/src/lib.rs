@@ -3,10 +3,11 @@
 //!
 //! `perception`, `learner` and `table` know nothing of the network; `client`
 //! is the learner's environment over a `sim-server` session; `plots` draws
-//! what a run found.
+//! what a run found, `video` writes GIFs of sequences.
 
 pub mod client;
 pub mod learner;
 pub mod perception;
 pub mod plots;
 pub mod table;
+pub mod video;

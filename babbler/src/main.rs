@@ -100,6 +100,21 @@ struct RunArgs {
     /// Print one JSON object on stdout.
     #[arg(long)]
     json: bool,
+    /// Write an animated GIF of h0 and the sequence to this file, with
+    /// frames from inside every behavior.
+    #[arg(long, value_name = "FILE.gif")]
+    video: Option<PathBuf>,
+    /// The video's frame size.
+    #[arg(long, default_value = "320x240", value_parser = babbler::video::parse_size)]
+    video_size: (u32, u32),
+    /// The video's camera: oblique (the arm and the object) or overhead (the
+    /// observation's camera).
+    #[arg(long, default_value = "oblique", value_parser = ["oblique", "overhead"])]
+    camera: String,
+    /// A video frame every this many samples (a sample is 10 physics steps,
+    /// 50 ms, by default).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    frame_every: u32,
     /// The sequence, e.g. "touch-object(0) close-gripper lift-arm(+20)".
     sequence: String,
 }
@@ -541,10 +556,44 @@ fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
     let all: Vec<Behavior> = std::iter::once(ACTIONS[0])
         .chain(sequence.iter().copied())
         .collect();
+    let (width, height) = a.video_size;
+    let mut video = match &a.video {
+        Some(path) => {
+            let file = std::fs::File::create(path)
+                .with_context(|| format!("creating the video {}", path.display()))?;
+            Some(
+                babbler::video::GifWriter::new(std::io::BufWriter::new(file), width, height)
+                    .map_err(anyhow::Error::msg)?,
+            )
+        }
+        None => None,
+    };
+    let frame_request = video.as_ref().map(|_| affordance_proto::v1::FrameRequest {
+        every: a.frame_every,
+        settings: Some(affordance_proto::v1::RenderSettings {
+            camera: a.camera.clone(),
+            width,
+            height,
+            format: affordance_proto::v1::ImageFormat::Rgb as i32,
+        }),
+    });
     for (i, b) in all.iter().enumerate() {
         let r = env
-            .step_raw(*b)?
+            .step_with_frames(*b, frame_request.clone())?
             .context("the server lost the session during the run")?;
+        if let Some(v) = video.as_mut() {
+            // Each frame lasts the simulated time until the next one (in
+            // hundredths of a second, the GIF's unit): real-time playback.
+            for (k, f) in r.frames.iter().enumerate() {
+                let next = r
+                    .frames
+                    .get(k + 1)
+                    .map(|n| n.sim_time)
+                    .unwrap_or(f.sim_time + 0.2);
+                let delay = ((next - f.sim_time) * 100.0).round().clamp(2.0, 100.0) as u16;
+                v.frame(&f.data, delay).map_err(anyhow::Error::msg)?;
+            }
+        }
         if i == 0 {
             continue; // h0 is not listed.
         }
@@ -568,6 +617,13 @@ fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
         }));
     }
     env.close();
+    if let (Some(v), Some(path)) = (video, &a.video) {
+        let n = v.frames();
+        v.finish()
+            .map_err(anyhow::Error::msg)
+            .with_context(|| format!("writing the video {}", path.display()))?;
+        eprintln!("wrote {n} frames to {}", path.display());
+    }
     if a.json {
         let out = serde_json::json!({"object": object.name(), "seed": a.seed, "steps": steps});
         println!("{}", serde_json::to_string(&out)?);

@@ -1,8 +1,8 @@
 //! The `babbler` binary end to end, each run with its embedded server:
 //! learning the dumbbell on a short budget finds a grasp (and draws its
-//! plots); an interrupted run
-//! resumes without losing or duplicating entries; `run --json` prints what
-//! SPEC §6 says; mistakes in what is typed exit with code 2.
+//! plots); an interrupted run resumes without losing or duplicating entries;
+//! `run --json` prints what SPEC §6 says; `run --video` writes a GIF;
+//! mistakes in what is typed exit with code 2.
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -347,4 +347,65 @@ fn a_server_that_goes_away_and_comes_back_is_retried() {
     let table = read_json(&out.join("stick.json"));
     assert_eq!(table["complete"], true);
     assert!(table["sim_seconds"].as_f64().unwrap() >= 600.0);
+}
+
+#[test]
+fn run_video_writes_a_gif_with_frames_from_inside_every_behavior() {
+    let out = temp_dir("video");
+    let gif_path = out.join("grasp.gif");
+    let output = babbler()
+        .args([
+            "run",
+            "--object",
+            "stick",
+            "--seed",
+            "1",
+            "--video-size",
+            "96x72",
+            "--frame-every",
+            "3",
+        ])
+        .arg("--video")
+        .arg(&gif_path)
+        .arg("touch-object(0) close-gripper lift-arm(+20)")
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let said: usize = stderr
+        .split("wrote ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .expect("the frame count on stderr");
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options
+        .read_info(std::io::BufReader::new(
+            std::fs::File::open(&gif_path).unwrap(),
+        ))
+        .unwrap();
+    let mut frames = Vec::new();
+    while let Some(f) = decoder.read_next_frame().unwrap() {
+        assert_eq!((f.width, f.height), (96, 72));
+        assert!(f.delay >= 2);
+        frames.push(f.buffer.to_vec());
+    }
+    assert_eq!(frames.len(), said);
+    // h0 and three behaviors, each with its first and last sample at least.
+    assert!(frames.len() >= 8, "{} frames", frames.len());
+    assert_ne!(frames.first(), frames.last(), "the arm moved");
+    // A bad size is a usage error.
+    let status = babbler()
+        .args(["run", "--object", "stick", "--video-size", "5x5", "--video"])
+        .arg(&gif_path)
+        .arg("h0")
+        .stderr(Stdio::null())
+        .status()
+        .unwrap();
+    assert_eq!(status.code(), Some(2));
 }

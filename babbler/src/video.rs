@@ -1,0 +1,124 @@
+//! Animated GIFs of behavior sequences, from the RGB frames the server draws
+//! during each behavior (`StepRequest.frames`).
+
+use std::io::Write;
+
+/// Smallest and largest side of a video frame (pixels), as the server's
+/// renderer accepts.
+pub const SIZE_RANGE: std::ops::RangeInclusive<u32> = 16..=2048;
+
+/// Parses a size typed as `WIDTHxHEIGHT` (`320x240`).
+pub fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let bad = || {
+        format!("{text:?} is not a size: give WIDTHxHEIGHT such as 320x240, each within 16..=2048")
+    };
+    let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if SIZE_RANGE.contains(&w) && SIZE_RANGE.contains(&h) {
+        Ok((w, h))
+    } else {
+        Err(bad())
+    }
+}
+
+/// Writes frames of one size into an animated GIF that loops.
+pub struct GifWriter<W: Write> {
+    encoder: gif::Encoder<W>,
+    width: u16,
+    height: u16,
+    frames: usize,
+}
+
+impl<W: Write> GifWriter<W> {
+    /// A GIF of `width × height` frames into `out`.
+    pub fn new(out: W, width: u32, height: u32) -> Result<Self, String> {
+        let (w, h) = (
+            u16::try_from(width).map_err(|_| "the GIF is too wide")?,
+            u16::try_from(height).map_err(|_| "the GIF is too tall")?,
+        );
+        let mut encoder = gif::Encoder::new(out, w, h, &[]).map_err(|e| e.to_string())?;
+        encoder
+            .set_repeat(gif::Repeat::Infinite)
+            .map_err(|e| e.to_string())?;
+        Ok(GifWriter {
+            encoder,
+            width: w,
+            height: h,
+            frames: 0,
+        })
+    }
+
+    /// Adds an RGB frame shown for `delay_cs` hundredths of a second.
+    pub fn frame(&mut self, rgb: &[u8], delay_cs: u16) -> Result<(), String> {
+        let expected = usize::from(self.width) * usize::from(self.height) * 3;
+        if rgb.len() != expected {
+            return Err(format!(
+                "a frame has {} bytes, a {}x{} RGB frame has {expected}",
+                rgb.len(),
+                self.width,
+                self.height
+            ));
+        }
+        // Speed 10 of 1..=30: a good palette at a few ms per frame.
+        let mut frame = gif::Frame::from_rgb_speed(self.width, self.height, rgb, 10);
+        frame.delay = delay_cs;
+        self.encoder
+            .write_frame(&frame)
+            .map_err(|e| e.to_string())?;
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Ends the GIF (its trailer) and returns the writer, flushed.
+    pub fn finish(self) -> Result<W, String> {
+        let mut out = self.encoder.into_inner().map_err(|e| e.to_string())?;
+        out.flush().map_err(|e| e.to_string())?;
+        Ok(out)
+    }
+
+    /// Frames written so far.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_and_bad_ones_say_how_to_write_them() {
+        assert_eq!(parse_size("320x240"), Ok((320, 240)));
+        assert_eq!(parse_size("64X48"), Ok((64, 48)));
+        for bad in ["320", "x240", "8x8", "320x4000", "ax b"] {
+            assert!(
+                parse_size(bad).unwrap_err().contains("WIDTHxHEIGHT"),
+                "{bad}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_gif_decodes_with_its_frames() {
+        let mut out = Vec::new();
+        {
+            let mut g = GifWriter::new(&mut out, 16, 16).unwrap();
+            for shade in [0u8, 128, 255] {
+                g.frame(&vec![shade; 16 * 16 * 3], 10).unwrap();
+            }
+            assert!(g.frame(&[0; 5], 10).is_err());
+            assert_eq!(g.frames(), 3);
+            g.finish().unwrap();
+        }
+        let mut options = gif::DecodeOptions::new();
+        options.set_color_output(gif::ColorOutput::RGBA);
+        let mut d = options.read_info(out.as_slice()).unwrap();
+        let mut n = 0;
+        while let Some(f) = d.read_next_frame().unwrap() {
+            assert_eq!((f.width, f.height, f.delay), (16, 16, 10));
+            n += 1;
+        }
+        assert_eq!(n, 3);
+    }
+}
