@@ -21,7 +21,10 @@ step "python environment (.venv: py-client with its video extra, gymnasium, pyte
 .venv/bin/python -m pip install --quiet --disable-pip-version-check "./py-client[video]" gymnasium pytest
 
 step "python tests (pytest py-client/tests)"
-cargo build --quiet -p sim-server --bin sim-server
+# `cargo test` built this binary for sim-server's integration tests
+# (building it again with `cargo build` would recompile part of the graph
+# with other features).
+[ -x target/debug/sim-server ] || { echo "target/debug/sim-server is missing" >&2; exit 1; }
 BINDING_AFFORDANCES_SIM_SERVER="$PWD/target/debug/sim-server" .venv/bin/python -m pytest -q py-client/tests
 
 step "all checks passed"
