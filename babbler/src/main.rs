@@ -105,15 +105,15 @@ struct RunArgs {
     #[arg(long, value_name = "FILE.gif")]
     video: Option<PathBuf>,
     /// The video's frame size.
-    #[arg(long, default_value = "320x240", value_parser = babbler::video::parse_size)]
+    #[arg(long, default_value = "320x240", value_parser = babbler::video::parse_size, requires = "video")]
     video_size: (u32, u32),
     /// The video's camera: oblique (the arm and the object) or overhead (the
     /// observation's camera).
-    #[arg(long, default_value = "oblique", value_parser = ["oblique", "overhead"])]
+    #[arg(long, default_value = "oblique", value_parser = ["oblique", "overhead"], requires = "video")]
     camera: String,
     /// A video frame every this many samples (a sample is 10 physics steps,
     /// 50 ms, by default).
-    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=1000), requires = "video")]
     frame_every: u32,
     /// The sequence, e.g. "touch-object(0) close-gripper lift-arm(+20)".
     sequence: String,
@@ -584,7 +584,10 @@ fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
         if let Some(v) = video.as_mut() {
             // Each frame lasts the simulated time until the next one (in
             // hundredths of a second, the GIF's unit): real-time playback.
-            for (k, f) in r.frames.iter().enumerate() {
+            // A behavior's first frame shows the state the one before it
+            // ended in, already shown.
+            let skip = usize::from(i > 0);
+            for (k, f) in r.frames.iter().enumerate().skip(skip) {
                 let next = r
                     .frames
                     .get(k + 1)

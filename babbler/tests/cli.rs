@@ -396,14 +396,22 @@ fn run_video_writes_a_gif_with_frames_from_inside_every_behavior() {
         frames.push(f.buffer.to_vec());
     }
     assert_eq!(frames.len(), said);
-    // h0 and three behaviors, each with its first and last sample at least.
-    assert!(frames.len() >= 8, "{} frames", frames.len());
+    // h0 with its first and last sample, three behaviors with their last
+    // at least (their first is the last of the one before).
+    assert!(frames.len() >= 5, "{} frames", frames.len());
     assert_ne!(frames.first(), frames.last(), "the arm moved");
     // A bad size is a usage error.
     let status = babbler()
         .args(["run", "--object", "stick", "--video-size", "5x5", "--video"])
         .arg(&gif_path)
         .arg("h0")
+        .stderr(Stdio::null())
+        .status()
+        .unwrap();
+    assert_eq!(status.code(), Some(2));
+    // Video options without --video are a usage error, not ignored.
+    let status = babbler()
+        .args(["run", "--object", "stick", "--camera", "overhead", "h0"])
         .stderr(Stdio::null())
         .status()
         .unwrap();

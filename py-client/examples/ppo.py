@@ -2,8 +2,9 @@
 
     python py-client/examples/ppo.py --object stick --timesteps 20000
 
-The observation is the flat Box(149,); the episode limit is the registration's
-(100 behaviors). Training runs through the embedded server in this process.
+The observation is the flat Box(149,); episodes end after 20 behaviors
+(``max_episode_steps=20``, shorter than the registration's 100). Training runs
+through the embedded server in this process.
 """
 
 from __future__ import annotations

@@ -41,9 +41,15 @@ fn runtime() -> Result<Runtime, Failure> {
         .map_err(|e| Failure::new(Cause::Other, format!("cannot start a runtime: {e}")))
 }
 
-/// Starts a server on a free loopback port of `rt`; it stops when the
-/// returned sender is dropped.
-fn embedded_server(rt: &Runtime) -> Result<(String, oneshot::Sender<()>), Failure> {
+/// A server running on a runtime: stop it by sending on (or dropping) `stop`
+/// and awaiting `task`.
+struct Embedded {
+    stop: oneshot::Sender<()>,
+    task: tokio::task::JoinHandle<()>,
+}
+
+/// Starts a server on a free loopback port of `rt`.
+fn embedded_server(rt: &Runtime) -> Result<(String, Embedded), Failure> {
     let listener = rt
         .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
         .map_err(|e| {
@@ -56,8 +62,13 @@ fn embedded_server(rt: &Runtime) -> Result<(String, oneshot::Sender<()>), Failur
         .local_addr()
         .map_err(|e| Failure::new(Cause::Connection, e.to_string()))?;
     let (stop, stopped) = oneshot::channel::<()>();
-    let config = sim_server::server::ServerConfig::default();
-    rt.spawn(async move {
+    // Only this process talks to it, and a notebook may sit idle for hours:
+    // its sessions never expire.
+    let config = sim_server::server::ServerConfig {
+        idle_timeout: Duration::MAX,
+        ..Default::default()
+    };
+    let task = rt.spawn(async move {
         let shutdown = async move {
             let _ = stopped.await;
         };
@@ -65,8 +76,13 @@ fn embedded_server(rt: &Runtime) -> Result<(String, oneshot::Sender<()>), Failur
             eprintln!("binding_affordances: the embedded server stopped: {e:#}");
         }
     });
-    Ok((format!("http://{addr}"), stop))
+    Ok((format!("http://{addr}"), Embedded { stop, task }))
 }
+
+/// Longest wait for one rpc: far beyond the longest behavior (12 simulated
+/// seconds, well under a second of wall time), so only a hung server or
+/// network reaches it.
+const CALL_TIMEOUT: Duration = Duration::from_secs(300);
 
 fn observation_parts(o: Option<v1::Observation>) -> Result<(Vec<f32>, u32, f64), Failure> {
     let o = o.ok_or_else(|| Failure::new(Cause::Other, "the server sent no observation"))?;
@@ -120,8 +136,11 @@ fn chosen_behavior(action: Option<i64>, behavior: Option<&str>) -> Result<Behavi
 #[pyclass(frozen, module = "binding_affordances._core")]
 pub struct Client {
     rpc: Rpc,
-    stop_server: Mutex<Option<oneshot::Sender<()>>>,
+    server: Mutex<Option<Embedded>>,
     closed: AtomicBool,
+    /// The process that made the client: its runtime, channel and server
+    /// threads do not exist in a child forked from it.
+    pid: u32,
     url: String,
     embedded: bool,
     spec: v1::Spec,
@@ -141,10 +160,33 @@ impl Client {
                 "{what}: the client is closed; make a new one"
             )));
         }
+        if std::process::id() != self.pid {
+            return Err(Failure::new(
+                Cause::Other,
+                format!(
+                    "{what}: this client was made in process {} and cannot be used in a process forked from it; make the env in the worker (gymnasium's vector envs do)",
+                    self.pid
+                ),
+            ));
+        }
         let rpc = self.rpc.clone();
-        py.detach(|| self.rt.block_on(f(rpc)))
-            .map(tonic::Response::into_inner)
-            .map_err(|s| Failure::from_status(what, &self.url, &s))
+        // The timer is made inside the runtime: it needs its context.
+        match py.detach(|| {
+            self.rt
+                .block_on(async move { tokio::time::timeout(CALL_TIMEOUT, f(rpc)).await })
+        }) {
+            Ok(r) => r
+                .map(tonic::Response::into_inner)
+                .map_err(|s| Failure::from_status(what, &self.url, &s)),
+            Err(_) => Err(Failure::new(
+                Cause::Connection,
+                format!(
+                    "{what}: no answer from {} within {} s",
+                    self.url,
+                    CALL_TIMEOUT.as_secs()
+                ),
+            )),
+        }
     }
 }
 
@@ -169,11 +211,23 @@ impl Client {
                     ))
                     .into());
                 }
+                if ca_cert.is_some() && a.starts_with("http://") {
+                    return Err(Failure::invalid(format!(
+                        "ca_cert is for TLS, but address {a:?} is plain http://: use https:// or drop ca_cert"
+                    ))
+                    .into());
+                }
                 (a, None, false)
             }
             None => {
-                let (url, stop) = embedded_server(&rt)?;
-                (url, Some(stop), true)
+                if ca_cert.is_some() || token.is_some() {
+                    return Err(Failure::invalid(
+                        "token and ca_cert are for a remote server: give its address too",
+                    )
+                    .into());
+                }
+                let (url, server) = embedded_server(&rt)?;
+                (url, Some(server), true)
             }
         };
         if let Some(t) = &token
@@ -214,8 +268,9 @@ impl Client {
         let layout = Layout::from_spec(&spec).map_err(|e| Failure::new(Cause::Other, e))?;
         Ok(Client {
             rpc,
-            stop_server: Mutex::new(stop),
+            server: Mutex::new(stop),
             closed: AtomicBool::new(false),
+            pid: std::process::id(),
             url,
             embedded,
             spec,
@@ -465,10 +520,19 @@ impl Client {
     }
 
     /// Stops an embedded server (its sessions end). Calls after this fail.
-    fn close(&self) {
+    fn close(&self, py: Python<'_>) {
         self.closed.store(true, Ordering::Release);
-        if let Ok(mut s) = self.stop_server.lock() {
-            s.take();
+        let server = self.server.lock().ok().and_then(|mut s| s.take());
+        if let Some(Embedded { stop, task }) = server
+            && std::process::id() == self.pid
+        {
+            let _ = stop.send(());
+            // The server's tasks run only while this runtime is driven.
+            py.detach(|| {
+                self.rt
+                    .block_on(async { tokio::time::timeout(Duration::from_secs(5), task).await })
+            })
+            .ok();
         }
     }
 
@@ -498,11 +562,11 @@ pub fn bench_rust_steps(
     let result: Result<Vec<f64>, Failure> = py.detach(|| {
         let server_rt = tokio::runtime::Runtime::new()
             .map_err(|e| Failure::new(Cause::Other, format!("cannot start a runtime: {e}")))?;
-        let (url, _stop) = match address {
+        let (url, _server) = match address {
             Some(a) => (a, None),
             None => {
-                let (url, stop) = embedded_server(&server_rt)?;
-                (url, Some(stop))
+                let (url, server) = embedded_server(&server_rt)?;
+                (url, Some(server))
             }
         };
         let conn = Connection {

@@ -74,7 +74,7 @@ impl Failure {
             Code::InvalidArgument | Code::OutOfRange => Cause::InvalidArgument,
             Code::NotFound => Cause::SessionNotFound,
             Code::ResourceExhausted => Cause::ServerBusy,
-            Code::FailedPrecondition | Code::Internal => Cause::Simulation,
+            Code::FailedPrecondition => Cause::Simulation,
             _ => Cause::Other,
         };
         let message = match cause {

@@ -3,6 +3,7 @@ grasp-and-lift, the structured observation, episode ends, and errors."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import warnings
@@ -212,6 +213,10 @@ def test_bad_arguments_raise_the_packages_errors():
         ba.BindingAffordancesEnv(address="localhost:50051")
     with pytest.raises(errors.InvalidArgumentError, match="ca_cert"):
         ba.BindingAffordancesEnv(address="https://localhost:1", ca_cert="/no/such/ca.pem")
+    with pytest.raises(errors.InvalidArgumentError, match="plain http"):
+        ba.BindingAffordancesEnv(address="http://localhost:1", ca_cert=b"pem")
+    with pytest.raises(errors.InvalidArgumentError, match="remote server"):
+        ba.BindingAffordancesEnv(token="t")
     with pytest.raises(errors.InvalidArgumentError, match="CA certificate"):
         ba.BindingAffordancesEnv(address="https://localhost:1")
     with pytest.raises(errors.InvalidArgumentError, match="sample_every"):
@@ -237,6 +242,34 @@ def test_bad_arguments_raise_the_packages_errors():
     assert issubclass(errors.InvalidArgumentError, ValueError)
     assert issubclass(errors.ServerConnectionError, ConnectionError)
     env.close()
+
+
+def test_reset_opens_a_new_session_when_the_server_lost_it(stick):
+    first, _ = stick.reset(seed=8)
+    u = stick.unwrapped
+    u._client.close_session(u._session)
+    with pytest.raises(errors.SessionNotFoundError):
+        stick.step(1)
+    again, _ = stick.reset(seed=8)
+    assert np.array_equal(first, again)
+    stick.step(1)
+
+
+def test_an_env_cannot_be_used_in_a_forked_child(stick):
+    stick.reset(seed=0)
+    pid = os.fork()
+    if pid == 0:  # the child: report through the exit code only
+        try:
+            stick.step(1)
+            os._exit(1)
+        except errors.BindingAffordancesError as e:
+            os._exit(0 if "forked" in str(e) else 2)
+        except BaseException:
+            os._exit(3)
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0
+    # The parent's env still works.
+    stick.step(1)
 
 
 def test_the_client_refuses_calls_after_close():

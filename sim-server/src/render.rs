@@ -667,11 +667,26 @@ pub fn render_with(world: &World, camera: &Camera) -> Image {
 /// would otherwise make thousands).
 pub const MAX_FRAMES: usize = 240;
 
-/// Frames drawn during one behavior, at its samples.
+/// Most bytes of raw frames one behavior holds: large pictures get fewer
+/// frames (a 2048 × 2048 frame is 12.6 MB).
+pub const MAX_FRAME_BYTES: usize = 96 << 20;
+
+/// How many frames of `camera`'s size one behavior may hold: at most
+/// [`MAX_FRAMES`], and at most [`MAX_FRAME_BYTES`] of them.
+pub fn frame_capacity(camera: &Camera) -> usize {
+    let bytes = camera.width as usize * camera.height as usize * 3;
+    (MAX_FRAME_BYTES / bytes.max(1)).clamp(2, MAX_FRAMES)
+}
+
+/// Frames drawn during one behavior, at its samples. When the frames fill
+/// the capacity, every other one is dropped and the spacing doubles, so they
+/// stay evenly spaced and the work stays bounded whatever the behavior's
+/// length.
 #[derive(Clone, Debug)]
 pub(crate) struct FrameRecorder {
     camera: Camera,
     every: u32,
+    capacity: usize,
     samples: u32,
     last_drawn: bool,
     /// Each frame with the simulated time of the state it shows.
@@ -682,7 +697,9 @@ impl FrameRecorder {
     pub(crate) fn new(camera: Camera, every: u32) -> Self {
         FrameRecorder {
             camera,
-            every,
+            every: every.max(1),
+            // One slot is kept for the last sample.
+            capacity: frame_capacity(&camera) - 1,
             samples: 0,
             last_drawn: false,
             frames: Vec::new(),
@@ -690,18 +707,28 @@ impl FrameRecorder {
     }
 
     fn draw(&mut self, world: &World) {
-        let image = render_with(world, &self.camera);
-        if self.frames.len() >= MAX_FRAMES {
-            self.frames.pop();
-        }
-        self.frames.push((world.sim_time(), image));
+        self.frames
+            .push((world.sim_time(), render_with(world, &self.camera)));
     }
 
     /// A sample was recorded.
     pub(crate) fn sampled(&mut self, world: &World) {
         self.last_drawn = self.samples.is_multiple_of(self.every);
         if self.last_drawn {
-            self.draw(world);
+            if self.frames.len() >= self.capacity {
+                // Frames sit at multiples of `every`: keeping the even ones
+                // leaves the multiples of twice that.
+                let mut k = 0;
+                self.frames.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                self.every = self.every.saturating_mul(2);
+                self.last_drawn = self.samples.is_multiple_of(self.every);
+            }
+            if self.last_drawn {
+                self.draw(world);
+            }
         }
         self.samples += 1;
     }
@@ -726,6 +753,7 @@ impl World {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::behavior::Behavior;
     use crate::catalogue::ObjectKind;
     use crate::observation::world_to_camera;
     use crate::world::Placement;
@@ -902,5 +930,47 @@ mod tests {
             "side".parse::<CameraView>(),
             Err(RenderError::UnknownView(_))
         ));
+    }
+
+    #[test]
+    fn frames_of_a_long_behavior_stay_bounded_and_evenly_spaced() {
+        let mut w = World::new(ObjectKind::Stick, 2, 1, None).unwrap();
+        let camera = Camera::new(CameraView::Overhead, 32, 24).unwrap();
+        // touch-object sampled every physics step: hundreds of samples.
+        let b = Behavior::from_action(8).unwrap();
+        let (r, frames) = w.step_with_frames(b, &camera, 1).unwrap();
+        assert!(
+            r.trajectory.len() > MAX_FRAMES,
+            "{} samples",
+            r.trajectory.len()
+        );
+        assert!(
+            frames.len() <= MAX_FRAMES && frames.len() > MAX_FRAMES / 4,
+            "{}",
+            frames.len()
+        );
+        let times: Vec<f64> = frames.iter().map(|(t, _)| *t).collect();
+        assert_eq!(times[0], r.trajectory[0].observation.sim_time);
+        assert_eq!(*times.last().unwrap(), w.sim_time());
+        // Evenly spaced but for the last gap, which may be shorter.
+        let gap = times[1] - times[0];
+        for pair in times[..times.len() - 1].windows(2) {
+            assert!(((pair[1] - pair[0]) - gap).abs() < 1e-9, "{times:?}");
+        }
+        // Wide spacing: the first and the last sample only.
+        let (_, frames) = w
+            .step_with_frames(Behavior::from_action(1).unwrap(), &camera, 1000)
+            .unwrap();
+        assert_eq!(frames.len(), 2, "the first and the last sample");
+    }
+
+    #[test]
+    fn large_frames_get_fewer_slots() {
+        let small = Camera::new(CameraView::Overhead, 320, 240).unwrap();
+        let large = Camera::new(CameraView::Overhead, 2048, 2048).unwrap();
+        assert_eq!(frame_capacity(&small), MAX_FRAMES);
+        let n = frame_capacity(&large);
+        assert!((2..MAX_FRAMES).contains(&n));
+        assert!(n * 2048 * 2048 * 3 <= MAX_FRAME_BYTES);
     }
 }

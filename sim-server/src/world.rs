@@ -325,6 +325,7 @@ impl World {
         self.roll_offset = 0.0;
         self.pitch_offset = 0.0;
         self.diverged = false;
+        self.frames = None;
         // Let the object settle as physics has it (the spindle onto its
         // shaft's end, the mallet onto its handle's end).
         self.step_deadline = u32::MAX;
@@ -394,6 +395,9 @@ impl World {
     /// that may have left it half-updated).
     pub fn mark_diverged(&mut self) {
         self.diverged = true;
+        // A Step with frames that failed half-way must not leave its
+        // recorder drawing every later sample.
+        self.frames = None;
     }
 
     /// Whether the physics diverged (cleared by [`World::reset`]).
@@ -814,15 +818,16 @@ impl World {
 
     /// Runs one behavior as [`World::step`] does, and draws a frame through
     /// `camera` at its first sample, every `every` samples after it, and at
-    /// its last (at most [`MAX_FRAMES`](crate::render::MAX_FRAMES) frames; past that the last replaces
-    /// the one before it), each with the simulated time it shows.
+    /// its last, each with the simulated time it shows. At most
+    /// [`frame_capacity`](crate::render::frame_capacity) frames: a longer
+    /// behavior gets its frames spaced wider.
     pub fn step_with_frames(
         &mut self,
         behavior: Behavior,
         camera: &Camera,
         every: u32,
     ) -> Result<(StepResult, Vec<(f64, Image)>), WorldError> {
-        self.frames = Some(FrameRecorder::new(*camera, every.max(1)));
+        self.frames = Some(FrameRecorder::new(*camera, every));
         let result = self.step(behavior);
         let frames = self.frames.take().map(|r| r.frames).unwrap_or_default();
         Ok((result?, frames))

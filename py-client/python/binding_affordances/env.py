@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ._core import Client
-from .errors import InvalidArgumentError
+from .errors import InvalidArgumentError, SessionNotFoundError
 
 __all__ = ["ACTION_TEXTS", "OBJECTS", "BindingAffordancesEnv"]
 
@@ -152,9 +152,11 @@ class BindingAffordancesEnv(gymnasium.Env):
     | `render_camera`      | `"oblique"`| `"oblique"` (shows the arm and the object) or `"overhead"` (the observation's camera) |
     | `render_size`        | `(320, 240)` | `(width, height)` of rendered images, 16..=2048 each           |
 
-    ``gymnasium.vector.AsyncVectorEnv`` works with the default (fork) start
-    method: each worker starts its own client and embedded server, and no
-    runtime exists before the fork.
+    ``gymnasium.vector.AsyncVectorEnv`` works with the default (fork) and
+    the spawn start methods: each worker makes its own env, with its own
+    client and embedded server. An env made in one process cannot be used in
+    a child forked from it (its threads are not there): that raises a
+    ``BindingAffordancesError`` saying so.
 
     ## Rendering
 
@@ -289,13 +291,19 @@ class BindingAffordancesEnv(gymnasium.Env):
         # The world's seed comes from np_random, so reset(seed=s) followed by
         # any number of reset() calls replays exactly.
         world_seed = int(self.np_random.integers(0, 2**63 - 1))
+        values = None
+        if self._session is not None:
+            try:
+                values, count, t = self._client.reset(self._session, world_seed, obj, placement)
+            except SessionNotFoundError:
+                # The server lost the session (it restarted, or expired it
+                # after idling): a new one replays the same world.
+                self._session = None
         if self._session is None:
             sid, values, count, t = self._client.create_session(
                 obj, world_seed, self.sample_every, placement
             )
             self._session = sid
-        else:
-            values, count, t = self._client.reset(self._session, world_seed, obj, placement)
         self._object = obj
         self.world_seed = world_seed
         self._episode_start = t
@@ -324,6 +332,14 @@ class BindingAffordancesEnv(gymnasium.Env):
             raise gymnasium.error.ResetNeeded("call reset() before render()")
         width, height = self.render_size
         return self._client.render(self._session, self.render_camera, width, height)
+
+    def __del__(self) -> None:
+        # A forgotten env must not hold a remote server's session until it
+        # expires.
+        try:
+            self.close()
+        except Exception:
+            pass
 
     def close(self) -> None:
         client = getattr(self, "_client", None)
