@@ -125,6 +125,18 @@ where
     }
 }
 
+/// A behavior as a Step's action: its discrete index when it is one of the
+/// 14, else the kind and parameter.
+pub fn proto_action(b: Behavior) -> Action {
+    match b.action_index() {
+        Some(i) => Action::Discrete(i as u32),
+        None => Action::Behavior(v1::Behavior {
+            kind: b.kind.proto_number(),
+            parameter: b.parameter,
+        }),
+    }
+}
+
 fn env_error(what: &str, url: &str, s: Status) -> EnvError {
     EnvError(format!("{what} on {url}: {} ({:?})", s.message(), s.code()))
 }
@@ -233,13 +245,7 @@ impl GrpcEnv {
     ) -> Result<Option<v1::StepResponse>, EnvError> {
         let req = v1::StepRequest {
             session_id: self.session.clone(),
-            action: Some(match b.action_index() {
-                Some(i) => Action::Discrete(i as u32),
-                None => Action::Behavior(v1::Behavior {
-                    kind: b.kind.proto_number(),
-                    parameter: b.parameter,
-                }),
-            }),
+            action: Some(proto_action(b)),
             include_trajectory: true,
             frames,
         };

@@ -7,8 +7,8 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use affordance_proto::v1::{self, step_request::Action};
-use babbler::client::{Client as Rpc, Connection, GrpcEnv};
+use affordance_proto::v1;
+use babbler::client::{Client as Rpc, Connection, GrpcEnv, proto_action};
 use babbler::perception::{Layout, Perception};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray3};
@@ -416,13 +416,7 @@ impl Client {
         let b = chosen_behavior(action, behavior)?;
         let req = v1::StepRequest {
             session_id,
-            action: Some(match b.action_index() {
-                Some(i) => Action::Discrete(i as u32),
-                None => Action::Behavior(v1::Behavior {
-                    kind: b.kind.proto_number(),
-                    parameter: b.parameter,
-                }),
-            }),
+            action: Some(proto_action(b)),
             // Perception needs the samples, whether or not Python sees them.
             include_trajectory: true,
             frames: None,
