@@ -61,49 +61,44 @@ fn series_color(i: usize) -> RGBColor {
     COLORS[i % COLORS.len()]
 }
 
-/// Encodes an RGB buffer as PNG.
-pub fn encode_png(width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>, String> {
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, width, height);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc.write_header().map_err(|e| e.to_string())?;
-        w.write_image_data(rgb).map_err(|e| e.to_string())?;
-    }
-    Ok(out)
-}
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
-fn write_png(path: &Path, rgb: &[u8]) -> Result<(), PlotError> {
-    let (w, h) = PLOT_SIZE;
-    let bytes = encode_png(w, h, rgb).map_err(|message| PlotError::Write {
+/// Draws one plot with `draw` on a white bitmap of [`PLOT_SIZE`] and writes
+/// it to `path` as PNG (with the renderer's encoder).
+fn plot(
+    path: &Path,
+    what: &'static str,
+    draw: impl FnOnce(&Area) -> DrawResult,
+) -> Result<(), PlotError> {
+    fonts();
+    let (width, height) = PLOT_SIZE;
+    let mut rgb = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, PLOT_SIZE).into_drawing_area();
+        root.fill(&WHITE)
+            .map_err(|e| e.into())
+            .and_then(|()| draw(&root))
+            .and_then(|()| root.present().map_err(|e| e.into()))
+            .map_err(|e| PlotError::Draw {
+                what,
+                message: e.to_string(),
+            })?;
+    }
+    let write_error = |message: String| PlotError::Write {
         path: path.display().to_string(),
         message,
-    })?;
-    std::fs::write(path, bytes).map_err(|e| PlotError::Write {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })
-}
-
-fn draw_error<E: std::fmt::Display>(what: &'static str) -> impl Fn(E) -> PlotError {
-    move |e| PlotError::Draw {
-        what,
-        message: e.to_string(),
-    }
+    };
+    let bytes = sim_server::Image { width, height, rgb }
+        .to_png()
+        .map_err(|e| write_error(e.to_string()))?;
+    std::fs::write(path, bytes).map_err(|e| write_error(e.to_string()))
 }
 
 /// The entries of each table against the simulated minutes at which they
 /// were first found, as a step line per object, to `path`.
 pub fn entries_over_time(tables: &[TableJson], path: &Path) -> Result<(), PlotError> {
-    fonts();
-    let what = "entries over time";
-    let err = draw_error(what);
-    let (w, h) = PLOT_SIZE;
-    let mut rgb = vec![255u8; (w * h * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut rgb, PLOT_SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(&err)?;
+    plot(path, "entries over time", |root| {
         let minutes = tables
             .iter()
             .map(|t| t.provenance.budget_sim_seconds.max(t.sim_seconds) / 60.0)
@@ -114,13 +109,12 @@ pub fn entries_over_time(tables: &[TableJson], path: &Path) -> Result<(), PlotEr
             .max()
             .unwrap_or(0)
             .max(1);
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption("Affordance-table entries found", ("sans-serif", 24))
             .margin(14)
             .x_label_area_size(44)
             .y_label_area_size(52)
-            .build_cartesian_2d(0.0..minutes, 0.0..(most as f64 * 1.1).ceil())
-            .map_err(&err)?;
+            .build_cartesian_2d(0.0..minutes, 0.0..(most as f64 * 1.1).ceil())?;
         chart
             .configure_mesh()
             .x_desc("simulated minutes (babbling and tests)")
@@ -128,8 +122,7 @@ pub fn entries_over_time(tables: &[TableJson], path: &Path) -> Result<(), PlotEr
             .y_label_formatter(&|v| format!("{v:.0}"))
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
-            .draw()
-            .map_err(&err)?;
+            .draw()?;
         for (i, t) in tables.iter().enumerate() {
             let mut found: Vec<f64> = t
                 .entries
@@ -145,8 +138,7 @@ pub fn entries_over_time(tables: &[TableJson], path: &Path) -> Result<(), PlotEr
             points.push((t.sim_seconds / 60.0, found.len() as f64));
             let color = series_color(i);
             chart
-                .draw_series(LineSeries::new(points, color.stroke_width(2)))
-                .map_err(&err)?
+                .draw_series(LineSeries::new(points, color.stroke_width(2)))?
                 .label(format!("{} ({})", t.object, t.entries.len()))
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(3))
@@ -158,11 +150,9 @@ pub fn entries_over_time(tables: &[TableJson], path: &Path) -> Result<(), PlotEr
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 15))
-            .draw()
-            .map_err(&err)?;
-        root.present().map_err(&err)?;
-    }
-    write_png(path, &rgb)
+            .draw()?;
+        Ok(())
+    })
 }
 
 /// I1 in the arm frame against I1 in the wrist frame (cm) for every entry,
@@ -172,14 +162,7 @@ pub fn arm_against_wrist(
     epsilon_cm: f64,
     path: &Path,
 ) -> Result<(), PlotError> {
-    fonts();
-    let what = "I1 arm against wrist";
-    let err = draw_error(what);
-    let (w, h) = PLOT_SIZE;
-    let mut rgb = vec![255u8; (w * h * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut rgb, PLOT_SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(&err)?;
+    plot(path, "I1 arm against wrist", |root| {
         let pairs = |t: &TableJson| -> Vec<(f64, f64)> {
             t.entries
                 .iter()
@@ -191,7 +174,7 @@ pub fn arm_against_wrist(
             .flat_map(|t| pairs(t).into_iter().flat_map(|(a, b)| [a, b]))
             .fold(epsilon_cm * 1.5, f64::max)
             * 1.05;
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(
                 "Invariant I1 of every entry: arm frame against wrist frame",
                 ("sans-serif", 22),
@@ -199,23 +182,20 @@ pub fn arm_against_wrist(
             .margin(14)
             .x_label_area_size(44)
             .y_label_area_size(52)
-            .build_cartesian_2d(0.0..top, 0.0..top)
-            .map_err(&err)?;
+            .build_cartesian_2d(0.0..top, 0.0..top)?;
         chart
             .configure_mesh()
             .x_desc("I1 in the arm frame (cm)")
             .y_desc("I1 in the wrist frame (cm)")
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
-            .draw()
-            .map_err(&err)?;
+            .draw()?;
         let grey = RGBColor(150, 150, 150);
         chart
             .draw_series(LineSeries::new(
                 vec![(0.0, 0.0), (top, top)],
                 grey.stroke_width(1),
-            ))
-            .map_err(&err)?
+            ))?
             .label("wrist = arm")
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 18, y)], grey.stroke_width(1))
@@ -231,8 +211,7 @@ pub fn arm_against_wrist(
                     vec![(0.0, epsilon_cm), (top, epsilon_cm)],
                     red.stroke_width(1),
                 ),
-            ])
-            .map_err(&err)?
+            ])?
             .label(format!("ε = {epsilon_cm} cm"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], red.stroke_width(1)));
         for (i, t) in tables.iter().enumerate() {
@@ -242,8 +221,7 @@ pub fn arm_against_wrist(
                     pairs(t)
                         .into_iter()
                         .map(|p| Circle::new(p, 5, color.mix(0.75).filled())),
-                )
-                .map_err(&err)?
+                )?
                 .label(t.object.clone())
                 .legend(move |(x, y)| Circle::new((x + 9, y), 5, color.filled()));
         }
@@ -253,9 +231,7 @@ pub fn arm_against_wrist(
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 15))
-            .draw()
-            .map_err(&err)?;
-        root.present().map_err(&err)?;
-    }
-    write_png(path, &rgb)
+            .draw()?;
+        Ok(())
+    })
 }
