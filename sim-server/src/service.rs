@@ -187,24 +187,6 @@ fn proto_image(
     })
 }
 
-/// Why a job on a world's thread failed.
-#[derive(Debug, thiserror::Error)]
-enum JobError {
-    #[error(transparent)]
-    World(#[from] WorldError),
-    #[error(transparent)]
-    Render(#[from] RenderError),
-}
-
-impl From<JobError> for Fault {
-    fn from(e: JobError) -> Fault {
-        match e {
-            JobError::World(e) => Fault::World(e),
-            JobError::Render(e) => Fault::Render(e),
-        }
-    }
-}
-
 fn step_response(r: StepResult, include_trajectory: bool) -> v1::StepResponse {
     let last = r.last();
     let t = last.truth;
@@ -296,7 +278,7 @@ impl Simulator for SimulatorService {
             None => None,
         };
         let response = session
-            .run(&req.session_id, move |world| -> Result<_, JobError> {
+            .run(&req.session_id, move |world| -> Result<_, Fault> {
                 let Some(((camera, format), every)) = frames else {
                     return Ok(step_response(world.step(behavior)?, include));
                 };
@@ -309,8 +291,7 @@ impl Simulator for SimulatorService {
                 Ok(response)
             })
             .await
-            .map_err(Fault::from)?
-            .map_err(Fault::from)?;
+            .map_err(Fault::from)??;
         Ok(Response::new(response))
     }
 
