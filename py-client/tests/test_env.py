@@ -35,9 +35,16 @@ def rollout(env, seed, actions):
     return out
 
 
-@pytest.mark.parametrize("obs_mode", ["flat", "dict"])
-def test_check_env_passes_without_warnings(obs_mode):
-    env = gymnasium.make("BindingAffordances-v0", object="dumbbell", obs_mode=obs_mode)
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"object": "dumbbell", "obs_mode": "flat"},
+        {"object": "dumbbell", "obs_mode": "dict"},
+        {"object": "spindle", "render_mode": "rgb_array"},
+    ],
+)
+def test_check_env_passes_without_warnings(kwargs):
+    env = gymnasium.make("BindingAffordances-v0", **kwargs)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env.unwrapped)

@@ -1,17 +1,15 @@
 """Rendering through the env: rgb_array frames of the right shape that show the
-object in its colour and change when the arm moves; the checker with the render
-mode declared; RecordVideo writing a movie."""
+object in its colour and change when the arm moves; bad render arguments;
+RecordVideo writing a movie. (Gymnasium's checker with the render mode
+declared is in test_env.py.)"""
 
 from __future__ import annotations
-
-import warnings
 
 import gymnasium
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
-import binding_affordances  # noqa: F401
+import binding_affordances
 from binding_affordances import errors
 
 
@@ -29,15 +27,6 @@ def test_rgb_array_frames_show_the_object_and_follow_the_arm():
     moved = env.render()
     env.close()
     assert (np.abs(moved.astype(int) - first.astype(int)).sum(axis=2) > 30).sum() > 500
-
-
-def test_the_checker_passes_with_the_render_mode_declared():
-    env = gymnasium.make("BindingAffordances-v0", object="spindle", render_mode="rgb_array")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env.unwrapped)
-    env.close()
-    assert [str(w.message) for w in caught] == []
 
 
 def test_bad_render_arguments_are_refused():

@@ -214,13 +214,11 @@ class BindingAffordancesEnv(gymnasium.Env):
         spec = self._client.spec()
         self.spec_from_server: dict[str, Any] = spec
         names = tuple(o["name"] for o in spec["objects"])
+        self.objects = names
         if object != "random" and object not in names:
             self._client.close()
-            raise InvalidArgumentError(
-                f"object={object!r}: choose one of {', '.join(names)}, or 'random'"
-            )
+            raise self._unknown_object(object)
         self.object_choice = object
-        self.objects = names
         self.obs_mode = obs_mode
         self.include_trajectory = bool(include_trajectory)
         self.sample_every = int(sample_every)
@@ -272,9 +270,7 @@ class BindingAffordancesEnv(gymnasium.Env):
         if obj == "random":
             obj = self.objects[int(self.np_random.integers(len(self.objects)))]
         if obj not in self.objects:
-            raise InvalidArgumentError(
-                f"object={obj!r}: choose one of {', '.join(self.objects)}, or 'random'"
-            )
+            raise self._unknown_object(obj)
         placement = options.get("placement")
         if placement is not None:
             try:
@@ -379,6 +375,11 @@ class BindingAffordancesEnv(gymnasium.Env):
         reward = 1.0 if r["bound"] else 0.0
         terminated = bool(r["object_out_of_reach"])
         return self._observation(r["observation"], r["corner_count"]), reward, terminated, False, info
+
+    def _unknown_object(self, name: Any) -> InvalidArgumentError:
+        return InvalidArgumentError(
+            f"object={name!r}: choose one of {', '.join(self.objects)}, or 'random'"
+        )
 
     def _dict_shapes(self) -> dict[str, tuple[int, ...]]:
         return {
