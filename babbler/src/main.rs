@@ -582,20 +582,7 @@ fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
             .step_with_frames(*b, frame_request.clone())?
             .context("the server lost the session during the run")?;
         if let Some(v) = video.as_mut() {
-            // Each frame lasts the simulated time until the next one (in
-            // hundredths of a second, the GIF's unit): real-time playback.
-            // A behavior's first frame shows the state the one before it
-            // ended in, already shown.
-            let skip = usize::from(i > 0);
-            for (k, f) in r.frames.iter().enumerate().skip(skip) {
-                let next = r
-                    .frames
-                    .get(k + 1)
-                    .map(|n| n.sim_time)
-                    .unwrap_or(f.sim_time + 0.2);
-                let delay = ((next - f.sim_time) * 100.0).round().clamp(2.0, 100.0) as u16;
-                v.frame(&f.data, delay).map_err(anyhow::Error::msg)?;
-            }
+            v.behavior(&r.frames, i > 0).map_err(anyhow::Error::msg)?;
         }
         if i == 0 {
             continue; // h0 is not listed.

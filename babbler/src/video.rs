@@ -3,6 +3,8 @@
 
 use std::io::Write;
 
+use affordance_proto::v1;
+
 /// Smallest and largest side of a video frame (pixels), as the server's
 /// renderer accepts.
 pub const SIZE_RANGE: std::ops::RangeInclusive<u32> = 16..=2048;
@@ -70,6 +72,24 @@ impl<W: Write> GifWriter<W> {
         Ok(())
     }
 
+    /// Adds the raw RGB frames of one behavior (as a Step returns them),
+    /// each shown for the simulated time until the next, so the GIF plays at
+    /// simulated speed; the last is shown 0.2 s. After the first behavior,
+    /// `continues` skips the first frame: it shows the state the behavior
+    /// before it ended in, already shown.
+    pub fn behavior(&mut self, frames: &[v1::Image], continues: bool) -> Result<(), String> {
+        for (k, f) in frames.iter().enumerate().skip(usize::from(continues)) {
+            let next = frames
+                .get(k + 1)
+                .map(|n| n.sim_time)
+                .unwrap_or(f.sim_time + 0.2);
+            // Hundredths of a second, the GIF's unit; under 2 players slow down.
+            let delay = ((next - f.sim_time) * 100.0).round().clamp(2.0, 100.0) as u16;
+            self.frame(&f.data, delay)?;
+        }
+        Ok(())
+    }
+
     /// Ends the GIF (its trailer) and returns the writer, flushed.
     pub fn finish(self) -> Result<W, String> {
         let mut out = self.encoder.into_inner().map_err(|e| e.to_string())?;
@@ -120,5 +140,31 @@ mod tests {
             n += 1;
         }
         assert_eq!(n, 3);
+    }
+
+    #[test]
+    fn a_behavior_plays_at_simulated_speed_and_a_continuation_skips_its_first_frame() {
+        let image = |t: f64| v1::Image {
+            width: 16,
+            height: 16,
+            format: v1::ImageFormat::Rgb as i32,
+            data: vec![(t * 100.0) as u8; 16 * 16 * 3],
+            sim_time: t,
+        };
+        let frames = [image(1.0), image(1.05), image(1.15)];
+        let mut out = Vec::new();
+        {
+            let mut g = GifWriter::new(&mut out, 16, 16).unwrap();
+            g.behavior(&frames, false).unwrap();
+            g.behavior(&frames, true).unwrap();
+            assert_eq!(g.frames(), 5);
+            g.finish().unwrap();
+        }
+        let mut d = gif::DecodeOptions::new().read_info(out.as_slice()).unwrap();
+        let mut delays = Vec::new();
+        while let Some(f) = d.read_next_frame().unwrap() {
+            delays.push(f.delay);
+        }
+        assert_eq!(delays, [5, 10, 20, 10, 20]);
     }
 }
