@@ -17,4 +17,16 @@ mod _core {
     use super::client::Client;
     #[pymodule_export]
     use super::client::bench_rust_steps;
+
+    use pyo3::prelude::*;
+
+    /// The world's own tables, so Python names what the server names.
+    #[pymodule_init]
+    fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        let actions: Vec<String> = sim_server::ACTIONS.iter().map(|a| a.to_string()).collect();
+        m.add("ACTION_TEXTS", pyo3::types::PyTuple::new(m.py(), actions)?)?;
+        let objects = sim_server::ObjectKind::ALL.map(|o| o.name());
+        m.add("OBJECTS", pyo3::types::PyTuple::new(m.py(), objects)?)?;
+        Ok(())
+    }
 }

@@ -9,6 +9,11 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+#: The 14 discrete actions by index, in their canonical text (the world's table).
+ACTION_TEXTS: tuple[str, ...]
+#: The seven objects' names (the world's catalogue).
+OBJECTS: tuple[str, ...]
+
 class Client:
     """A connection to a simulation server, or to one embedded in this process."""
 

@@ -9,31 +9,17 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from . import _core
 from ._core import Client
 from .errors import InvalidArgumentError, SessionNotFoundError
 
 __all__ = ["ACTION_TEXTS", "OBJECTS", "BindingAffordancesEnv"]
 
 #: The seven objects of the paper, by the names the server knows them by.
-OBJECTS = ("stick", "spindle", "mallet", "dumbbell", "beam", "h-frame", "pi-frame")
+OBJECTS: tuple[str, ...] = _core.OBJECTS
 
 #: The 14 discrete actions, by index (SPEC §3), in their canonical text.
-ACTION_TEXTS = (
-    "reset-robot",
-    "rotate-arm(+20)",
-    "rotate-arm(-20)",
-    "rotate-wrist(+20)",
-    "rotate-wrist(-20)",
-    "pitch-wrist(+20)",
-    "pitch-wrist(-20)",
-    "touch-object(-10)",
-    "touch-object(0)",
-    "touch-object(+10)",
-    "lift-arm(+20)",
-    "lower-arm(0)",
-    "open-gripper",
-    "close-gripper",
-)
+ACTION_TEXTS: tuple[str, ...] = _core.ACTION_TEXTS
 
 _OBS_MODES = ("flat", "dict")
 _CAMERAS = ("overhead", "oblique")
