@@ -31,7 +31,7 @@ struct Cli {
 struct Global {
     /// A sim-server to use (repeatable). With none, one is started in this
     /// process and used over loopback gRPC.
-    #[arg(long = "server", global = true)]
+    #[arg(long = "server", global = true, value_parser = sim_server::server::parse_server_url)]
     servers: Vec<String>,
     /// Bearer token for the servers (also BABBLER_TOKEN).
     #[arg(long, global = true, env = "BABBLER_TOKEN", hide_env_values = true)]

@@ -220,8 +220,16 @@ fn run_json_prints_one_object_with_a_step_per_behavior() {
 
 #[test]
 fn typing_mistakes_exit_with_code_2_and_say_what_is_wrong() {
-    let cases: [&[&str]; 5] = [
+    let cases: [&[&str]; 6] = [
         &["run", "--object", "anvil", "b3(0)"],
+        &[
+            "--server",
+            "127.0.0.1:50051",
+            "run",
+            "--object",
+            "stick",
+            "b3(0)",
+        ],
         &["run", "--object", "stick", "b3(0) grasp"],
         &["learn", "--object", "hammer"],
         &["learn", "--object", "stick", "--sim-minutes", "-3"],
@@ -239,6 +247,19 @@ fn typing_mistakes_exit_with_code_2_and_say_what_is_wrong() {
         .output()
         .unwrap();
     assert!(String::from_utf8_lossy(&output.stderr).contains("behavior 2 (\"grasp\")"));
+    // A server address without its scheme is refused at once, not retried.
+    let output = babbler()
+        .args([
+            "--server",
+            "127.0.0.1:50051",
+            "run",
+            "--object",
+            "stick",
+            "b3(0)",
+        ])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&output.stderr).contains("http://127.0.0.1:50051"));
 }
 
 #[test]

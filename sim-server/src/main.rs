@@ -44,7 +44,7 @@ enum Command {
     /// serving (for container health checks), 1 otherwise.
     Health {
         /// The server's URL.
-        #[arg(long, default_value = "http://127.0.0.1:50051")]
+        #[arg(long, default_value = "http://127.0.0.1:50051", value_parser = sim_server::server::parse_server_url)]
         server: String,
         /// Seconds to wait for an answer.
         #[arg(long, default_value_t = 3)]

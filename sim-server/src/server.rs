@@ -144,3 +144,42 @@ pub async fn serve(
     result?;
     Ok(())
 }
+
+/// Checks a server address as the command lines take it (`--server`): an
+/// `http://` or `https://` URL with a host, such as `http://127.0.0.1:50051`.
+/// Returns it unchanged, or a message that says how to write it.
+pub fn parse_server_url(s: &str) -> Result<String, String> {
+    let how = "give a URL such as http://127.0.0.1:50051 (or https://… with TLS)";
+    let uri: tonic::transport::Uri = s
+        .parse()
+        .map_err(|e| format!("{s:?} is not a URL ({e}): {how}"))?;
+    match (uri.scheme_str(), uri.host()) {
+        (Some("http" | "https"), Some(host)) if !host.is_empty() => Ok(s.to_string()),
+        (None, _) => Err(format!("{s:?} has no scheme: {how}")),
+        _ => Err(format!("{s:?}: {how}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn server_urls_need_a_scheme_and_a_host() {
+        for good in [
+            "http://127.0.0.1:50051",
+            "https://sim.example.org:443",
+            "http://localhost:50051/",
+        ] {
+            assert_eq!(parse_server_url(good).as_deref(), Ok(good));
+        }
+        let e = parse_server_url("127.0.0.1:50051").unwrap_err();
+        assert!(
+            e.contains("no scheme") && e.contains("http://127.0.0.1:50051"),
+            "{e}"
+        );
+        for bad in ["notaurl", "", "ftp://host:21", "http://", "http:// space"] {
+            assert!(parse_server_url(bad).is_err(), "{bad:?} accepted");
+        }
+    }
+}
