@@ -109,17 +109,18 @@ pub fn entries_over_time(tables: &[TableJson], path: &Path) -> Result<(), PlotEr
             .max()
             .unwrap_or(0)
             .max(1);
+        // Whole entries on an integer axis: its ticks fall on whole numbers.
+        let top = i32::try_from(most + most.div_ceil(10)).unwrap_or(i32::MAX);
         let mut chart = ChartBuilder::on(root)
             .caption("Affordance-table entries found", ("sans-serif", 24))
             .margin(14)
             .x_label_area_size(44)
             .y_label_area_size(52)
-            .build_cartesian_2d(0.0..minutes, 0.0..(most as f64 * 1.1).ceil())?;
+            .build_cartesian_2d(0.0..minutes, 0..top)?;
         chart
             .configure_mesh()
             .x_desc("simulated minutes (babbling and tests)")
             .y_desc("entries")
-            .y_label_formatter(&|v| format!("{v:.0}"))
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .draw()?;
@@ -130,12 +131,13 @@ pub fn entries_over_time(tables: &[TableJson], path: &Path) -> Result<(), PlotEr
                 .map(|e| e.found_at_sim_seconds / 60.0)
                 .collect();
             found.sort_by(f64::total_cmp);
-            let mut points = vec![(0.0, 0.0)];
-            for (n, m) in found.iter().enumerate() {
-                points.push((*m, n as f64));
-                points.push((*m, (n + 1) as f64));
+            let mut points = vec![(0.0, 0)];
+            for (n, m) in (0..).zip(&found) {
+                points.push((*m, n));
+                points.push((*m, n + 1));
             }
-            points.push((t.sim_seconds / 60.0, found.len() as f64));
+            let count = i32::try_from(found.len()).unwrap_or(i32::MAX);
+            points.push((t.sim_seconds / 60.0, count));
             let color = series_color(i);
             chart
                 .draw_series(LineSeries::new(points, color.stroke_width(2)))?
