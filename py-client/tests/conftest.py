@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import re
 import subprocess
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -57,9 +58,16 @@ def external_server() -> Iterator[str]:
             break
     if url is None:
         proc.kill()
+        proc.wait(timeout=10)
+        proc.stderr.close()
         raise RuntimeError("sim-server did not report its address:\n" + "".join(lines))
+    # Keep reading its log, so a full pipe never stalls the server.
+    drain = threading.Thread(target=proc.stderr.read, daemon=True)
+    drain.start()
     try:
         yield url
     finally:
         proc.terminate()
         proc.wait(timeout=10)
+        drain.join(timeout=10)
+        proc.stderr.close()
