@@ -22,7 +22,8 @@ import numpy as np
 
 import binding_affordances as ba
 
-TOUCH = slice(69, 74)  # inner left, inner right, outer left, outer right, palm (N)
+TOUCH = slice(69, 74)  # left-inner, left-outer, right-inner, right-outer, palm (N)
+INNER, OUTER = (0, 2), (1, 3)
 
 
 class RandomAgent:
@@ -61,7 +62,7 @@ class QLearningAgent:
     @staticmethod
     def features(obs: np.ndarray) -> tuple[int, int]:
         touch = obs[TOUCH]
-        return int(touch[0] > 0.5 and touch[1] > 0.5), int(touch[2] > 0.5 or touch[3] > 0.5)
+        return int(all(touch[i] > 0.5 for i in INNER)), int(any(touch[i] > 0.5 for i in OUTER))
 
     def start(self, obs: np.ndarray) -> None:
         self.state = (self.n, *self.features(obs))

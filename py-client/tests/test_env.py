@@ -135,6 +135,19 @@ def test_grasp_and_lift_of_the_stick_binds(stick, seed):
     assert times == sorted(times) and times[0] > 0
 
 
+def test_a_grasp_presses_the_inner_sensors_in_the_published_order(stick):
+    names = stick.unwrapped.spec_from_server["tactile_names"]
+    assert names == ["left-inner", "left-outer", "right-inner", "right-outer", "palm"]
+    # The spec sheet lists them in the same order.
+    assert ", ".join(names) in ba.BindingAffordancesEnv.__doc__
+    stick.reset(seed=0)
+    for a in (8, 13):  # touch-object(0), close-gripper
+        obs, *_ = stick.step(a)
+    touch = dict(zip(names, obs[69:74].tolist()))
+    assert touch["left-inner"] > 5.0 and touch["right-inner"] > 5.0, touch
+    assert touch["left-outer"] < 0.5 and touch["right-outer"] < 0.5, touch
+
+
 def test_a_behavior_with_any_parameter_in_range(stick):
     stick.reset(seed=4)
     _, _, _, _, info = stick.unwrapped.step_behavior("b0(+12.5)")

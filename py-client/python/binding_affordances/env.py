@@ -50,7 +50,7 @@ class BindingAffordancesEnv(gymnasium.Env):
 
     | index | behavior            | what it does                                                         |
     |-------|---------------------|----------------------------------------------------------------------|
-    | 0     | reset-robot         | back to the start posture above the table, gripper open (drops what it holds) |
+    | 0     | reset-robot         | back to the start posture above the table, gripper at 4 cm (drops what it holds) |
     | 1     | rotate-arm(+20)     | waist yaw +20°                                                       |
     | 2     | rotate-arm(-20)     | waist yaw −20°                                                       |
     | 3     | rotate-wrist(+20)   | wrist roll +20°                                                      |
@@ -77,7 +77,7 @@ class BindingAffordancesEnv(gymnasium.Env):
     | slice     | components | meaning                                                   | unit |
     |-----------|------------|-----------------------------------------------------------|------|
     | 0:69      | o1–o23     | X, Y, Z of 23 markers on the robot's body                  | m    |
-    | 69:74     | o24–o28    | tactile sensors: inner left, inner right, outer left, outer right, palm | N |
+    | 69:74     | o24–o28    | tactile sensors: left-inner, left-outer, right-inner, right-outer, palm | N |
     | 74:77     | o29–o31    | R, G, B of the object's colour                             | 0..1 |
     | 77:149    | o32–o55    | X, Y, Z of up to 24 object corners; unused slots are zero  | m    |
 
@@ -99,9 +99,9 @@ class BindingAffordancesEnv(gymnasium.Env):
 
     ``reset`` places the object at random (origin 0.27–0.35 m from the
     robot's base, bearing within ±45°, any yaw), lets it settle, and puts
-    the robot at its start posture with the gripper open. The placement is
-    drawn from ``np_random``: the same ``seed`` gives the same world, bit
-    for bit. ``options={"object": name}`` changes the object for this
+    the robot at its start posture with the gripper 4 cm open (of 8). The
+    placement is drawn from ``np_random``: the same ``seed`` gives the same
+    world, bit for bit. ``options={"object": name}`` changes the object for this
     episode; ``options={"placement": (x, y, yaw)}`` (m, m, rad; world
     frame) places it exactly.
 
