@@ -154,7 +154,8 @@ impl Table {
         for e in &self.entries {
             out.push_str(&format!("{:<width$}", e.text()));
             for i in &e.invariants {
-                out.push_str(&format!("  {:>8.1}", i * 100.0));
+                // The value the JSON and the report hold (cm to 0.01), so all three agree.
+                out.push_str(&format!("  {:>8.1}", round(i * 100.0)));
             }
             let rate = e
                 .reproduction
