@@ -325,9 +325,9 @@ fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
         .map(|r| r.json.sim_seconds + r.json.retest_sim_seconds)
         .sum();
     eprintln!(
-        "{} objects x {} runs in {wall:.1} s wall: {sim:.0} simulated s, {:.0}x real time (slowest run {:.1} s)",
-        runs.len(),
-        a.repeat,
+        "{} x {} in {wall:.1} s wall: {sim:.0} simulated s, {:.0}x real time (slowest run {:.1} s)",
+        count(runs.len(), "object"),
+        count(a.repeat as usize, "run"),
         sim / wall.max(1e-9),
         per_object
             .iter()
@@ -687,4 +687,13 @@ fn verify(conn: &Connection, a: VerifyArgs) -> anyhow::Result<()> {
     println!("{object}: {still} of {} sequences still bind", table.len());
     env.close();
     Ok(())
+}
+
+/// "1 run", "3 runs".
+fn count(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
 }
