@@ -251,7 +251,7 @@ fn typing_mistakes_exit_with_code_2_and_say_what_is_wrong() {
     let output = babbler()
         .args([
             "--server",
-            "127.0.0.1:50051",
+            "10.1.2.3:7000",
             "run",
             "--object",
             "stick",
@@ -259,7 +259,8 @@ fn typing_mistakes_exit_with_code_2_and_say_what_is_wrong() {
         ])
         .output()
         .unwrap();
-    assert!(String::from_utf8_lossy(&output.stderr).contains("http://127.0.0.1:50051"));
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("write http://10.1.2.3:7000"));
 }
 
 #[test]

@@ -205,12 +205,8 @@ impl Client {
         let rt = runtime()?;
         let (url, stop, embedded) = match address {
             Some(a) => {
-                if !(a.starts_with("http://") || a.starts_with("https://")) {
-                    return Err(Failure::invalid(format!(
-                        "address {a:?}: give a URL such as \"http://localhost:50051\" (or https:// with ca_cert)"
-                    ))
-                    .into());
-                }
+                sim_server::server::parse_server_url(&a)
+                    .map_err(|e| Failure::invalid(format!("address: {e}")))?;
                 if ca_cert.is_some() && a.starts_with("http://") {
                     return Err(Failure::invalid(format!(
                         "ca_cert is for TLS, but address {a:?} is plain http://: use https:// or drop ca_cert"

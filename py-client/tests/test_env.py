@@ -229,8 +229,10 @@ def test_bad_arguments_raise_the_packages_errors():
         gymnasium.make("BindingAffordances-v0", object="teapot")
     with pytest.raises(errors.InvalidArgumentError, match="obs_mode"):
         ba.BindingAffordancesEnv(obs_mode="pixels")
-    with pytest.raises(errors.InvalidArgumentError, match="URL"):
+    with pytest.raises(errors.InvalidArgumentError, match="no scheme: write http://localhost:50051"):
         ba.BindingAffordancesEnv(address="localhost:50051")
+    with pytest.raises(errors.InvalidArgumentError, match="URL such as"):
+        ba.BindingAffordancesEnv(address="http://:50051")
     with pytest.raises(errors.InvalidArgumentError, match="ca_cert"):
         ba.BindingAffordancesEnv(address="https://localhost:1", ca_cert="/no/such/ca.pem")
     with pytest.raises(errors.InvalidArgumentError, match="plain http"):

@@ -2,7 +2,7 @@
 //! server is healthy. Parses, wires and serves; nothing else.
 
 use std::net::SocketAddr;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -41,11 +41,16 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Exit 0 when the server at --server answers its health check as
-    /// serving (for container health checks), 1 otherwise.
+    /// serving (for container health checks), 1 when it does not, 2 for a
+    /// mistake in the arguments.
     Health {
-        /// The server's URL.
+        /// The server's URL (https:// for a server with TLS; give --ca-cert).
         #[arg(long, default_value = "http://127.0.0.1:50051", value_parser = sim_server::server::parse_server_url)]
         server: String,
+        /// PEM certificate of the CA that signed the server's certificate
+        /// (for https://; the server's own certificate when self-signed).
+        #[arg(long)]
+        ca_cert: Option<PathBuf>,
         /// Seconds to wait for an answer.
         #[arg(long, default_value_t = 3)]
         timeout: u64,
@@ -56,8 +61,12 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
-        // Colours only on a terminal: a log redirected to a file stays plain.
-        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        // Colours only on a terminal and without NO_COLOR: a log redirected
+        // to a file stays plain.
+        .with_ansi(
+            std::io::IsTerminal::is_terminal(&std::io::stderr())
+                && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
+        )
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
@@ -73,8 +82,19 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Health {
             ref server,
+            ref ca_cert,
             timeout,
-        }) => runtime.block_on(health(server.clone(), Duration::from_secs(timeout))),
+        }) => match health_endpoint(server, ca_cert.as_deref()) {
+            Ok(endpoint) => runtime.block_on(health(
+                server.clone(),
+                endpoint,
+                Duration::from_secs(timeout),
+            )),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        },
         None => runtime.block_on(run(cli)),
     };
     match result {
@@ -144,12 +164,42 @@ async fn shutdown_signal() {
     tracing::info!("shutting down: finishing in-flight requests");
 }
 
-async fn health(server: String, timeout: Duration) -> anyhow::Result<()> {
+/// The health check's endpoint for `server`, with TLS when it is https://;
+/// an error is a mistake in the arguments.
+fn health_endpoint(
+    server: &str,
+    ca_cert: Option<&Path>,
+) -> Result<tonic::transport::Endpoint, String> {
+    use tonic::transport::{Certificate, ClientTlsConfig, Endpoint};
+    let endpoint =
+        Endpoint::from_shared(server.to_string()).map_err(|e| format!("{server:?}: {e}"))?;
+    match (server.starts_with("https://"), ca_cert) {
+        (true, Some(path)) => {
+            let pem = std::fs::read(path)
+                .map_err(|e| format!("reading the CA certificate {}: {e}", path.display()))?;
+            endpoint
+                .tls_config(ClientTlsConfig::new().ca_certificate(Certificate::from_pem(pem)))
+                .map_err(|e| format!("the TLS settings: {e}"))
+        }
+        (true, None) => Err(format!(
+            "{server} uses TLS: give the CA certificate with --ca-cert"
+        )),
+        (false, Some(_)) => Err(format!(
+            "--ca-cert is for TLS, but {server} is plain http://: use https://"
+        )),
+        (false, None) => Ok(endpoint),
+    }
+}
+
+async fn health(
+    server: String,
+    endpoint: tonic::transport::Endpoint,
+    timeout: Duration,
+) -> anyhow::Result<()> {
     use tonic_health::pb::health_check_response::ServingStatus;
     use tonic_health::pb::{HealthCheckRequest, health_client::HealthClient};
     let check = async {
-        let channel = tonic::transport::Endpoint::from_shared(server.clone())
-            .with_context(|| format!("{server:?} is not a valid URL"))?
+        let channel = endpoint
             .connect()
             .await
             .with_context(|| format!("cannot connect to {server}"))?;

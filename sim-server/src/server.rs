@@ -146,16 +146,20 @@ pub async fn serve(
 }
 
 /// Checks a server address as the command lines take it (`--server`): an
-/// `http://` or `https://` URL with a host, such as `http://127.0.0.1:50051`.
-/// Returns it unchanged, or a message that says how to write it.
+/// `http://` or `https://` URL (the scheme in lower case) with a host, such
+/// as `http://127.0.0.1:50051`. Returns it unchanged, or a message that says
+/// how to write it.
 pub fn parse_server_url(s: &str) -> Result<String, String> {
     let how = "give a URL such as http://127.0.0.1:50051 (or https://… with TLS)";
     let uri: tonic::transport::Uri = s
         .parse()
         .map_err(|e| format!("{s:?} is not a URL ({e}): {how}"))?;
+    let lower_case = s.starts_with("http://") || s.starts_with("https://");
     match (uri.scheme_str(), uri.host()) {
-        (Some("http" | "https"), Some(host)) if !host.is_empty() => Ok(s.to_string()),
-        (None, _) => Err(format!("{s:?} has no scheme: {how}")),
+        (None, _) => Err(format!(
+            "{s:?} has no scheme: write http://{s}, or https://{s} for TLS"
+        )),
+        (Some("http" | "https"), Some(host)) if !host.is_empty() && lower_case => Ok(s.to_string()),
         _ => Err(format!("{s:?}: {how}")),
     }
 }
@@ -170,15 +174,25 @@ mod tests {
             "http://127.0.0.1:50051",
             "https://sim.example.org:443",
             "http://localhost:50051/",
+            "http://[::1]:50051",
+            "http://sim-1",
         ] {
             assert_eq!(parse_server_url(good).as_deref(), Ok(good));
         }
-        let e = parse_server_url("127.0.0.1:50051").unwrap_err();
+        let e = parse_server_url("10.1.2.3:7000").unwrap_err();
         assert!(
-            e.contains("no scheme") && e.contains("http://127.0.0.1:50051"),
+            e.contains("no scheme") && e.contains("http://10.1.2.3:7000"),
             "{e}"
         );
-        for bad in ["notaurl", "", "ftp://host:21", "http://", "http:// space"] {
+        for bad in [
+            "notaurl",
+            "",
+            "ftp://host:21",
+            "http://",
+            "http://:50051",
+            "http:// space",
+            "HTTPS://host:443",
+        ] {
             assert!(parse_server_url(bad).is_err(), "{bad:?} accepted");
         }
     }
