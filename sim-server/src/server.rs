@@ -164,6 +164,13 @@ pub fn parse_server_url(s: &str) -> Result<String, String> {
     }
 }
 
+/// Whether logs on stderr should be coloured: only on a terminal, and not
+/// when `NO_COLOR` is set (so a log redirected to a file stays plain).
+pub fn stderr_wants_colour() -> bool {
+    std::io::IsTerminal::is_terminal(&std::io::stderr())
+        && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
