@@ -99,6 +99,8 @@ def main() -> None:
     p.add_argument("--vector-steps", type=int, default=300, help="steps per env in the vector benchmark")
     p.add_argument("--object", default="dumbbell", choices=ba.OBJECTS)
     a = p.parse_args()
+    if a.rounds < 1 or a.repeats < 1 or a.vector_steps < 1:
+        p.error("--rounds, --repeats and --vector-steps must be at least 1")
 
     actions = list(CYCLE) * a.rounds
     print(f"env.step vs the Rust client: {a.object}, {len(actions)} behaviors per measurement")
@@ -132,6 +134,7 @@ def main() -> None:
             ratios.append(two / one)
             print(f"  {name}: {two:6.1f} steps/s, one env {one:6.1f} steps/s, {two / one:.2f}x")
         print(f"  {name}: median {statistics.median(ratios):.2f}x one env")
+
 
 if __name__ == "__main__":
     main()

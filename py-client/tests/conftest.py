@@ -34,6 +34,11 @@ def _server_binary() -> Path:
     pytest.skip("no sim-server binary: run `cargo build -p sim-server` or set BINDING_AFFORDANCES_SIM_SERVER")
 
 
+def _discard(stream) -> None:
+    for _ in stream:
+        pass
+
+
 @pytest.fixture(scope="session")
 def external_server() -> Iterator[str]:
     """A ``sim-server --token …`` process; yields its URL."""
@@ -62,12 +67,16 @@ def external_server() -> Iterator[str]:
         proc.stderr.close()
         raise RuntimeError("sim-server did not report its address:\n" + "".join(lines))
     # Keep reading its log, so a full pipe never stalls the server.
-    drain = threading.Thread(target=proc.stderr.read, daemon=True)
+    drain = threading.Thread(target=_discard, args=(proc.stderr,), daemon=True)
     drain.start()
     try:
         yield url
     finally:
         proc.terminate()
-        proc.wait(timeout=10)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
         drain.join(timeout=10)
         proc.stderr.close()
