@@ -192,6 +192,29 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
         }
     }
+    if cli.global.ca_cert.is_some() {
+        match cli
+            .global
+            .servers
+            .iter()
+            .find(|u| !u.starts_with("https://"))
+        {
+            Some(plain) => {
+                return Err(Usage(format!(
+                    "--ca-cert is for TLS, but {plain} is plain http://: use https://, or drop --ca-cert"
+                ))
+                .into());
+            }
+            None if cli.global.servers.is_empty() => {
+                return Err(Usage(
+                    "--ca-cert is for a remote server with TLS: give its --server https://… too"
+                        .into(),
+                )
+                .into());
+            }
+            None => {}
+        }
+    }
     let ca_cert = match &cli.global.ca_cert {
         Some(p) => {
             Some(std::fs::read(p).with_context(|| format!("reading --ca-cert {}", p.display()))?)

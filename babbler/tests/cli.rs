@@ -220,8 +220,19 @@ fn run_json_prints_one_object_with_a_step_per_behavior() {
 
 #[test]
 fn typing_mistakes_exit_with_code_2_and_say_what_is_wrong() {
-    let cases: [&[&str]; 6] = [
+    let cases: [&[&str]; 8] = [
         &["run", "--object", "anvil", "b3(0)"],
+        &[
+            "--server",
+            "http://127.0.0.1:50051",
+            "--ca-cert",
+            "ca.pem",
+            "run",
+            "--object",
+            "stick",
+            "b3(0)",
+        ],
+        &["--ca-cert", "ca.pem", "run", "--object", "stick", "b3(0)"],
         &[
             "--server",
             "127.0.0.1:50051",
