@@ -51,17 +51,10 @@ impl Connection {
             .map_err(|e| EnvError(format!("{:?} is not a valid server URL: {e}", self.url)))?
             .tcp_nodelay(true)
             .connect_timeout(Duration::from_secs(5));
-        if self.url.starts_with("https://") {
-            let mut tls = ClientTlsConfig::new();
-            match &self.ca_cert {
-                Some(pem) => tls = tls.ca_certificate(Certificate::from_pem(pem)),
-                None => {
-                    return Err(EnvError(format!(
-                        "{} uses TLS: give the CA certificate to trust with --ca-cert",
-                        self.url
-                    )));
-                }
-            }
+        sim_server::server::check_ca_cert(&self.url, self.ca_cert.is_some(), "--ca-cert")
+            .map_err(EnvError)?;
+        if let Some(pem) = &self.ca_cert {
+            let tls = ClientTlsConfig::new().ca_certificate(Certificate::from_pem(pem));
             endpoint = endpoint
                 .tls_config(tls)
                 .map_err(|e| EnvError(format!("TLS for {}: {e}", self.url)))?;

@@ -193,26 +193,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
     }
     if cli.global.ca_cert.is_some() {
-        match cli
-            .global
-            .servers
-            .iter()
-            .find(|u| !u.starts_with("https://"))
-        {
-            Some(plain) => {
-                return Err(Usage(format!(
-                    "--ca-cert is for TLS, but {plain} is plain http://: use https://, or drop --ca-cert"
-                ))
-                .into());
-            }
-            None if cli.global.servers.is_empty() => {
-                return Err(Usage(
-                    "--ca-cert is for a remote server with TLS: give its --server https://… too"
-                        .into(),
-                )
-                .into());
-            }
-            None => {}
+        if cli.global.servers.is_empty() {
+            return Err(Usage(
+                "--ca-cert is for a remote server with TLS: give its --server https://… too".into(),
+            )
+            .into());
+        }
+        for url in &cli.global.servers {
+            sim_server::server::check_ca_cert(url, true, "--ca-cert").map_err(Usage)?;
         }
     }
     let ca_cert = match &cli.global.ca_cert {

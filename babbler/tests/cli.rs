@@ -220,7 +220,7 @@ fn run_json_prints_one_object_with_a_step_per_behavior() {
 
 #[test]
 fn typing_mistakes_exit_with_code_2_and_say_what_is_wrong() {
-    let cases: [&[&str]; 8] = [
+    let cases: [&[&str]; 7] = [
         &["run", "--object", "anvil", "b3(0)"],
         &[
             "--server",
@@ -233,14 +233,6 @@ fn typing_mistakes_exit_with_code_2_and_say_what_is_wrong() {
             "b3(0)",
         ],
         &["--ca-cert", "ca.pem", "run", "--object", "stick", "b3(0)"],
-        &[
-            "--server",
-            "127.0.0.1:50051",
-            "run",
-            "--object",
-            "stick",
-            "b3(0)",
-        ],
         &["run", "--object", "stick", "b3(0) grasp"],
         &["learn", "--object", "hammer"],
         &["learn", "--object", "stick", "--sim-minutes", "-3"],

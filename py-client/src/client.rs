@@ -207,11 +207,9 @@ impl Client {
             Some(a) => {
                 sim_server::server::parse_server_url(&a)
                     .map_err(|e| Failure::invalid(format!("address: {e}")))?;
-                if ca_cert.is_some() && a.starts_with("http://") {
-                    return Err(Failure::invalid(format!(
-                        "ca_cert is for TLS, but address {a:?} is plain http://: use https:// or drop ca_cert"
-                    ))
-                    .into());
+                if ca_cert.is_some() {
+                    sim_server::server::check_ca_cert(&a, true, "ca_cert")
+                        .map_err(Failure::invalid)?;
                 }
                 (a, None, false)
             }

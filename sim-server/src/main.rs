@@ -168,21 +168,16 @@ fn health_endpoint(
     use tonic::transport::{Certificate, ClientTlsConfig, Endpoint};
     let endpoint =
         Endpoint::from_shared(server.to_string()).map_err(|e| format!("{server:?}: {e}"))?;
-    match (server.starts_with("https://"), ca_cert) {
-        (true, Some(path)) => {
+    sim_server::server::check_ca_cert(server, ca_cert.is_some(), "--ca-cert")?;
+    match ca_cert {
+        Some(path) => {
             let pem = std::fs::read(path)
                 .map_err(|e| format!("reading the CA certificate {}: {e}", path.display()))?;
             endpoint
                 .tls_config(ClientTlsConfig::new().ca_certificate(Certificate::from_pem(pem)))
                 .map_err(|e| format!("the TLS settings: {e}"))
         }
-        (true, None) => Err(format!(
-            "{server} uses TLS: give the CA certificate with --ca-cert"
-        )),
-        (false, Some(_)) => Err(format!(
-            "--ca-cert is for TLS, but {server} is plain http://: use https://"
-        )),
-        (false, None) => Ok(endpoint),
+        None => Ok(endpoint),
     }
 }
 

@@ -154,13 +154,28 @@ pub fn parse_server_url(s: &str) -> Result<String, String> {
     let uri: tonic::transport::Uri = s
         .parse()
         .map_err(|e| format!("{s:?} is not a URL ({e}): {how}"))?;
-    let lower_case = s.starts_with("http://") || s.starts_with("https://");
-    match (uri.scheme_str(), uri.host()) {
-        (None, _) => Err(format!(
+    let scheme_ok = s.starts_with("http://") || s.starts_with("https://");
+    match uri.host() {
+        _ if uri.scheme().is_none() => Err(format!(
             "{s:?} has no scheme: write http://{s}, or https://{s} for TLS"
         )),
-        (Some("http" | "https"), Some(host)) if !host.is_empty() && lower_case => Ok(s.to_string()),
+        Some(host) if scheme_ok && !host.is_empty() => Ok(s.to_string()),
         _ => Err(format!("{s:?}: {how}")),
+    }
+}
+
+/// Checks that a CA certificate to trust is given exactly when `url` (as
+/// [`parse_server_url`] passed it) uses TLS; `option` names the setting in
+/// the message (`--ca-cert`, `ca_cert`).
+pub fn check_ca_cert(url: &str, has_ca_cert: bool, option: &str) -> Result<(), String> {
+    match (url.starts_with("https://"), has_ca_cert) {
+        (true, false) => Err(format!(
+            "{url} uses TLS: give the CA certificate to trust with {option}"
+        )),
+        (false, true) => Err(format!(
+            "{option} is for TLS, but {url} is plain http://: use https://, or drop {option}"
+        )),
+        _ => Ok(()),
     }
 }
 
@@ -202,5 +217,21 @@ mod tests {
         ] {
             assert!(parse_server_url(bad).is_err(), "{bad:?} accepted");
         }
+    }
+
+    #[test]
+    fn a_ca_certificate_goes_with_tls_and_only_with_it() {
+        assert_eq!(check_ca_cert("https://h:1", true, "--ca-cert"), Ok(()));
+        assert_eq!(check_ca_cert("http://h:1", false, "--ca-cert"), Ok(()));
+        let e = check_ca_cert("https://h:1", false, "--ca-cert").unwrap_err();
+        assert!(
+            e.contains("uses TLS") && e.contains("with --ca-cert"),
+            "{e}"
+        );
+        let e = check_ca_cert("http://h:1", true, "ca_cert").unwrap_err();
+        assert!(
+            e.contains("plain http://") && e.contains("drop ca_cert"),
+            "{e}"
+        );
     }
 }
