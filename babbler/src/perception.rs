@@ -1,6 +1,7 @@
 //! Perception (SPEC §5): body frames from three markers by Gram–Schmidt,
-//! camera coordinates converted into a frame, the invariant I1 per frame,
-//! "object moved", and binding. Works on the flat observations the server
+//! camera coordinates converted into a frame, the invariants I1 and I2 per
+//! frame, "object moved", "frame moved at the object", and binding by the
+//! detection rule `paper` or `follow`. Works on the flat observations the server
 //! sends, laid out as its `Spec` says; knows nothing of the network.
 
 use nalgebra::{Matrix3, Vector3};
@@ -101,6 +102,11 @@ impl Frame {
     pub fn to_local(&self, p: Vector3<f64>) -> Vector3<f64> {
         self.axes.transpose() * (p - self.origin)
     }
+
+    /// A point in this frame, back in camera coordinates.
+    pub fn to_camera(&self, q: Vector3<f64>) -> Vector3<f64> {
+        self.origin + self.axes * q
+    }
 }
 
 /// I1 over points already in one frame: the mean over corners of the RMS
@@ -128,23 +134,80 @@ pub fn spread(points: &[Vec<Vector3<f64>>]) -> f64 {
     total / corners as f64
 }
 
-/// What perception makes of one behavior's samples.
+/// Which frames' Γ makes a binding (SPEC §5).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Detect {
+    /// The paper's rule: the object moved and Γ = 1 in some frame that
+    /// moved at the object.
+    #[default]
+    Paper,
+    /// Also Γ2 = 1 (I2 below its threshold) in that same frame: the object
+    /// followed the frame rather than stayed put beside it.
+    Follow,
+}
+
+impl Detect {
+    /// The rule's name, as typed on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Detect::Paper => "paper",
+            Detect::Follow => "follow",
+        }
+    }
+}
+
+impl std::str::FromStr for Detect {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "paper" => Ok(Detect::Paper),
+            "follow" => Ok(Detect::Follow),
+            _ => Err(format!(
+                "unknown detection rule {s:?}: expected paper or follow"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for Detect {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// What perception makes of one behavior's samples, frame by frame in the
+/// layout's frame order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Judgement {
-    /// I1 per frame, in the layout's frame order (m).
+    /// I1 per frame (m).
     pub invariants: Vec<f64>,
+    /// I2 per frame: I1 over S_j, the I1 a still object would have read;
+    /// `None` where S_j is below [`MIN_STILL_SPREAD`].
+    pub i2: Vec<Option<f64>>,
+    /// Whether each frame moved at the object (SPEC §5).
+    pub frame_moved: Vec<bool>,
     /// Whether some corner moved more than the threshold (camera coordinates).
     pub moved: bool,
-    /// Whether I1 < ε in some frame.
+    /// Whether I1 < ε in some frame (any frame, moved or not).
     pub gamma: bool,
+    /// The first frame in which the detection rule holds, if any.
+    pub binding_frame: Option<usize>,
 }
 
 impl Judgement {
-    /// A behavior binds when the object moved and Γ = 1 in some frame.
+    /// A behavior binds when the object moved and the detection rule holds
+    /// in some frame that moved at the object.
     pub fn bound(&self) -> bool {
-        self.moved && self.gamma
+        self.binding_frame.is_some()
     }
 }
+
+/// I2 is undefined when a still object would have spread less than this
+/// in the frame (m): the frame hardly moved where the object is.
+pub const MIN_STILL_SPREAD: f64 = 0.001;
+/// Γ2 = 1 when I2 is below this (SPEC §5).
+pub const DEFAULT_I2_THRESHOLD: f64 = 0.5;
 
 /// The perception of one object: the layout and the thresholds.
 #[derive(Clone, Debug)]
@@ -153,17 +216,23 @@ pub struct Perception {
     pub layout: Layout,
     /// ε (m).
     pub epsilon: f64,
-    /// The "moved" threshold (m).
+    /// The "moved" threshold (m), for the object and for a frame at the object.
     pub moved_threshold: f64,
+    /// Γ2 = 1 when I2 is below this.
+    pub i2_threshold: f64,
+    /// The detection rule.
+    pub detect: Detect,
 }
 
 impl Perception {
-    /// Perception with the paper's thresholds.
+    /// Perception with the paper's thresholds and detection rule.
     pub fn new(layout: Layout) -> Self {
         Perception {
             layout,
             epsilon: DEFAULT_EPSILON,
             moved_threshold: DEFAULT_MOVED_THRESHOLD,
+            i2_threshold: DEFAULT_I2_THRESHOLD,
+            detect: Detect::Paper,
         }
     }
 
@@ -172,35 +241,69 @@ impl Perception {
     /// skipped for that frame.
     pub fn judge(&self, samples: &[&[f32]], corner_count: usize) -> Judgement {
         let l = &self.layout;
-        let invariants = l
-            .frames
-            .iter()
-            .map(|(_, [a, b, c])| {
-                let local: Vec<Vec<Vector3<f64>>> = samples
-                    .iter()
-                    .filter_map(|v| {
-                        let f =
-                            Frame::from_markers(l.marker(v, *a), l.marker(v, *b), l.marker(v, *c))?;
-                        Some(
-                            (0..corner_count)
-                                .map(|i| f.to_local(l.corner(v, i)))
-                                .collect(),
-                        )
-                    })
-                    .collect();
-                spread(&local)
-            })
-            .collect::<Vec<_>>();
+        let corners = |v: &[f32]| -> Vec<Vector3<f64>> {
+            (0..corner_count).map(|i| l.corner(v, i)).collect()
+        };
+        let first: Vec<Vector3<f64>> = samples.first().map(|v| corners(v)).unwrap_or_default();
+        let mut invariants = Vec::with_capacity(l.frames.len());
+        let mut i2 = Vec::with_capacity(l.frames.len());
+        let mut frame_moved = Vec::with_capacity(l.frames.len());
+        for (_, [a, b, c]) in &l.frames {
+            let framed: Vec<(Frame, &[f32])> = samples
+                .iter()
+                .filter_map(|v| {
+                    let f = Frame::from_markers(l.marker(v, *a), l.marker(v, *b), l.marker(v, *c))?;
+                    Some((f, *v))
+                })
+                .collect();
+            let frames: Vec<Frame> = framed.iter().map(|(f, _)| *f).collect();
+            let seen: Vec<Vec<Vector3<f64>>> = framed
+                .iter()
+                .map(|(f, v)| corners(v).into_iter().map(|p| f.to_local(p)).collect())
+                .collect();
+            let i1 = spread(&seen);
+            // The first sample's corners held still in camera coordinates,
+            // as the moving frame sees them.
+            let still: Vec<Vec<Vector3<f64>>> = frames
+                .iter()
+                .map(|f| first.iter().map(|p| f.to_local(*p)).collect())
+                .collect();
+            let s = spread(&still);
+            // The first sample's corners carried rigidly with the frame.
+            let moved_here = still.first().is_some_and(|local0| {
+                frames.iter().skip(1).any(|f| {
+                    local0
+                        .iter()
+                        .zip(&first)
+                        .any(|(q, p)| (f.to_camera(*q) - p).norm() > self.moved_threshold)
+                })
+            });
+            invariants.push(i1);
+            i2.push((s >= MIN_STILL_SPREAD).then(|| i1 / s));
+            frame_moved.push(moved_here);
+        }
         let moved = match (samples.first(), samples.last()) {
             (Some(first), Some(last)) => (0..corner_count)
                 .any(|i| (l.corner(last, i) - l.corner(first, i)).norm() > self.moved_threshold),
             _ => false,
         };
         let gamma = invariants.iter().any(|&i| i < self.epsilon);
+        let binding_frame = (0..invariants.len()).find(|&j| {
+            moved
+                && frame_moved[j]
+                && invariants[j] < self.epsilon
+                && match self.detect {
+                    Detect::Paper => true,
+                    Detect::Follow => i2[j].is_some_and(|r| r < self.i2_threshold),
+                }
+        });
         Judgement {
             invariants,
+            i2,
+            frame_moved,
             moved,
             gamma,
+            binding_frame,
         }
     }
 }
@@ -311,5 +414,117 @@ mod tests {
         let c = obs(&layout, &m, &[Vector3::new(0.011, 0.0, 1.0)]);
         assert!(!p.judge(&[&a, &b], 1).moved);
         assert!(p.judge(&[&a, &c], 1).moved);
+    }
+
+    /// Samples of a frame translated along +x by `t · 10 cm` (t from 0 to
+    /// 1) with one corner that follows a fraction `follow` of that motion
+    /// (0: stays put, 1: fixed to the frame).
+    fn translating(layout: &Layout, follow: f64) -> Vec<Vec<f32>> {
+        (0..21)
+            .map(|s| {
+                let shift = Vector3::new(0.1 * s as f64 / 20.0, 0.0, 0.0);
+                let m = [Vector3::zeros(), Vector3::x(), Vector3::y()].map(|m| m + shift);
+                let corner = Vector3::new(0.02, 0.03, 0.3) + shift * follow;
+                obs(layout, &[(0, m[0]), (1, m[1]), (2, m[2])], &[corner])
+            })
+            .collect()
+    }
+
+    fn judge_with(p: &Perception, samples: &[Vec<f32>]) -> Judgement {
+        let refs: Vec<&[f32]> = samples.iter().map(|v| v.as_slice()).collect();
+        p.judge(&refs, 1)
+    }
+
+    #[test]
+    fn i2_is_zero_for_an_object_fixed_to_a_moving_frame_and_one_for_a_still_one() {
+        let layout = one_frame_layout();
+        let mut p = Perception::new(layout.clone());
+        let fixed = judge_with(&p, &translating(&layout, 1.0));
+        assert!(fixed.frame_moved[0] && fixed.moved);
+        assert!(fixed.i2[0].unwrap() < 1e-6, "{:?}", fixed.i2);
+        assert!(fixed.bound());
+        p.detect = Detect::Follow;
+        assert!(judge_with(&p, &translating(&layout, 1.0)).bound());
+
+        let still = judge_with(&p, &translating(&layout, 0.0));
+        assert!(still.frame_moved[0] && !still.moved);
+        assert!((still.i2[0].unwrap() - 1.0).abs() < 1e-6, "{:?}", still.i2);
+        assert!(!still.bound());
+    }
+
+    #[test]
+    fn a_half_following_object_binds_by_the_paper_rule_and_not_by_follow() {
+        let layout = one_frame_layout();
+        let mut p = Perception::new(layout.clone());
+        // A still point seen from the translating frame spreads like the
+        // frame's 21 evenly spaced positions: 10 cm · sqrt((n² − 1) / 12) / (n − 1).
+        let s = 0.1 * ((21.0f64 * 21.0 - 1.0) / 12.0).sqrt() / 20.0;
+        let j = judge_with(&p, &translating(&layout, 0.4));
+        assert!(
+            (j.invariants[0] - 0.6 * s).abs() < 1e-6,
+            "{:?} vs {s}",
+            j.invariants
+        );
+        assert!((j.i2[0].unwrap() - 0.6).abs() < 1e-6, "{:?}", j.i2);
+        assert!(j.invariants[0] < p.epsilon && j.bound(), "{j:?}");
+        p.detect = Detect::Follow;
+        assert!(!judge_with(&p, &translating(&layout, 0.4)).bound());
+        assert!(judge_with(&p, &translating(&layout, 0.6)).bound());
+    }
+
+    #[test]
+    fn gamma_in_a_frame_that_stood_still_does_not_count() {
+        // The frame stands still; the object slides 3 cm: it "moved", I1
+        // in the still frame is its own small motion (under ε), but the
+        // frame did not move at the object, so nothing binds; I2 is
+        // undefined (a still object would read 0 in a still frame).
+        let layout = one_frame_layout();
+        let p = Perception::new(layout.clone());
+        let m = [(0, Vector3::zeros()), (1, Vector3::x()), (2, Vector3::y())];
+        let samples: Vec<Vec<f32>> = (0..11)
+            .map(|s| obs(&layout, &m, &[Vector3::new(0.003 * s as f64, 0.0, 0.3)]))
+            .collect();
+        let j = judge_with(&p, &samples);
+        assert!(j.moved && j.gamma, "{j:?}");
+        assert!(!j.frame_moved[0]);
+        assert_eq!(j.i2[0], None);
+        assert!(!j.bound());
+    }
+
+    #[test]
+    fn a_frame_that_turns_in_place_moves_at_a_distant_object_not_at_its_origin() {
+        // A 20° turn about the frame's own origin carries a point 5 cm away
+        // by 1.7 cm (more than the 1 cm threshold) and one 2 cm away by
+        // 0.7 cm (less).
+        let layout = one_frame_layout();
+        let p = Perception::new(layout.clone());
+        let turn = |d: f64| -> Vec<Vec<f32>> {
+            (0..11)
+                .map(|s| {
+                    let a = (20.0f64).to_radians() * s as f64 / 10.0;
+                    let rot = Rotation3::from_axis_angle(&Vector3::z_axis(), a);
+                    let m = [Vector3::zeros(), rot * Vector3::x(), rot * Vector3::y()];
+                    obs(
+                        &layout,
+                        &[(0, m[0]), (1, m[1]), (2, m[2])],
+                        &[Vector3::new(d, 0.0, 0.0)],
+                    )
+                })
+                .collect()
+        };
+        assert!(judge_with(&p, &turn(0.05)).frame_moved[0]);
+        assert!(!judge_with(&p, &turn(0.02)).frame_moved[0]);
+    }
+
+    #[test]
+    fn detection_rules_parse_by_name() {
+        assert_eq!("paper".parse::<Detect>(), Ok(Detect::Paper));
+        assert_eq!("follow".parse::<Detect>(), Ok(Detect::Follow));
+        assert!(
+            "Follow"
+                .parse::<Detect>()
+                .unwrap_err()
+                .contains("paper or follow")
+        );
     }
 }

@@ -55,6 +55,10 @@ const SETTLE_STEPS: u32 = 60;
 const BACK_OFF: f32 = 0.003;
 /// Steps the arm settles after backing off.
 const CONTACT_SETTLE_STEPS: u32 = 20;
+/// How far h0 closes the fingers away from what their outer faces press on (m).
+const RELEASE_CLEARANCE: f32 = 0.01;
+/// Steps h0 gives the fingers to reach an opening.
+const RELEASE_STEPS: u32 = 120;
 /// Steps a grasp keeps squeezing (or an opening keeps pressing) after its trigger.
 const GRIP_SETTLE_STEPS: u32 = 30;
 /// Time limits of the behaviors (steps).
@@ -551,8 +555,22 @@ impl World {
 
     fn reset_robot(&mut self) -> End {
         self.step_deadline = LIMIT_RESET;
-        // Let go first, then rise clear of the object, then go home.
-        let mut end = self.actuate(Grip::Hold(START_OPENING / 2.0));
+        // Let go first: open away from what the inner faces hold, or close
+        // away from what the outer faces press on (a frame's legs); with
+        // nothing in the fingers, keep the opening until clear of the object.
+        let [l, r] = self.finger_travel();
+        let mean = 0.5 * (l + r);
+        let s = self.touch.sensors;
+        let release = if s[0] > GRIP_THRESHOLD || s[2] > GRIP_THRESHOLD {
+            MAX_OPENING / 2.0
+        } else if s[1] > GRIP_THRESHOLD || s[3] > GRIP_THRESHOLD {
+            (mean - RELEASE_CLEARANCE).min(START_OPENING / 2.0).max(0.0)
+        } else {
+            mean
+        };
+        let mut end = self.actuate_within(Grip::Hold(release), RELEASE_STEPS);
+        // Then rise clear of the object, go home, and set the start opening
+        // there, where nothing is in the way.
         let start = robot::start_pose();
         let here = robot::grip_point(&self.cmd);
         let home = robot::grip_point(&start);
@@ -562,12 +580,24 @@ impl World {
         if end != End::TimedOut {
             end = self.joint_move(start);
         }
+        if end != End::TimedOut {
+            end = self.actuate_within(Grip::Hold(START_OPENING / 2.0), RELEASE_STEPS);
+        }
         self.roll_offset = 0.0;
         self.pitch_offset = 0.0;
-        match end {
-            End::TimedOut => End::TimedOut,
-            End::Blocked => End::Blocked,
-            _ => End::Done,
+        if end == End::TimedOut {
+            return End::TimedOut;
+        }
+        // At home the hand is high above the table: anything it still
+        // touches is the object, which it failed to let go of.
+        let [l, r] = self.finger_travel();
+        let opening_ok =
+            (l - START_OPENING / 2.0).abs() < 0.003 && (r - START_OPENING / 2.0).abs() < 0.003;
+        let free = self.touch.channels().iter().all(|&f| f <= TOUCH_THRESHOLD);
+        if self.tracking_error() > BLOCKED_ERROR || !opening_ok || !free {
+            End::Blocked
+        } else {
+            End::Done
         }
     }
 
@@ -645,6 +675,18 @@ impl World {
         } else {
             self.line(goal, LIFT_SPEED, None)
         }
+    }
+
+    /// Drives the fingers to a held opening for at most `steps` steps: Done
+    /// when they reach it or the steps run out (the caller checks where
+    /// they are), TimedOut only past the behavior's time limit.
+    fn actuate_within(&mut self, grip: Grip, steps: u32) -> End {
+        let deadline = self.step_deadline;
+        self.step_deadline = deadline.min(self.steps_in_behavior + steps);
+        self.actuate(grip);
+        let timed_out = self.steps_in_behavior >= deadline;
+        self.step_deadline = deadline;
+        if timed_out { End::TimedOut } else { End::Done }
     }
 
     fn gripper(&mut self, grip: Grip) -> End {

@@ -385,7 +385,7 @@ fn the_same_seed_and_actions_give_bit_identical_observations() {
     );
 }
 
-const GOLDEN_DIGEST: u64 = 0x6659_c83e_b2b5_8827;
+const GOLDEN_DIGEST: u64 = 0x6f79_2f86_fd33_dba1;
 
 #[test]
 fn a_parameter_out_of_range_is_refused_and_nothing_runs() {
@@ -445,4 +445,97 @@ fn an_object_carried_behind_the_robot_is_out_of_reach() {
         r[5].object_out_of_reach,
         "dropped at bearing {bearing:.0}°, still in reach"
     );
+}
+
+/// Asserts that h0 let go and went home: COMPLETED, the start posture and
+/// opening, nothing touching the hand, the object back down on the table.
+fn assert_let_go(object: ObjectKind, start: (u64, Option<Placement>), sequence: &str) {
+    let r = run(object, start, &format!("{sequence} reset-robot"));
+    let h0 = r.last().unwrap();
+    let what = format!("{object}: {sequence} from {start:?}");
+    assert_eq!(h0.outcome, Outcome::Completed, "{what}");
+    let t = h0.last().truth;
+    let home = sim_server::robot::start_pose();
+    for (q, h) in t.joints.iter().zip(home) {
+        assert!((q - h).abs() < 0.02, "{what}: joints {:?}", t.joints);
+    }
+    let half = sim_server::robot::START_OPENING / 2.0;
+    assert!(
+        t.fingers.iter().all(|f| (f - half).abs() < 0.003),
+        "{what}: fingers at {:?}",
+        t.fingers
+    );
+    let on_hand = t.touch.sensors.iter().chain(&t.touch.tips).sum::<f32>() + t.touch.edges;
+    assert!(on_hand < 0.3, "{what}: {on_hand:.1} N still on the hand");
+    assert!(
+        t.object_position[2] < 0.08,
+        "{what}: the object is {:.3} m up",
+        t.object_position[2]
+    );
+}
+
+#[test]
+fn reset_robot_lets_go_of_every_grasp_and_hook() {
+    let held = "touch-object(0) close-gripper lift-arm(+20)";
+    let cases = [
+        (ObjectKind::Stick, held),
+        (ObjectKind::Mallet, held),
+        (ObjectKind::Dumbbell, held),
+        // Held tipped in the hand.
+        (
+            ObjectKind::Mallet,
+            "touch-object(0) close-gripper lift-arm(+20) pitch-wrist(-20) rotate-wrist(+20)",
+        ),
+        // Hooked from inside, pressing outward on the legs.
+        (
+            ObjectKind::HFrame,
+            "touch-object(-10) open-gripper rotate-arm(+20)",
+        ),
+        (
+            ObjectKind::PiFrame,
+            "touch-object(-10) open-gripper lift-arm(+20)",
+        ),
+    ];
+    for (object, sequence) in cases {
+        for start in placements() {
+            assert_let_go(object, start, sequence);
+        }
+    }
+}
+
+#[test]
+fn reset_robot_leaves_the_states_it_once_timed_out_in() {
+    // States in which h0 used to squeeze until its time limit and stay
+    // holding the object (found by `examples/h0_probe.rs`): the fingers
+    // wedged on something wider than the start opening.
+    let cases = [
+        (
+            ObjectKind::Mallet,
+            10,
+            "touch-object(0) touch-object(+10) pitch-wrist(-20)",
+        ),
+        (
+            ObjectKind::Dumbbell,
+            27,
+            "rotate-wrist(-20) lower-arm(0) lower-arm(0) pitch-wrist(-20) rotate-wrist(+20)",
+        ),
+        (
+            ObjectKind::Beam,
+            38,
+            "pitch-wrist(-20) close-gripper touch-object(0) rotate-wrist(+20)",
+        ),
+        (
+            ObjectKind::Beam,
+            49,
+            "rotate-wrist(+20) touch-object(0) pitch-wrist(+20) pitch-wrist(-20) close-gripper",
+        ),
+        (
+            ObjectKind::HFrame,
+            3,
+            "open-gripper lift-arm(+20) touch-object(0) touch-object(0) pitch-wrist(-20) lower-arm(0)",
+        ),
+    ];
+    for (object, seed, sequence) in cases {
+        assert_let_go(object, (seed, None), sequence);
+    }
 }

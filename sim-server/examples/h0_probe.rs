@@ -1,0 +1,70 @@
+//! Runs random walks of the 13 exploratory actions, each followed by h0,
+//! and counts how h0 ended and whether it let go: the object free of the
+//! hand and back on the table at the end.
+//!
+//! `cargo run --release -p sim-server --example h0_probe -- 200`
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sim_server::{ObjectKind, Outcome, World};
+
+fn main() {
+    let walks: u32 = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(100);
+    println!(
+        "{:<9} {:>6} {:>9} {:>7} {:>9} {:>7} {:>8}",
+        "object", "walks", "completed", "blocked", "timed-out", "held", "h0 s"
+    );
+    for object in ObjectKind::ALL {
+        let mut rng = ChaCha8Rng::seed_from_u64(object as u64);
+        let (mut completed, mut blocked, mut timed_out, mut held) = (0, 0, 0, 0);
+        let mut h0_time = 0.0;
+        let mut failures = Vec::new();
+        for walk in 0..walks {
+            let mut world = World::new(object, u64::from(walk), 0, None).expect("world");
+            world.step_action(0).expect("h0");
+            let len = rng.random_range(1..=6);
+            let actions: Vec<u32> = (0..len).map(|_| rng.random_range(1..14)).collect();
+            for &a in &actions {
+                world.step_action(a).expect("step");
+            }
+            let r = world.step_action(0).expect("h0");
+            h0_time += f64::from(r.steps) * 0.005;
+            let t = r.last().truth;
+            let on_hand = t
+                .touch
+                .sensors
+                .iter()
+                .chain(&t.touch.tips)
+                .any(|&f| f > 0.3)
+                || t.touch.edges > 0.3;
+            if on_hand || t.object_position[2] > 0.1 {
+                held += 1;
+            }
+            match r.outcome {
+                Outcome::Completed => completed += 1,
+                Outcome::Blocked => blocked += 1,
+                Outcome::TimedOut => timed_out += 1,
+                Outcome::Touched => {}
+            }
+            if r.outcome != Outcome::Completed && failures.len() < 3 {
+                failures.push(format!("{walk}: {actions:?} -> {:?}", r.outcome));
+            }
+        }
+        println!(
+            "{:<9} {:>6} {:>9} {:>7} {:>9} {:>7} {:>8.2}",
+            object.name(),
+            walks,
+            completed,
+            blocked,
+            timed_out,
+            held,
+            h0_time / f64::from(walks)
+        );
+        for f in failures {
+            println!("    {f}");
+        }
+    }
+}
