@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use affordance_proto::v1::simulator_client::SimulatorClient;
 use affordance_proto::v1::{self, step_request::Action};
-use sim_server::Behavior;
+use sim_server::{Behavior, Outcome};
 use tonic::service::interceptor::InterceptedService;
 use tonic::transport::{Certificate, Channel, ClientTlsConfig, Endpoint};
 use tonic::{Code, Request, Status};
@@ -127,6 +127,17 @@ pub fn proto_action(b: Behavior) -> Action {
             kind: b.kind.proto_number(),
             parameter: b.parameter,
         }),
+    }
+}
+
+/// The world's outcome of a Step's `outcome` field (`None`: unspecified).
+pub fn outcome_of(value: i32) -> Option<Outcome> {
+    match v1::Outcome::try_from(value) {
+        Ok(v1::Outcome::Completed) => Some(Outcome::Completed),
+        Ok(v1::Outcome::Touched) => Some(Outcome::Touched),
+        Ok(v1::Outcome::TimedOut) => Some(Outcome::TimedOut),
+        Ok(v1::Outcome::Blocked) => Some(Outcome::Blocked),
+        _ => None,
     }
 }
 
@@ -308,6 +319,7 @@ impl Env for GrpcEnv {
                 samples: Vec::new(),
                 corner_count: 0,
                 out_of_reach: true,
+                outcome: None,
             });
         };
         let corner_count = r.observation.as_ref().map(|o| o.corner_count).unwrap_or(0) as usize;
@@ -315,6 +327,7 @@ impl Env for GrpcEnv {
             samples: r.trajectory.into_iter().map(|o| o.values).collect(),
             corner_count,
             out_of_reach: r.object_out_of_reach,
+            outcome: outcome_of(r.outcome),
         })
     }
 

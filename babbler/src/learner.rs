@@ -1,12 +1,17 @@
 //! The learner of the paper (SPEC §5): behavioral babbling — a seeded random
 //! walk over the 13 exploratory actions with a history since the last h0 —
 //! and, when a behavior binds, test sequences of increasing length replayed
-//! from h0; the shortest that reproduces the binding enters the table. Works
-//! against any [`Env`]; knows nothing of the network.
+//! from h0; the shortest that reproduces the binding is a candidate. Every
+//! candidate is then re-tested from h0 and fresh placements; those that
+//! reproduce reliably form the affordance table. Works against any [`Env`];
+//! knows nothing of the network.
+
+use std::collections::BTreeMap;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sim_server::{ACTIONS, Behavior};
+use serde::{Deserialize, Serialize};
+use sim_server::{ACTIONS, Behavior, Outcome};
 
 use crate::perception::{Judgement, Perception};
 use crate::table::Table;
@@ -18,8 +23,21 @@ pub struct StepData {
     pub samples: Vec<Vec<f32>>,
     /// Used corner slots.
     pub corner_count: usize,
-    /// The object left the reachable zone.
+    /// The object left the reachable zone (or the world was lost).
     pub out_of_reach: bool,
+    /// What ended the behavior (`None` when the server did not say).
+    pub outcome: Option<Outcome>,
+}
+
+impl StepData {
+    /// Whether the world is fit to go on from: the object in reach, and for
+    /// an h0, an h0 that completed (SPEC §3: one that did not is treated
+    /// like an object out of reach).
+    fn usable_after(&self, b: Behavior) -> bool {
+        !self.out_of_reach
+            && (b.kind != sim_server::BehaviorKind::ResetRobot
+                || self.outcome == Some(Outcome::Completed))
+    }
 }
 
 /// A failure of the environment (the server went away for good, ...).
@@ -46,7 +64,7 @@ pub struct LearnerConfig {
     pub budget: f64,
     /// Longest test sequence, in behaviors after h0.
     pub max_len: usize,
-    /// Re-tests of every entry, from h0 and fresh placements.
+    /// Re-tests of every candidate, from h0 and fresh placements.
     pub retests: u32,
 }
 
@@ -54,15 +72,8 @@ pub struct LearnerConfig {
 #[derive(Clone, Debug)]
 pub enum Event {
     /// A behavior ran.
-    Progress {
-        /// Simulated seconds of the budget used.
-        used: f64,
-        /// Behaviors run so far.
-        behaviors: u64,
-        /// Entries in the table.
-        entries: usize,
-    },
-    /// A sequence entered the table, or was found again.
+    Progress,
+    /// A sequence became a candidate, or was found again.
     Entry,
 }
 
@@ -77,6 +88,56 @@ pub fn test_windows(history: &[Behavior], max_len: usize) -> Vec<&[Behavior]> {
         .collect()
 }
 
+/// Behaviors run and the simulated seconds they took.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Spent {
+    /// Behaviors (or placements) counted.
+    pub count: u64,
+    /// Simulated seconds.
+    pub seconds: f64,
+}
+
+impl Spent {
+    fn add(&mut self, seconds: f64) {
+        self.count += 1;
+        self.seconds += seconds;
+    }
+}
+
+/// Where simulated time went.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Spending {
+    /// Behaviors of the random walk (h0 included).
+    pub babbling: Spent,
+    /// Behaviors of test sequences (their h0 included).
+    pub tests: Spent,
+    /// New placements (the object settling), after it left reach or an h0 failed.
+    pub placements: Spent,
+    /// By behavior (its long name, without the parameter).
+    pub by_behavior: BTreeMap<String, Spent>,
+    /// By what ended the behavior (`completed`, `touched`, `timed-out`, `blocked`).
+    pub by_outcome: BTreeMap<String, Spent>,
+}
+
+impl Spending {
+    /// Simulated seconds in all.
+    pub fn total(&self) -> f64 {
+        self.babbling.seconds + self.tests.seconds + self.placements.seconds
+    }
+
+    fn behavior(&mut self, b: Behavior, outcome: Option<Outcome>, seconds: f64) {
+        self.by_behavior
+            .entry(b.kind.spec().name.to_string())
+            .or_default()
+            .add(seconds);
+        let o = outcome.map(Outcome::name).unwrap_or("unspecified");
+        self.by_outcome
+            .entry(o.to_string())
+            .or_default()
+            .add(seconds);
+    }
+}
+
 /// The learner's counters.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Counts {
@@ -86,11 +147,39 @@ pub struct Counts {
     pub behaviors: u64,
     /// Test sequences replayed.
     pub tests: u64,
-    /// New placements after the object left reach.
+    /// New placements after the object left reach or an h0 failed.
     pub restarts: u64,
+    /// h0s that did not complete (each followed by a new placement).
+    pub h0_failures: u64,
     /// Behaviors run up to and including the first one that bound.
     pub first_binding: Option<u64>,
+    /// Where the budget went.
+    pub spending: Spending,
 }
+
+/// What re-testing cost, apart from the budget.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RetestReport {
+    /// Simulated seconds.
+    pub sim_seconds: f64,
+    /// Re-tests run (each h0 and a candidate's sequence).
+    pub runs: u64,
+    /// Re-tests drawn again because their setup failed (h0 not completed, or
+    /// the fresh placement out of reach).
+    pub redrawn: u64,
+    /// Where the time went.
+    pub spending: Spending,
+}
+
+/// Which account a behavior's time goes to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    Babbling,
+    Test,
+}
+
+/// A re-test's setup is drawn again at most this many times per re-test.
+const MAX_REDRAWS: u32 = 5;
 
 /// One learner run over one object.
 pub struct Learner<'a> {
@@ -115,47 +204,58 @@ impl<'a> Learner<'a> {
         }
     }
 
-    fn step(&mut self, env: &mut dyn Env, b: Behavior) -> Result<(StepData, Judgement), EnvError> {
+    fn step(
+        &mut self,
+        env: &mut dyn Env,
+        b: Behavior,
+        phase: Phase,
+    ) -> Result<(StepData, Judgement), EnvError> {
         let before = env.sim_time();
         let data = env.step(b)?;
-        self.counts.used += env.sim_time() - before;
+        let took = env.sim_time() - before;
+        self.counts.used += took;
         self.counts.behaviors += 1;
-        let refs: Vec<&[f32]> = data.samples.iter().map(|s| s.as_slice()).collect();
-        let j = self.perception.judge(&refs, data.corner_count);
+        let s = &mut self.counts.spending;
+        match phase {
+            Phase::Babbling => s.babbling.add(took),
+            Phase::Test => s.tests.add(took),
+        }
+        s.behavior(b, data.outcome, took);
+        if b.kind == sim_server::BehaviorKind::ResetRobot
+            && !data.out_of_reach
+            && data.outcome != Some(Outcome::Completed)
+        {
+            self.counts.h0_failures += 1;
+        }
+        let j = self.perception.judge(&refs(&data), data.corner_count);
         Ok((data, j))
     }
 
     fn new_placement(&mut self, env: &mut dyn Env) -> Result<(), EnvError> {
         let before = env.sim_time();
         env.new_placement()?;
-        self.counts.used += env.sim_time() - before;
+        let took = env.sim_time() - before;
+        self.counts.used += took;
         self.counts.restarts += 1;
+        self.counts.spending.placements.add(took);
         Ok(())
     }
 
     /// h0 then `window`: the judgement of its last behavior, or `None` when
-    /// the object left reach on the way.
+    /// h0 failed or the object left reach on the way.
     fn replay(
         &mut self,
         env: &mut dyn Env,
         window: &[Behavior],
     ) -> Result<Option<Judgement>, EnvError> {
-        let (d, _) = self.step(env, ACTIONS[0])?;
-        if d.out_of_reach {
+        let (d, _) = self.step(env, ACTIONS[0], Phase::Test)?;
+        if !d.usable_after(ACTIONS[0]) {
             return Ok(None);
         }
-        let mut last = None;
-        for &b in window {
-            let (d, j) = self.step(env, b)?;
-            if d.out_of_reach {
-                return Ok(None);
-            }
-            last = Some(j);
-        }
-        Ok(last)
+        self.run_from_here(env, window)
     }
 
-    /// Babbles until the budget is spent, filling `table`.
+    /// Babbles until the budget is spent, recording candidates in `table`.
     pub fn learn(
         &mut self,
         env: &mut dyn Env,
@@ -166,10 +266,10 @@ impl<'a> Learner<'a> {
         let mut need_reset = true;
         while self.counts.used < self.config.budget {
             if need_reset {
-                let (d, _) = self.step(env, ACTIONS[0])?;
+                let (d, _) = self.step(env, ACTIONS[0], Phase::Babbling)?;
                 history.clear();
                 need_reset = false;
-                if d.out_of_reach {
+                if !d.usable_after(ACTIONS[0]) {
                     self.new_placement(env)?;
                     need_reset = true;
                 }
@@ -177,17 +277,9 @@ impl<'a> Learner<'a> {
             }
             let index = self.rng.random_range(FIRST_EXPLORATORY..ACTIONS.len());
             let b = ACTIONS[index];
-            let (d, j) = self.step(env, b)?;
+            let (d, j) = self.step(env, b, Phase::Babbling)?;
             history.push(b);
-            on_event(
-                &Event::Progress {
-                    used: self.counts.used,
-                    behaviors: self.counts.behaviors,
-                    entries: table.len(),
-                },
-                table,
-                &self.counts,
-            );
+            on_event(&Event::Progress, table, &self.counts);
             if d.out_of_reach {
                 self.new_placement(env)?;
                 need_reset = true;
@@ -210,8 +302,7 @@ impl<'a> Learner<'a> {
                     break;
                 }
                 self.counts.tests += 1;
-                let result = self.replay(env, &w)?;
-                match result {
+                match self.replay(env, &w)? {
                     None => {
                         self.new_placement(env)?;
                         after = None;
@@ -220,7 +311,7 @@ impl<'a> Learner<'a> {
                     Some(j) => {
                         after = Some(w.clone());
                         if j.bound() {
-                            table.record(&w, &j.invariants, self.counts.used);
+                            table.record(&w, &j, self.counts.used);
                             on_event(&Event::Entry, table, &self.counts);
                             break;
                         }
@@ -236,28 +327,72 @@ impl<'a> Learner<'a> {
         Ok(())
     }
 
-    /// Re-tests every entry `retests` times from h0 and fresh placements;
-    /// returns the simulated seconds it took (apart from the budget).
-    pub fn retest(&mut self, env: &mut dyn Env, table: &mut Table) -> Result<f64, EnvError> {
+    /// Re-tests every candidate not yet re-tested `retests` times from h0
+    /// and fresh placements, and records its reproduction rate. A re-test
+    /// whose setup fails (h0 not completed, or the fresh placement out of
+    /// reach) is drawn again; any other that does not bind counts against
+    /// the rate. Time is apart from the budget.
+    pub fn retest(
+        &mut self,
+        env: &mut dyn Env,
+        table: &mut Table,
+    ) -> Result<RetestReport, EnvError> {
         let start = env.sim_time();
         let saved = self.counts.clone();
+        self.counts.spending = Spending::default();
+        let mut report = RetestReport::default();
         for i in 0..table.len() {
+            if table.entries[i].reproduction.is_some() {
+                continue;
+            }
             let sequence = table.entries[i].sequence.clone();
             let mut bound = 0;
             for _ in 0..self.config.retests {
-                self.new_placement(env)?;
-                if let Some(j) = self.replay(env, &sequence)?
-                    && j.bound()
-                {
+                let mut result = None;
+                for _ in 0..=MAX_REDRAWS {
+                    self.new_placement(env)?;
+                    let (d, _) = self.step(env, ACTIONS[0], Phase::Test)?;
+                    if d.usable_after(ACTIONS[0]) {
+                        result = Some(self.run_from_here(env, &sequence)?);
+                        break;
+                    }
+                    report.redrawn += 1;
+                }
+                report.runs += 1;
+                if result.flatten().is_some_and(|j| j.bound()) {
                     bound += 1;
                 }
             }
             table.entries[i].reproduction = Some((bound, self.config.retests));
         }
+        report.spending = std::mem::take(&mut self.counts.spending);
         // Re-tests are reported apart: the learner's own counters stay.
         self.counts = saved;
-        Ok(env.sim_time() - start)
+        report.sim_seconds = env.sim_time() - start;
+        Ok(report)
     }
+
+    /// Runs `sequence` from the world as it is: the judgement of its last
+    /// behavior, or `None` when the object left reach on the way.
+    fn run_from_here(
+        &mut self,
+        env: &mut dyn Env,
+        sequence: &[Behavior],
+    ) -> Result<Option<Judgement>, EnvError> {
+        let mut last = None;
+        for &b in sequence {
+            let (d, j) = self.step(env, b, Phase::Test)?;
+            if d.out_of_reach {
+                return Ok(None);
+            }
+            last = Some(j);
+        }
+        Ok(last)
+    }
+}
+
+fn refs(d: &StepData) -> Vec<&[f32]> {
+    d.samples.iter().map(|s| s.as_slice()).collect()
 }
 
 #[cfg(test)]
@@ -323,6 +458,7 @@ mod tests {
                 samples,
                 corner_count: 1,
                 out_of_reach: false,
+                outcome: Some(Outcome::Completed),
             })
         }
         fn new_placement(&mut self) -> Result<(), EnvError> {
@@ -369,8 +505,10 @@ mod tests {
         let first = learner.counts.first_binding.expect("a binding was seen");
         assert!(first >= 4 && first <= learner.counts.behaviors, "{first}");
         let used = learner.counts.used;
-        let extra = learner.retest(&mut env, &mut table).unwrap();
-        assert!(extra > 0.0);
+        let report = learner.retest(&mut env, &mut table).unwrap();
+        assert!(report.sim_seconds > 0.0);
+        assert_eq!(report.runs, 3);
+        assert_eq!(report.redrawn, 0);
         assert_eq!(
             learner.counts.used, used,
             "re-tests are apart from the budget"

@@ -6,6 +6,7 @@
 //! what a run found, `video` writes GIFs of sequences.
 
 pub mod client;
+pub mod findings;
 pub mod learner;
 pub mod perception;
 pub mod plots;

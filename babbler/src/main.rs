@@ -66,9 +66,15 @@ struct LearnArgs {
     /// Longest test sequence, in behaviors after h0.
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=10))]
     max_len: u32,
-    /// Re-tests of every entry, from h0 and fresh placements.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=1000))]
+    /// Re-tests of every candidate, from h0 and fresh placements.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
     retests: u32,
+    /// The reliability threshold: a candidate enters the affordance table
+    /// when at least this fraction of its re-tests bind (0..=1).
+    #[arg(long, default_value_t = babbler::table::DEFAULT_MIN_REPRODUCTION)]
+    min_reproduction: f64,
+    #[command(flatten)]
+    detection: Detection,
     /// Physics steps between samples.
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
     sample_every: u32,
@@ -89,6 +95,36 @@ struct LearnArgs {
     plots: bool,
 }
 
+/// How perception decides that a behavior bound the object.
+#[derive(Args, Debug, Clone)]
+struct Detection {
+    /// The detection rule: `paper` (the object moved and I1 < ε in a frame
+    /// that moved at the object) or `follow` (also I2 below --i2-threshold
+    /// in that frame).
+    #[arg(long, default_value = "paper")]
+    detect: babbler::perception::Detect,
+    /// Γ2 = 1 when I2 is below this (used by --detect follow).
+    #[arg(long, default_value_t = babbler::perception::DEFAULT_I2_THRESHOLD)]
+    i2_threshold: f64,
+}
+
+impl Detection {
+    fn check(&self) -> anyhow::Result<()> {
+        if !(self.i2_threshold.is_finite() && self.i2_threshold > 0.0) {
+            bail!(Usage(format!(
+                "--i2-threshold {} must be a positive number",
+                self.i2_threshold
+            )));
+        }
+        Ok(())
+    }
+
+    fn apply(&self, p: &mut Perception) {
+        p.detect = self.detect;
+        p.i2_threshold = self.i2_threshold;
+    }
+}
+
 #[derive(Args, Debug)]
 struct RunArgs {
     /// The object.
@@ -100,6 +136,8 @@ struct RunArgs {
     /// Print one JSON object on stdout.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    detection: Detection,
     /// Write an animated GIF of h0 and the sequence to this file, with
     /// frames from inside every behavior.
     #[arg(long, value_name = "FILE.gif")]
@@ -133,6 +171,8 @@ struct VerifyArgs {
     /// Replays of every entry.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]
     tries: u32,
+    #[command(flatten)]
+    detection: Detection,
 }
 
 /// A mistake in what the user typed: exit code 2.
@@ -181,12 +221,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     a.sim_minutes
                 )));
             }
+            if !(0.0..=1.0).contains(&a.min_reproduction) {
+                bail!(Usage(format!(
+                    "--min-reproduction {} must be a fraction between 0 and 1",
+                    a.min_reproduction
+                )));
+            }
+            a.detection.check()?;
         }
         Command::Run(a) => {
+            a.detection.check()?;
             parse_object(&a.object)?;
             parse_sequence(&a.sequence).map_err(|e| Usage(format!("the sequence: {e}")))?;
         }
         Command::Verify(a) => {
+            a.detection.check()?;
             if let Some(o) = &a.object {
                 parse_object(o)?;
             }
@@ -255,12 +304,15 @@ fn open_session(
     object: &str,
     seed: u64,
     sample_every: u32,
+    detection: &Detection,
     notify: Box<dyn Fn(&str) + Send>,
 ) -> anyhow::Result<(GrpcEnv, Perception)> {
     let mut env = GrpcEnv::new(conn, object, seed, sample_every, notify)?;
     let spec = env.spec()?;
     let layout = Layout::from_spec(&spec).map_err(anyhow::Error::msg)?;
-    Ok((env, Perception::new(layout)))
+    let mut perception = Perception::new(layout);
+    detection.apply(&mut perception);
+    Ok((env, perception))
 }
 
 /// Each object's seed, from the user's seed and the object.
@@ -366,6 +418,21 @@ fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
             )?;
         }
     }
+    let findings = (a.repeat > 1).then(|| {
+        let tables: Vec<Vec<TableJson>> = per_object
+            .iter()
+            .map(|runs| runs.iter().map(|r| r.json.clone()).collect())
+            .collect();
+        babbler::findings::count(&tables)
+    });
+    if let Some(f) = &findings {
+        println!("{}", f.render());
+        report.push_str(&f.markdown());
+        write_atomic(
+            &a.out.join("findings.json"),
+            &serde_json::to_string_pretty(f)?,
+        )?;
+    }
     if a.plots {
         let tables: Vec<TableJson> = runs.iter().map(|r| r.json.clone()).collect();
         let dir = a.out.join("plots");
@@ -384,6 +451,10 @@ fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
             "\n# Plots\n\n![Entries found against simulated time](plots/entries.png)\n\n\
              ![I1 in the arm frame against the wrist frame](plots/invariants.png)\n",
         );
+        if let Some(f) = &findings {
+            babbler::plots::findings(f, &dir.join("findings.png"))?;
+            report.push_str("\n![In how many runs each finding holds](plots/findings.png)\n");
+        }
     }
     if !report.is_empty() {
         write_atomic(&a.out.join("report.md"), &report)?;
@@ -429,6 +500,7 @@ fn learn_object(
         name,
         seed,
         a.sample_every,
+        &a.detection,
         Box::new(move |m: &str| say(&notice, &format!("{name}: {m}"))),
     )?;
     let frames = perception.layout.frame_names();
@@ -440,8 +512,11 @@ fn learn_object(
         budget_sim_seconds: a.sim_minutes * 60.0,
         max_len: a.max_len as usize,
         retests: a.retests,
+        min_reproduction: a.min_reproduction,
         epsilon_cm: perception.epsilon * 100.0,
         moved_threshold_cm: perception.moved_threshold * 100.0,
+        i2_threshold: perception.i2_threshold,
+        detect: perception.detect.name().to_string(),
         sample_every: a.sample_every,
         dt: spec.dt,
         solver: format!(
@@ -479,6 +554,7 @@ fn learn_object(
         }
         _ => (Table::new(frames), Counts::default()),
     };
+    table.min_reproduction = a.min_reproduction;
     let config = LearnerConfig {
         seed,
         budget: a.sim_minutes * 60.0,
@@ -498,7 +574,14 @@ fn learn_object(
         let due = matches!(event, Event::Entry) || counts.behaviors >= last_checkpoint + 500;
         if due {
             last_checkpoint = counts.behaviors;
-            let json = TableJson::new(name, table, counts, 0.0, false, provenance.clone());
+            let json = TableJson::new(
+                name,
+                table,
+                counts,
+                &Default::default(),
+                false,
+                provenance.clone(),
+            );
             if let Err(e) = write_atomic(
                 &json_path,
                 &serde_json::to_string_pretty(&json).unwrap_or_default(),
@@ -510,24 +593,18 @@ fn learn_object(
     if let Some(e) = checkpoint_error {
         return Err(e);
     }
-    bar.set_message(format!("re-testing {} entries", table.len()));
-    let retest_seconds = learner.retest(&mut env, &mut table)?;
-    let json = TableJson::new(
-        name,
-        &table,
-        &learner.counts,
-        retest_seconds,
-        true,
-        provenance,
-    );
+    bar.set_message(format!("re-testing {} candidates", table.len()));
+    let retesting = learner.retest(&mut env, &mut table)?;
+    let json = TableJson::new(name, &table, &learner.counts, &retesting, true, provenance);
     write_atomic(&json_path, &serde_json::to_string_pretty(&json)?)?;
     write_atomic(&out.join(format!("{name}.csv")), &json.csv())?;
     let message = format!(
-        "run {}/{}: {} behaviors, {} entries, {:.1} s wall",
+        "run {}/{}: {} behaviors, {} entries, {} other candidates, {:.1} s wall",
         run + 1,
         a.repeat,
         learner.counts.behaviors,
-        table.len(),
+        json.entries.len(),
+        json.candidates.len(),
         started.elapsed().as_secs_f64()
     );
     if run + 1 == a.repeat {
@@ -543,16 +620,6 @@ fn learn_object(
     })
 }
 
-fn outcome_name(value: i32) -> &'static str {
-    match affordance_proto::v1::Outcome::try_from(value) {
-        Ok(affordance_proto::v1::Outcome::Completed) => "completed",
-        Ok(affordance_proto::v1::Outcome::Touched) => "touched",
-        Ok(affordance_proto::v1::Outcome::TimedOut) => "timed-out",
-        Ok(affordance_proto::v1::Outcome::Blocked) => "blocked",
-        _ => "unspecified",
-    }
-}
-
 fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
     let object = parse_object(&a.object)?;
     let sequence = parse_sequence(&a.sequence).map_err(|e| Usage(e.to_string()))?;
@@ -561,6 +628,7 @@ fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
         object.name(),
         a.seed,
         0,
+        &a.detection,
         Box::new(|m: &str| eprintln!("{m}")),
     )?;
     let frames = perception.layout.frame_names();
@@ -607,13 +675,30 @@ fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
             .zip(&j.invariants)
             .map(|(f, v)| (f.clone(), serde_json::json!((v * 1e4).round() / 100.0)))
             .collect();
+        let i2: serde_json::Map<String, serde_json::Value> = frames
+            .iter()
+            .zip(&j.i2)
+            .map(|(f, v)| {
+                (
+                    f.clone(),
+                    serde_json::json!(v.map(|v| (v * 1e3).round() / 1e3)),
+                )
+            })
+            .collect();
+        let frame_moved: serde_json::Map<String, serde_json::Value> = frames
+            .iter()
+            .zip(&j.frame_moved)
+            .map(|(f, v)| (f.clone(), serde_json::json!(v)))
+            .collect();
         steps.push(serde_json::json!({
             "behavior": b.to_string(),
             "invariant_cm": invariant_cm,
+            "i2": i2,
+            "frame_moved": frame_moved,
             "gamma": j.gamma,
             "moved": j.moved,
             "bound": j.bound(),
-            "outcome": outcome_name(r.outcome),
+            "outcome": babbler::client::outcome_of(r.outcome).map(|o| o.name()).unwrap_or("unspecified"),
             "object_out_of_reach": r.object_out_of_reach,
             "sim_time": r.observation.map(|o| o.sim_time).unwrap_or(0.0),
         }));
@@ -666,7 +751,9 @@ fn verify(conn: &Connection, a: VerifyArgs) -> anyhow::Result<()> {
         ))
     })?;
     let object = parse_object(a.object.as_deref().unwrap_or(&saved.object))?;
-    let (table, _) = saved
+    let mut saved = saved;
+    saved.candidates.clear();
+    let (mut table, _) = saved
         .table()
         .map_err(|e| Usage(format!("{}: {e}", a.table.display())))?;
     let (mut env, perception) = open_session(
@@ -674,29 +761,39 @@ fn verify(conn: &Connection, a: VerifyArgs) -> anyhow::Result<()> {
         object.name(),
         a.seed,
         0,
+        &a.detection,
         Box::new(|m: &str| eprintln!("{m}")),
     )?;
+    // The affordance table's entries (not its other candidates), re-tested
+    // as the learner re-tests its candidates: from h0 and fresh
+    // placements, setups that fail drawn again.
+    let min = table.min_reproduction;
+    for e in &mut table.entries {
+        e.reproduction = None;
+    }
+    let config = LearnerConfig {
+        seed: a.seed,
+        budget: 0.0,
+        max_len: saved.provenance.max_len,
+        retests: a.tries,
+    };
+    let mut learner = Learner::new(config, &perception, Counts::default());
+    let report = learner.retest(&mut env, &mut table)?;
     let mut still = 0;
     for e in &table.entries {
-        let mut bound = 0;
-        for _ in 0..a.tries {
-            babbler::learner::Env::new_placement(&mut env)?;
-            let mut last = None;
-            for b in std::iter::once(ACTIONS[0]).chain(e.sequence.iter().copied()) {
-                let d = babbler::learner::Env::step(&mut env, b)?;
-                let refs: Vec<&[f32]> = d.samples.iter().map(|s| s.as_slice()).collect();
-                last = Some(perception.judge(&refs, d.corner_count));
-            }
-            if last.is_some_and(|j| j.bound()) {
-                bound += 1;
-            }
-        }
-        if bound > 0 {
+        let (bound, tries) = e.reproduction.unwrap_or((0, a.tries));
+        if table.is_reliable(e) {
             still += 1;
         }
-        println!("{:<60} binds {bound}/{}", e.text(), a.tries);
+        println!("{:<60} binds {bound}/{tries}", e.text());
     }
-    println!("{object}: {still} of {} sequences still bind", table.len());
+    println!(
+        "{object}: {still} of {} entries still bind reliably (at least {:.0}% of {} tries; {} setups drawn again)",
+        table.len(),
+        min * 100.0,
+        a.tries,
+        report.redrawn
+    );
     env.close();
     Ok(())
 }

@@ -9,6 +9,7 @@ use std::sync::Once;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
+use crate::findings::Findings;
 use crate::table::TableJson;
 
 /// Size of every plot (pixels).
@@ -234,6 +235,56 @@ pub fn arm_against_wrist(
             .border_style(BLACK)
             .label_font(("sans-serif", 15))
             .draw()?;
+        Ok(())
+    })
+}
+
+/// In how many runs each finding holds, as a horizontal bar per finding, to `path`.
+pub fn findings(f: &Findings, path: &Path) -> Result<(), PlotError> {
+    plot(path, "findings across runs", |root| {
+        let runs = f.findings.iter().map(|c| c.runs).max().unwrap_or(1).max(1);
+        let n = f.findings.len().max(1);
+        let top = i32::try_from(runs).unwrap_or(i32::MAX);
+        let rows = i32::try_from(n).unwrap_or(i32::MAX);
+        let (left, right) = root.split_horizontally(PLOT_SIZE.0 * 11 / 20);
+        // Labels on the left half, bars on the right, one row per finding.
+        let row_height = (PLOT_SIZE.1 as i32 - 110) / rows.max(1);
+        for (i, c) in f.findings.iter().enumerate() {
+            let y = 64 + row_height * i as i32 + row_height / 2 - 7;
+            let text = format!("{}: {}", c.object, c.finding);
+            let text: String = if text.chars().count() > 62 {
+                text.chars().take(60).chain("…".chars()).collect()
+            } else {
+                text
+            };
+            left.draw(&Text::new(text, (8, y), ("sans-serif", 12)))?;
+        }
+        let mut chart = ChartBuilder::on(&right)
+            .caption(
+                format!("Findings across runs (rule {})", f.detect),
+                ("sans-serif", 18),
+            )
+            .margin(14)
+            .x_label_area_size(40)
+            .y_label_area_size(4)
+            .build_cartesian_2d(0..top, 0..rows)?;
+        chart
+            .configure_mesh()
+            .disable_y_mesh()
+            .y_labels(0)
+            .x_desc("runs in which it holds")
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 15))
+            .draw()?;
+        for (i, c) in f.findings.iter().enumerate() {
+            let row = rows - 1 - i32::try_from(i).unwrap_or(0);
+            let held = i32::try_from(c.runs_holding).unwrap_or(0);
+            let color = series_color(i);
+            chart.draw_series([Rectangle::new(
+                [(0, row), (held, row + 1)],
+                color.mix(0.8).filled(),
+            )])?;
+        }
         Ok(())
     })
 }

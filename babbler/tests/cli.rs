@@ -308,7 +308,7 @@ fn verify_reports_which_sequences_still_bind() {
         "{text}"
     );
     assert!(
-        text.contains("stick: 1 of 2 sequences still bind"),
+        text.contains("stick: 1 of 2 entries still bind reliably"),
         "{text}"
     );
     std::fs::write(&path, "not json").unwrap();

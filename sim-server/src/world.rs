@@ -80,6 +80,18 @@ pub enum Outcome {
     Blocked,
 }
 
+impl Outcome {
+    /// The outcome as users read it: `completed`, `touched`, `timed-out`, `blocked`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Completed => "completed",
+            Outcome::Touched => "touched",
+            Outcome::TimedOut => "timed-out",
+            Outcome::Blocked => "blocked",
+        }
+    }
+}
+
 /// Where an object goes: the object frame's origin on the table and the yaw
 /// of its main axis.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,0 +1,300 @@
+//! The paper's headline findings as tests on one run's affordance table,
+//! and how many of R runs (`learn --repeat R`) each holds in: a finding is
+//! reported over seeds, never from one run.
+
+use serde::{Deserialize, Serialize};
+use sim_server::{Behavior, BehaviorKind, parse_sequence};
+
+use crate::table::{EntryJson, TableJson};
+
+/// One finding and the runs it holds in.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct FindingCount {
+    /// The object it is about.
+    pub object: String,
+    /// What it says, in words.
+    pub finding: String,
+    /// The runs whose table it holds for.
+    pub runs_holding: usize,
+    /// The runs of that object.
+    pub runs: usize,
+}
+
+/// The findings across runs, and the frame comparison over all their entries.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Findings {
+    /// The detection rule of the runs.
+    pub detect: String,
+    /// Every finding, in the order of the objects.
+    pub findings: Vec<FindingCount>,
+    /// Entries of all runs and objects.
+    pub entries: usize,
+    /// Of those, the entries whose wrist-frame I1 is at most their arm-frame I1.
+    pub wrist_at_most_arm: usize,
+    /// Entries whose I2 in some frame that moved at the object is below the
+    /// I2 threshold (all of them under the `follow` rule).
+    pub i2_below_threshold: usize,
+}
+
+fn behaviors(e: &EntryJson) -> Vec<Behavior> {
+    parse_sequence(&e.sequence.join(" ")).unwrap_or_default()
+}
+
+fn is(b: &Behavior, kind: BehaviorKind) -> bool {
+    b.kind == kind
+}
+
+/// A grasp: a close-gripper whose last touch-object before it was at one
+/// of `offsets`, and the entry ends in an arm move (rotate-arm or lift-arm).
+fn grasp_ending_in_arm_move(seq: &[Behavior], offsets: &[f64]) -> bool {
+    let ends_in_arm_move = seq
+        .last()
+        .is_some_and(|b| is(b, BehaviorKind::RotateArm) || is(b, BehaviorKind::LiftArm));
+    ends_in_arm_move && grasped_at(seq, offsets)
+}
+
+/// Whether a close-gripper follows a touch-object at one of `offsets`
+/// (the last touch before it).
+fn grasped_at(seq: &[Behavior], offsets: &[f64]) -> bool {
+    let mut touch = None;
+    for b in seq {
+        match b.kind {
+            BehaviorKind::TouchObject => touch = Some(b.parameter),
+            BehaviorKind::CloseGripper => {
+                if touch.is_some_and(|t| offsets.contains(&t)) {
+                    return true;
+                }
+            }
+            _ => {}
+        }
+    }
+    false
+}
+
+/// touch-object, later open-gripper, then at least one more behavior, and
+/// no close-gripper (the paper's β3(−10) β6 β0(−20)).
+fn opening(seq: &[Behavior]) -> bool {
+    let Some(t) = seq.iter().position(|b| is(b, BehaviorKind::TouchObject)) else {
+        return false;
+    };
+    let open = seq[t..]
+        .iter()
+        .position(|b| is(b, BehaviorKind::OpenGripper))
+        .map(|i| i + t);
+    open.is_some_and(|o| o + 1 < seq.len())
+        && !seq.iter().any(|b| is(b, BehaviorKind::CloseGripper))
+}
+
+/// A close-gripper and, after it, a lift-arm.
+fn lifts_after_close(seq: &[Behavior]) -> bool {
+    seq.iter()
+        .position(|b| is(b, BehaviorKind::CloseGripper))
+        .is_some_and(|c| seq[c..].iter().any(|b| is(b, BehaviorKind::LiftArm)))
+}
+
+type Rule = (&'static str, fn(&[Vec<Behavior>]) -> bool);
+
+/// The findings the paper's results say about `object`, as rules over the
+/// sequences of one run's entries.
+fn rules(object: &str) -> Vec<Rule> {
+    match object {
+        "stick" => vec![(
+            "a grasp at -10, 0 or +10 ending in rotate-arm or lift-arm",
+            |e| {
+                e.iter()
+                    .any(|s| grasp_ending_in_arm_move(s, &[-10.0, 0.0, 10.0]))
+            },
+        )],
+        "spindle" => vec![(
+            "a grasp at -10 or +10 ending in rotate-arm or lift-arm",
+            |e| {
+                e.iter()
+                    .any(|s| grasp_ending_in_arm_move(s, &[-10.0, 10.0]))
+            },
+        )],
+        "mallet" => vec![("a grasp at 0 ending in rotate-arm or lift-arm", |e| {
+            e.iter().any(|s| grasp_ending_in_arm_move(s, &[0.0]))
+        })],
+        "dumbbell" => vec![
+            ("an entry with touch-object(0) then close-gripper", |e| {
+                e.iter().any(|s| grasped_at(s, &[0.0]))
+            }),
+            (
+                "no entry that lifts after touch-object(±10) and close-gripper without touch-object(0)",
+                |e| {
+                    !e.iter().any(|s| {
+                        grasped_at(s, &[-10.0, 10.0])
+                            && lifts_after_close(s)
+                            && !s
+                                .iter()
+                                .any(|b| is(b, BehaviorKind::TouchObject) && b.parameter == 0.0)
+                    })
+                },
+            ),
+        ],
+        "beam" => vec![
+            ("no entry that lifts after close-gripper", |e| {
+                !e.iter().any(|s| lifts_after_close(s))
+            }),
+            ("a sliding entry (ending in rotate-arm)", |e| {
+                e.iter()
+                    .any(|s| s.last().is_some_and(|b| is(b, BehaviorKind::RotateArm)))
+            }),
+        ],
+        "h-frame" | "pi-frame" => vec![(
+            "an opening entry: touch-object, open-gripper, one more behavior, no close-gripper",
+            |e| e.iter().any(|s| opening(s)),
+        )],
+        _ => vec![("at least one entry", |e| !e.is_empty())],
+    }
+}
+
+/// The findings over runs: `runs[o]` holds the R tables of one object.
+pub fn count(runs: &[Vec<TableJson>]) -> Findings {
+    let mut findings = Vec::new();
+    let (mut entries, mut wrist, mut i2) = (0, 0, 0);
+    let mut detect = String::new();
+    for tables in runs {
+        let Some(first) = tables.first() else {
+            continue;
+        };
+        detect.clone_from(&first.provenance.detect);
+        let sequences: Vec<Vec<Vec<Behavior>>> = tables
+            .iter()
+            .map(|t| t.entries.iter().map(behaviors).collect())
+            .collect();
+        for (finding, rule) in rules(&first.object) {
+            findings.push(FindingCount {
+                object: first.object.clone(),
+                finding: finding.to_string(),
+                runs_holding: sequences.iter().filter(|s| rule(s)).count(),
+                runs: tables.len(),
+            });
+        }
+        for t in tables {
+            let threshold = t.provenance.i2_threshold;
+            for e in &t.entries {
+                entries += 1;
+                if let (Some(w), Some(a)) = (e.invariant_cm.get("wrist"), e.invariant_cm.get("arm"))
+                    && w <= a
+                {
+                    wrist += 1;
+                }
+                let follows = e.i2.iter().any(|(f, r)| {
+                    e.frame_moved.get(f).copied().unwrap_or(false)
+                        && r.is_some_and(|r| r < threshold)
+                });
+                if follows {
+                    i2 += 1;
+                }
+            }
+        }
+    }
+    Findings {
+        detect,
+        findings,
+        entries,
+        wrist_at_most_arm: wrist,
+        i2_below_threshold: i2,
+    }
+}
+
+impl Findings {
+    /// As text: a line per finding, then the frame comparison.
+    pub fn render(&self) -> String {
+        let mut out = format!("Findings (detection rule {}):\n", self.detect);
+        let width = self
+            .findings
+            .iter()
+            .map(|f| f.finding.len())
+            .max()
+            .unwrap_or(0);
+        for f in &self.findings {
+            out.push_str(&format!(
+                "  {:<9} {:<width$}  {:>3}/{}\n",
+                f.object, f.finding, f.runs_holding, f.runs
+            ));
+        }
+        out.push_str(&format!(
+            "  wrist I1 <= arm I1 for {} of {} entries ({:.0}%); I2 below its threshold in a moved frame for {}\n",
+            self.wrist_at_most_arm,
+            self.entries,
+            100.0 * self.wrist_at_most_arm as f64 / self.entries.max(1) as f64,
+            self.i2_below_threshold
+        ));
+        out
+    }
+
+    /// As a Markdown section.
+    pub fn markdown(&self) -> String {
+        let mut out = format!(
+            "\n## Findings across runs (detection rule `{}`)\n\n| object | finding | runs |\n|---|---|---|\n",
+            self.detect
+        );
+        for f in &self.findings {
+            out.push_str(&format!(
+                "| {} | {} | {}/{} |\n",
+                f.object, f.finding, f.runs_holding, f.runs
+            ));
+        }
+        out.push_str(&format!(
+            "\nWrist-frame I1 ≤ arm-frame I1 for {} of {} entries ({:.0}%); I2 below its threshold in a frame that moved at the object for {} of them.\n",
+            self.wrist_at_most_arm,
+            self.entries,
+            100.0 * self.wrist_at_most_arm as f64 / self.entries.max(1) as f64,
+            self.i2_below_threshold
+        ));
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seq(s: &str) -> Vec<Behavior> {
+        parse_sequence(s).unwrap()
+    }
+
+    #[test]
+    fn grasps_openings_and_lifts_are_recognised() {
+        assert!(grasp_ending_in_arm_move(&seq("b3(0) b7 b4(+20)"), &[0.0]));
+        assert!(grasp_ending_in_arm_move(
+            &seq("b3(0) b2(-20) b7 b0(+20)"),
+            &[0.0]
+        ));
+        assert!(!grasp_ending_in_arm_move(&seq("b3(0) b7 b1(+20)"), &[0.0]));
+        // The grasp is made at the last touch before the close.
+        assert!(!grasp_ending_in_arm_move(
+            &seq("b3(0) b3(+10) b7 b4(+20)"),
+            &[0.0]
+        ));
+        assert!(!grasp_ending_in_arm_move(&seq("b7 b3(0) b4(+20)"), &[0.0]));
+        assert!(opening(&seq("b3(-10) b6 b0(-20)")));
+        assert!(opening(&seq("b3(-10) b1(-20) b6 b0(-20)")));
+        assert!(!opening(&seq("b3(-10) b6")));
+        assert!(!opening(&seq("b6 b3(0) b0(-20)")));
+        assert!(!opening(&seq("b3(-10) b6 b7 b0(-20)")));
+        assert!(lifts_after_close(&seq("b7 b3(0) b4(+20)")));
+        assert!(!lifts_after_close(&seq("b4(+20) b7")));
+    }
+
+    #[test]
+    fn rules_say_what_the_paper_found() {
+        let holds = |object: &str, which: usize, entries: &[&str]| {
+            let e: Vec<Vec<Behavior>> = entries.iter().map(|s| seq(s)).collect();
+            (rules(object)[which].1)(&e)
+        };
+        assert!(holds("dumbbell", 0, &["b3(0) b7 b0(+20)"]));
+        assert!(!holds("dumbbell", 0, &["b3(+10) b7 b0(+20)"]));
+        assert!(holds("dumbbell", 1, &["b3(0) b7 b4(+20)"]));
+        assert!(!holds("dumbbell", 1, &["b3(+10) b7 b4(+20)"]));
+        assert!(holds("beam", 0, &["b6 b3(0) b0(-20)"]));
+        assert!(holds("beam", 1, &["b6 b3(0) b0(-20)"]));
+        assert!(!holds("beam", 0, &["b7 b3(0) b4(+20)"]));
+        assert!(holds("pi-frame", 0, &["b3(-10) b6 b0(-20)"]));
+        assert!(!holds("h-frame", 0, &["b3(-10) b7 b0(-20)"]));
+        assert!(holds("spindle", 0, &["b3(+10) b7 b4(+20)"]));
+        assert!(!holds("spindle", 0, &["b3(0) b7 b4(+20)"]));
+    }
+}
