@@ -215,12 +215,48 @@ fn run_json_prints_one_object_with_a_step_per_behavior() {
     assert_eq!(lift["moved"], true);
     assert_eq!(lift["bound"], true);
     assert!(lift["invariant_cm"]["wrist"].as_f64().unwrap() < 2.0);
+    assert_eq!(lift["frame_moved"]["wrist"], true);
+    assert!(lift["i2"]["wrist"].as_f64().unwrap() < 0.5);
     assert_eq!(steps[0]["bound"], false);
+    // close-gripper moves neither frame where the stick is: no binding,
+    // whatever the stick did.
+    assert_eq!(steps[1]["frame_moved"]["arm"], false);
+    assert_eq!(steps[1]["frame_moved"]["wrist"], false);
+    assert_eq!(steps[1]["bound"], false);
+}
+
+#[test]
+fn run_detect_follow_also_asks_that_the_object_followed_the_frame() {
+    let output = babbler()
+        .args([
+            "run",
+            "--object",
+            "stick",
+            "--seed",
+            "3",
+            "--json",
+            "--detect",
+            "follow",
+            "b3(0) close-gripper lift-arm(+20) rotate-wrist(+20)",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let steps = v["steps"].as_array().unwrap();
+    for s in &steps[2..] {
+        assert_eq!(s["bound"], true, "{s}");
+        assert!(s["i2"]["wrist"].as_f64().unwrap() < 0.5, "{s}");
+    }
 }
 
 #[test]
 fn typing_mistakes_exit_with_code_2_and_say_what_is_wrong() {
-    let cases: [&[&str]; 7] = [
+    let cases: [&[&str]; 10] = [
         &["run", "--object", "anvil", "b3(0)"],
         &[
             "--server",
@@ -237,6 +273,9 @@ fn typing_mistakes_exit_with_code_2_and_say_what_is_wrong() {
         &["learn", "--object", "hammer"],
         &["learn", "--object", "stick", "--sim-minutes", "-3"],
         &["learn", "--object", "stick", "--bogus"],
+        &["learn", "--object", "stick", "--detect", "strict"],
+        &["learn", "--object", "stick", "--min-reproduction", "1.5"],
+        &["run", "--object", "stick", "--i2-threshold", "0", "b3(0)"],
     ];
     for args in cases {
         let output = babbler().args(args).output().unwrap();

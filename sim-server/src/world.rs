@@ -39,10 +39,14 @@ pub const GRIP_THRESHOLD: f32 = 0.5;
 
 /// Peak joint speed of joint-space moves (rad/s).
 const JOINT_SPEED: f32 = 1.0;
+/// Peak joint speed of h0's move home, with nothing in the hand (rad/s).
+const RESET_JOINT_SPEED: f32 = 2.0;
+/// Speed of h0's rise clear of the object, after letting go (m/s).
+const RESET_LIFT_SPEED: f32 = 0.25;
 /// Speeds of the Cartesian moves (m/s): transfer, approach, last centimetres.
 const LIFT_SPEED: f32 = 0.12;
 const APPROACH_SPEED: f32 = 0.10;
-const CONTACT_SPEED: f32 = 0.03;
+const CONTACT_SPEED: f32 = 0.05;
 /// Height above the object's top at which a touch starts its slow descent (m).
 const SLOW_ZONE: f32 = 0.02;
 /// Clearance above the object's top for the transfer to a touch (m).
@@ -587,10 +591,10 @@ impl World {
         let here = robot::grip_point(&self.cmd);
         let home = robot::grip_point(&start);
         if end != End::TimedOut && here[2] < home[2] - 0.01 {
-            end = self.line([here[0], here[1], home[2]], LIFT_SPEED, None);
+            end = self.line([here[0], here[1], home[2]], RESET_LIFT_SPEED, None);
         }
         if end != End::TimedOut {
-            end = self.joint_move(start);
+            end = self.joint_move(start, RESET_JOINT_SPEED);
         }
         if end != End::TimedOut {
             end = self.actuate_within(Grip::Hold(START_OPENING / 2.0), RELEASE_STEPS);
@@ -619,7 +623,7 @@ impl World {
         let wanted = self.cmd[joint] + delta;
         let mut target = self.cmd;
         target[joint] = wanted.clamp(lo, hi);
-        let end = self.joint_move(target);
+        let end = self.joint_move(target, JOINT_SPEED);
         if end == End::Done && target[joint] != wanted {
             End::Blocked
         } else {
@@ -654,7 +658,7 @@ impl World {
         let Ok(target) = robot::solve_ik([point.x, point.y, above], pitch, roll) else {
             return End::Blocked;
         };
-        let end = self.joint_move(target);
+        let end = self.joint_move(target, JOINT_SPEED);
         if end != End::Done {
             return end;
         }
@@ -710,7 +714,7 @@ impl World {
 
     /// Drives the joints to `target` along a smooth joint-space path, then
     /// lets them settle.
-    fn joint_move(&mut self, target: ArmPose) -> End {
+    fn joint_move(&mut self, target: ArmPose, speed: f32) -> End {
         let from = self.cmd;
         let span = from
             .iter()
@@ -718,7 +722,7 @@ impl World {
             .map(|(a, b)| (b - a).abs())
             .fold(0.0, f32::max);
         // A smoothstep path peaks at 1.5× its mean speed.
-        let steps = ((1.5 * span / JOINT_SPEED) / DT).ceil().max(1.0) as u32;
+        let steps = ((1.5 * span / speed) / DT).ceil().max(1.0) as u32;
         for i in 1..=steps {
             let t = i as f32 / steps as f32;
             let s = t * t * (3.0 - 2.0 * t);

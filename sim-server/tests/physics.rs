@@ -385,7 +385,7 @@ fn the_same_seed_and_actions_give_bit_identical_observations() {
     );
 }
 
-const GOLDEN_DIGEST: u64 = 0x6f79_2f86_fd33_dba1;
+const GOLDEN_DIGEST: u64 = 0xe780_8cc9_06b1_9a93;
 
 #[test]
 fn a_parameter_out_of_range_is_refused_and_nothing_runs() {
