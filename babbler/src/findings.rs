@@ -60,10 +60,8 @@ fn grasped_at(seq: &[Behavior], offsets: &[f64]) -> bool {
     for b in seq {
         match b.kind {
             BehaviorKind::TouchObject => touch = Some(b.parameter),
-            BehaviorKind::CloseGripper => {
-                if touch.is_some_and(|t| offsets.contains(&t)) {
-                    return true;
-                }
+            BehaviorKind::CloseGripper if touch.is_some_and(|t| offsets.contains(&t)) => {
+                return true;
             }
             _ => {}
         }

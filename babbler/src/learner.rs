@@ -66,7 +66,14 @@ pub struct LearnerConfig {
     pub max_len: usize,
     /// Re-tests of every candidate, from h0 and fresh placements.
     pub retests: u32,
+    /// Longest excursion: after this many exploratory behaviors since the
+    /// last h0 without a binding, the walk starts a new sequence from h0
+    /// (0: never; the walk then runs until a binding or a lost object).
+    pub excursion: usize,
 }
+
+/// The default longest excursion (exploratory behaviors after h0).
+pub const DEFAULT_EXCURSION: usize = 6;
 
 /// Something the learner reports as it goes.
 #[derive(Clone, Debug)]
@@ -265,6 +272,12 @@ impl<'a> Learner<'a> {
         let mut history: Vec<Behavior> = Vec::new();
         let mut need_reset = true;
         while self.counts.used < self.config.budget {
+            // The paper's robot babbles "sequences of exploratory behaviors",
+            // each from h0: a long walk without h0 piles up the wrist's roll
+            // and pitch offsets that touch-object adds (SPEC §3).
+            if self.config.excursion > 0 && history.len() >= self.config.excursion {
+                need_reset = true;
+            }
             if need_reset {
                 let (d, _) = self.step(env, ACTIONS[0], Phase::Babbling)?;
                 history.clear();
@@ -484,6 +497,7 @@ mod tests {
             budget: 20_000.0,
             max_len: 4,
             retests: 3,
+            excursion: DEFAULT_EXCURSION,
         };
         let mut env = Toy {
             since_h0: Vec::new(),

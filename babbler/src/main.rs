@@ -66,6 +66,10 @@ struct LearnArgs {
     /// Longest test sequence, in behaviors after h0.
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=10))]
     max_len: u32,
+    /// Longest excursion of the random walk: a new sequence from h0 after
+    /// this many exploratory behaviors without a binding (0: never).
+    #[arg(long, default_value_t = babbler::learner::DEFAULT_EXCURSION as u32, value_parser = clap::value_parser!(u32).range(0..=1000))]
+    excursion: u32,
     /// Re-tests of every candidate, from h0 and fresh placements.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
     retests: u32,
@@ -511,6 +515,7 @@ fn learn_object(
         base_seed: a.seed,
         budget_sim_seconds: a.sim_minutes * 60.0,
         max_len: a.max_len as usize,
+        excursion: a.excursion as usize,
         retests: a.retests,
         min_reproduction: a.min_reproduction,
         epsilon_cm: perception.epsilon * 100.0,
@@ -560,6 +565,7 @@ fn learn_object(
         budget: a.sim_minutes * 60.0,
         max_len: a.max_len as usize,
         retests: a.retests,
+        excursion: a.excursion as usize,
     };
     let mut learner = Learner::new(config, &perception, counts);
     let mut checkpoint_error = None;
@@ -776,6 +782,7 @@ fn verify(conn: &Connection, a: VerifyArgs) -> anyhow::Result<()> {
         budget: 0.0,
         max_len: saved.provenance.max_len,
         retests: a.tries,
+        excursion: saved.provenance.excursion,
     };
     let mut learner = Learner::new(config, &perception, Counts::default());
     let report = learner.retest(&mut env, &mut table)?;

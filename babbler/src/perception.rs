@@ -416,9 +416,9 @@ mod tests {
         assert!(p.judge(&[&a, &c], 1).moved);
     }
 
-    /// Samples of a frame translated along +x by `t · 10 cm` (t from 0 to
-    /// 1) with one corner that follows a fraction `follow` of that motion
-    /// (0: stays put, 1: fixed to the frame).
+    /// Samples of a frame translated along +x by `t · 10 cm` (t from 0
+    /// to 1) with one corner that follows a fraction `follow` of that
+    /// motion (0: stays put, 1: fixed to the frame).
     fn translating(layout: &Layout, follow: f64) -> Vec<Vec<f32>> {
         (0..21)
             .map(|s| {

@@ -232,6 +232,9 @@ pub struct Provenance {
     pub budget_sim_seconds: f64,
     /// Longest test sequence after h0.
     pub max_len: usize,
+    /// Longest excursion of the walk from h0 (0: unbounded).
+    #[serde(default)]
+    pub excursion: usize,
     /// Re-tests per candidate.
     pub retests: u32,
     /// The reliability threshold: the re-test rate an entry needs.
@@ -540,11 +543,11 @@ pub fn markdown_report(tables: &[TableJson]) -> String {
     let mut out = String::from("# Affordance tables\n\n");
     if let Some(p) = tables.first().map(|t| &t.provenance) {
         out.push_str(&format!(
-            "binding-affordances {}, base seed {}, budget {} simulated s per object, max length {}, \
+            "binding-affordances {}, base seed {}, budget {} simulated s per object, max length {}, excursions of up to {} behaviors from h0, \
              detection rule `{}`, ε = {} cm, moved threshold {} cm, I2 threshold {}, \
              {} re-tests per candidate and entries at ≥ {:.0}% of them, \
              a sample every {} steps of {} s, solver {}.\n\n",
-            p.version, p.base_seed, p.budget_sim_seconds, p.max_len, p.detect, p.epsilon_cm,
+            p.version, p.base_seed, p.budget_sim_seconds, p.max_len, p.excursion, p.detect, p.epsilon_cm,
             p.moved_threshold_cm, p.i2_threshold, p.retests, p.min_reproduction * 100.0,
             p.sample_every, p.dt, p.solver
         ));
@@ -771,6 +774,7 @@ mod tests {
             base_seed: 0,
             budget_sim_seconds: 100.0,
             max_len: 4,
+            excursion: 6,
             retests,
             min_reproduction: 0.8,
             epsilon_cm: 2.0,

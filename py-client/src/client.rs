@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use affordance_proto::v1;
 use babbler::client::{Client as Rpc, Connection, GrpcEnv, proto_action};
-use babbler::perception::{Layout, Perception};
+use babbler::perception::{DEFAULT_I2_THRESHOLD, Detect, Layout, Perception};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray3};
 use pyo3::prelude::*;
@@ -99,6 +99,21 @@ fn placement(p: Option<(f64, f64, f64)>) -> Result<Option<v1::Placement>, Failur
             "placement {p:?}: x, y (m) and yaw (rad) must be finite numbers"
         ))),
     }
+}
+
+/// The detection rule and the I2 threshold of a client (SPEC §5).
+fn detection(detect: &str, i2_threshold: f64) -> Result<(Detect, f64), Failure> {
+    let rule = detect.parse::<Detect>().map_err(|_| {
+        Failure::invalid(format!(
+            "detect={detect:?}: choose \"paper\" (the object moved and I1 < ε in a frame that moved at it) or \"follow\" (also I2 < i2_threshold in that frame)"
+        ))
+    })?;
+    if !(i2_threshold.is_finite() && i2_threshold > 0.0) {
+        return Err(Failure::invalid(format!(
+            "i2_threshold={i2_threshold}: give a finite number greater than 0 (default {DEFAULT_I2_THRESHOLD})"
+        )));
+    }
+    Ok((rule, i2_threshold))
 }
 
 /// The behavior to run: a discrete action index or a behavior's text
@@ -193,15 +208,26 @@ impl Client {
 #[pymethods]
 impl Client {
     /// Connects to the server at `address`, or starts one embedded in this
-    /// process when `address` is None, and reads its specification.
+    /// process when `address` is None, and reads its specification. Every
+    /// Step is judged by the detection rule `detect` (`"paper"` or
+    /// `"follow"`) with `i2_threshold` for the rule `follow`.
     #[new]
-    #[pyo3(signature = (address = None, token = None, ca_cert = None))]
+    #[pyo3(signature = (
+        address = None,
+        token = None,
+        ca_cert = None,
+        detect = "paper",
+        i2_threshold = DEFAULT_I2_THRESHOLD,
+    ))]
     fn new(
         py: Python<'_>,
         address: Option<String>,
         token: Option<String>,
         ca_cert: Option<Vec<u8>>,
+        detect: &str,
+        i2_threshold: f64,
     ) -> PyResult<Self> {
+        let (detect, i2_threshold) = detection(detect, i2_threshold)?;
         let rt = runtime()?;
         let (url, stop, embedded) = match address {
             Some(a) => {
@@ -260,6 +286,11 @@ impl Client {
             .into_inner()
         };
         let layout = Layout::from_spec(&spec).map_err(|e| Failure::new(Cause::Other, e))?;
+        let perception = Perception {
+            detect,
+            i2_threshold,
+            ..Perception::new(layout)
+        };
         Ok(Client {
             rpc,
             server: Mutex::new(stop),
@@ -268,7 +299,7 @@ impl Client {
             url,
             embedded,
             spec,
-            perception: Perception::new(layout),
+            perception,
             rt,
         })
     }
@@ -283,6 +314,18 @@ impl Client {
     #[getter]
     fn embedded(&self) -> bool {
         self.embedded
+    }
+
+    /// The detection rule every Step is judged by: `"paper"` or `"follow"`.
+    #[getter]
+    fn detect(&self) -> &'static str {
+        self.perception.detect.name()
+    }
+
+    /// Γ2 = 1 when I2 is below this (the rule `follow`).
+    #[getter]
+    fn i2_threshold(&self) -> f64 {
+        self.perception.i2_threshold
     }
 
     /// The server's specification (`GetSpec`) as plain Python values.
@@ -396,8 +439,10 @@ impl Client {
     /// Runs one behavior, a discrete `action` or a `behavior` given as text,
     /// and judges it. Returns a dict: observation, corner_count, sim_time,
     /// outcome, object_out_of_reach, steps, behavior (canonical text),
-    /// invariant_cm (per frame), moved, bound, true_state, and trajectory
-    /// (samples × 149) when asked for.
+    /// invariant_cm (I1 per frame, cm), i2 (per frame, None where
+    /// undefined), frame_moved (per frame), moved, bound (by the client's
+    /// detection rule), true_state, and trajectory (samples × 149) when
+    /// asked for.
     #[pyo3(signature = (session_id, action = None, behavior = None, include_trajectory = false))]
     fn step<'py>(
         &self,
@@ -430,16 +475,16 @@ impl Client {
         d.set_item("steps", r.steps)?;
         d.set_item("behavior", b.to_string())?;
         let inv = PyDict::new(py);
-        for ((name, _), i) in self
-            .perception
-            .layout
-            .frames
-            .iter()
-            .zip(&judgement.invariants)
-        {
-            inv.set_item(name, i * 100.0)?;
+        let i2 = PyDict::new(py);
+        let frame_moved = PyDict::new(py);
+        for (j, (name, _)) in self.perception.layout.frames.iter().enumerate() {
+            inv.set_item(name, judgement.invariants[j] * 100.0)?;
+            i2.set_item(name, judgement.i2[j])?;
+            frame_moved.set_item(name, judgement.frame_moved[j])?;
         }
         d.set_item("invariant_cm", inv)?;
+        d.set_item("i2", i2)?;
+        d.set_item("frame_moved", frame_moved)?;
         d.set_item("moved", judgement.moved)?;
         d.set_item("bound", judgement.bound())?;
         if let Some(t) = &r.true_state {
@@ -525,7 +570,13 @@ impl Client {
     }
 
     fn __repr__(&self) -> String {
-        format!("Client(address={:?}, embedded={})", self.url, self.embedded)
+        format!(
+            "Client(address={:?}, embedded={}, detect={:?}, i2_threshold={})",
+            self.url,
+            self.embedded,
+            self.perception.detect.name(),
+            self.perception.i2_threshold
+        )
     }
 }
 
@@ -604,6 +655,26 @@ mod tests {
         ] {
             let f = chosen_behavior(a, b).unwrap_err();
             assert_eq!(f.cause, Cause::InvalidArgument, "{a:?} {b:?}");
+        }
+    }
+
+    #[test]
+    fn detection_rules_and_thresholds_are_checked() {
+        assert_eq!(detection("paper", 0.5).unwrap(), (Detect::Paper, 0.5));
+        assert_eq!(detection("follow", 0.25).unwrap(), (Detect::Follow, 0.25));
+        let f = detection("Follow", 0.5).unwrap_err();
+        assert_eq!(f.cause, Cause::InvalidArgument);
+        assert!(
+            f.message.contains("detect=")
+                && f.message.contains("\"paper\"")
+                && f.message.contains("\"follow\""),
+            "{}",
+            f.message
+        );
+        for bad in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+            let f = detection("paper", bad).unwrap_err();
+            assert_eq!(f.cause, Cause::InvalidArgument, "{bad}");
+            assert!(f.message.contains("i2_threshold="), "{}", f.message);
         }
     }
 

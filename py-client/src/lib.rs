@@ -18,15 +18,20 @@ mod _core {
     #[pymodule_export]
     use super::client::bench_rust_steps;
 
+    use babbler::perception::{DEFAULT_I2_THRESHOLD, Detect};
     use pyo3::prelude::*;
 
-    /// The world's own tables, so Python names what the server names.
+    /// The world's own tables, so Python names what the server names, and
+    /// perception's detection rules and default I2 threshold.
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
         let actions: Vec<String> = sim_server::ACTIONS.iter().map(|a| a.to_string()).collect();
         m.add("ACTION_TEXTS", pyo3::types::PyTuple::new(m.py(), actions)?)?;
         let objects = sim_server::ObjectKind::ALL.map(|o| o.name());
         m.add("OBJECTS", pyo3::types::PyTuple::new(m.py(), objects)?)?;
+        let rules = [Detect::Paper, Detect::Follow].map(Detect::name);
+        m.add("DETECT_RULES", pyo3::types::PyTuple::new(m.py(), rules)?)?;
+        m.add("DEFAULT_I2_THRESHOLD", DEFAULT_I2_THRESHOLD)?;
         Ok(())
     }
 }

@@ -41,6 +41,7 @@ def rollout(env, seed, actions):
         {"object": "dumbbell", "obs_mode": "flat"},
         {"object": "dumbbell", "obs_mode": "dict"},
         {"object": "spindle", "render_mode": "rgb_array"},
+        {"object": "stick", "detect": "follow", "i2_threshold": 0.3},
     ],
 )
 def test_check_env_passes_without_warnings(kwargs):

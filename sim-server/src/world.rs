@@ -580,7 +580,7 @@ impl World {
         let release = if s[0] > GRIP_THRESHOLD || s[2] > GRIP_THRESHOLD {
             MAX_OPENING / 2.0
         } else if s[1] > GRIP_THRESHOLD || s[3] > GRIP_THRESHOLD {
-            (mean - RELEASE_CLEARANCE).min(START_OPENING / 2.0).max(0.0)
+            (mean - RELEASE_CLEARANCE).clamp(0.0, START_OPENING / 2.0)
         } else {
             mean
         };

@@ -13,6 +13,10 @@ import numpy.typing as npt
 ACTION_TEXTS: tuple[str, ...]
 #: The seven objects' names (the world's catalogue).
 OBJECTS: tuple[str, ...]
+#: The detection rules of binding (SPEC §5): ``"paper"`` and ``"follow"``.
+DETECT_RULES: tuple[str, ...]
+#: The default I2 threshold of the rule ``"follow"`` (0.5).
+DEFAULT_I2_THRESHOLD: float
 
 class Client:
     """A connection to a simulation server, or to one embedded in this process."""
@@ -22,9 +26,15 @@ class Client:
         address: str | None = None,
         token: str | None = None,
         ca_cert: bytes | None = None,
+        detect: str = "paper",
+        i2_threshold: float = 0.5,
     ) -> None:
         """Connect to ``address`` (``http://host:port`` or ``https://…``), or start an
-        embedded server when it is None; reads the server's specification."""
+        embedded server when it is None; reads the server's specification.
+
+        Every ``step`` is judged by the detection rule ``detect`` (``"paper"`` or
+        ``"follow"``); ``"follow"`` also needs I2 below ``i2_threshold`` (finite, > 0).
+        Other values raise InvalidArgumentError."""
 
     @property
     def address(self) -> str:
@@ -33,6 +43,14 @@ class Client:
     @property
     def embedded(self) -> bool:
         """Whether the server runs inside this process."""
+
+    @property
+    def detect(self) -> str:
+        """The detection rule every step is judged by: ``"paper"`` or ``"follow"``."""
+
+    @property
+    def i2_threshold(self) -> float:
+        """The rule ``"follow"`` binds only where I2 is below this."""
 
     def spec(self) -> dict[str, Any]:
         """The server's ``GetSpec``: actions, behaviors with ranges, objects, layout,
@@ -66,8 +84,11 @@ class Client:
         """Run one behavior (exactly one of ``action`` and ``behavior``) and judge it.
 
         Keys: ``observation``, ``corner_count``, ``sim_time``, ``outcome``,
-        ``object_out_of_reach``, ``steps``, ``behavior``, ``invariant_cm``,
-        ``moved``, ``bound``, ``true_state`` and, when asked, ``trajectory``."""
+        ``object_out_of_reach``, ``steps``, ``behavior``, ``invariant_cm``
+        (frame name -> I1 in cm), ``i2`` (frame name -> I2, or None where
+        undefined), ``frame_moved`` (frame name -> bool), ``moved``, ``bound``
+        (by the client's detection rule), ``true_state`` and, when asked,
+        ``trajectory``."""
 
     def render(
         self, session_id: str, camera: str = "overhead", width: int = 320, height: int = 240

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from typing import Any, SupportsFloat
 
@@ -13,13 +14,19 @@ from . import _core
 from ._core import Client
 from .errors import InvalidArgumentError, SessionNotFoundError
 
-__all__ = ["ACTION_TEXTS", "OBJECTS", "BindingAffordancesEnv"]
+__all__ = ["ACTION_TEXTS", "DEFAULT_I2_THRESHOLD", "DETECT_RULES", "OBJECTS", "BindingAffordancesEnv"]
 
 #: The seven objects of the paper, by the names the server knows them by.
 OBJECTS: tuple[str, ...] = _core.OBJECTS
 
 #: The 14 discrete actions, by index (SPEC §3), in their canonical text.
 ACTION_TEXTS: tuple[str, ...] = _core.ACTION_TEXTS
+
+#: The detection rules (SPEC §5): ``"paper"`` and ``"follow"``.
+DETECT_RULES: tuple[str, ...] = _core.DETECT_RULES
+
+#: Γ2 = 1 when I2 is below this (the rule ``"follow"``), by default.
+DEFAULT_I2_THRESHOLD: float = _core.DEFAULT_I2_THRESHOLD
 
 _OBS_MODES = ("flat", "dict")
 _CAMERAS = ("overhead", "oblique")
@@ -38,7 +45,7 @@ class BindingAffordancesEnv(gymnasium.Env):
     many physics steps (rapier3d, dt = 5 ms) until it completes, a touch
     stops it, or a time limit passes. The reward marks the behaviors that
     *bind* the object to the robot's body: the object moved, and it stayed
-    put in one of the robot's body frames while it moved (the object is
+    put in one of the robot's body frames that moved at it (the object is
     held, hooked, or pushed along).
 
     The physics runs in a ``sim-server`` process reached over gRPC: by
@@ -88,12 +95,26 @@ class BindingAffordancesEnv(gymnasium.Env):
 
     ## Rewards
 
-    1.0 when the behavior bound the object, else 0.0: some corner moved more
-    than 1 cm in camera coordinates between the behavior's first and last
-    samples, and in the arm or the wrist frame the invariant I1 (the mean
-    over corners of the RMS distance of a corner from its mean position,
-    over the behavior's samples) is below ε = 2 cm. The terms are in
-    ``info``.
+    1.0 when the behavior bound the object (``info["bound"]``), else 0.0,
+    by the detection rule ``detect``:
+
+    - ``"paper"`` (default): the object moved (some corner moved more than
+      1 cm in camera coordinates between the behavior's first and last
+      samples), and in a body frame (``arm`` or ``wrist``) that moved at the
+      object, the invariant I1 (the mean over corners of the RMS distance
+      of a corner from its mean position in that frame, over the behavior's
+      samples) is below ε = 2 cm. A frame moved at the object when the
+      first sample's corners, carried rigidly with the frame, end up more
+      than 1 cm from where they were in some sample; a small I1 in a frame
+      that stood still does not count.
+    - ``"follow"``: also I2 < ``i2_threshold`` (0.5 by default) in that
+      same frame, where I2 is I1 divided by the I1 the object would have
+      read had it stayed still in camera coordinates: near 0 when the object
+      went along with the frame, near 1 when it stayed put beside it, and
+      undefined (never binding) where that still object would have spread
+      less than 1 mm.
+
+    The terms are in ``info``.
 
     ## Starting State
 
@@ -115,7 +136,10 @@ class BindingAffordancesEnv(gymnasium.Env):
     ## Info
 
     ``invariant_cm`` (dict: I1 per body frame, ``arm`` and ``wrist``, in
-    cm), ``moved``, ``bound``, ``behavior`` (the canonical text),
+    cm), ``i2`` (dict: I2 per body frame, a ratio, or None where it is
+    undefined), ``frame_moved`` (dict: per body frame, whether it moved at
+    the object), ``moved``, ``bound`` (by the detection rule ``detect``;
+    the reward), ``behavior`` (the canonical text),
     ``outcome`` (``completed``, ``touched``, ``timed-out`` or ``blocked``),
     ``sim_time`` (simulated seconds since this episode's reset),
     ``corner_count``, ``object``, ``steps`` (physics steps of the
@@ -137,6 +161,8 @@ class BindingAffordancesEnv(gymnasium.Env):
     | `render_mode`        | `None`     | `"rgb_array"`: `render()` returns the scene as `H × W × 3` uint8 |
     | `render_camera`      | `"oblique"`| `"oblique"` (shows the arm and the object) or `"overhead"` (the observation's camera) |
     | `render_size`        | `(320, 240)` | `(width, height)` of rendered images, 16..=2048 each           |
+    | `detect`             | `"paper"`  | the detection rule of the reward: `"paper"` or `"follow"` (see Rewards) |
+    | `i2_threshold`       | `0.5`      | `"follow"` binds only where I2 is below this; a finite number > 0 |
 
     ``gymnasium.vector.AsyncVectorEnv`` works with the default (fork) and
     the spawn start methods: each worker makes its own env, with its own
@@ -155,6 +181,10 @@ class BindingAffordancesEnv(gymnasium.Env):
     ## Version History
 
     - v0: first version.
+    - v0, with the perception of SPEC §5 v3: a frame counts towards binding
+      only where it moved at the object; ``detect=`` (``"paper"``, the
+      default, or ``"follow"``) and ``i2_threshold=``; ``info["i2"]`` and
+      ``info["frame_moved"]``.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 2}
@@ -171,6 +201,8 @@ class BindingAffordancesEnv(gymnasium.Env):
         render_mode: str | None = None,
         render_camera: str = "oblique",
         render_size: tuple[int, int] = (320, 240),
+        detect: str = "paper",
+        i2_threshold: float = DEFAULT_I2_THRESHOLD,
     ) -> None:
         if obs_mode not in _OBS_MODES:
             raise InvalidArgumentError(
@@ -196,7 +228,26 @@ class BindingAffordancesEnv(gymnasium.Env):
             raise InvalidArgumentError(
                 f"sample_every={sample_every!r}: give an integer in 0..=1000 (0: the server's default)"
             )
-        self._client = Client(address=address, token=token, ca_cert=_read_ca_cert(ca_cert))
+        if not isinstance(detect, str) or detect not in DETECT_RULES:
+            raise InvalidArgumentError(
+                f"detect={detect!r}: choose one of {', '.join(map(repr, DETECT_RULES))}"
+            )
+        if (
+            isinstance(i2_threshold, (bool, np.bool_))
+            or not isinstance(i2_threshold, (int, float, np.integer, np.floating))
+            or not (math.isfinite(i2_threshold) and i2_threshold > 0)
+        ):
+            raise InvalidArgumentError(
+                f"i2_threshold={i2_threshold!r}: give a finite number greater than 0 "
+                f"(default {DEFAULT_I2_THRESHOLD})"
+            )
+        self._client = Client(
+            address=address,
+            token=token,
+            ca_cert=_read_ca_cert(ca_cert),
+            detect=detect,
+            i2_threshold=float(i2_threshold),
+        )
         spec = self._client.spec()
         self.spec_from_server: dict[str, Any] = spec
         names = tuple(o["name"] for o in spec["objects"])
@@ -211,6 +262,8 @@ class BindingAffordancesEnv(gymnasium.Env):
         self.render_mode = render_mode
         self.render_camera = render_camera
         self.render_size = (width, height)
+        self.detect = detect
+        self.i2_threshold = float(i2_threshold)
         self.frames = tuple(f["name"] for f in spec["frames"])
 
         self._blocks = {b["name"]: (b["offset"], b["length"]) for b in spec["layout"]}
@@ -348,6 +401,8 @@ class BindingAffordancesEnv(gymnasium.Env):
             "behavior": r["behavior"],
             "outcome": r["outcome"],
             "invariant_cm": r["invariant_cm"],
+            "i2": r["i2"],
+            "frame_moved": r["frame_moved"],
             "moved": r["moved"],
             "bound": r["bound"],
             "sim_time": r["sim_time"] - self._episode_start,
