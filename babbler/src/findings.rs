@@ -7,6 +7,31 @@ use sim_server::{Behavior, BehaviorKind, parse_sequence};
 
 use crate::table::{EntryJson, TableJson};
 
+/// The thresholds of the runs a findings table counts (from their provenance).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Thresholds {
+    /// binding-affordances version.
+    pub version: String,
+    /// The seed the runs derive from.
+    pub base_seed: u64,
+    /// Budget per run (simulated s).
+    pub budget_sim_seconds: f64,
+    /// Longest excursion from h0.
+    pub excursion: usize,
+    /// ε (cm).
+    pub epsilon_cm: f64,
+    /// The moved threshold (cm).
+    pub moved_threshold_cm: f64,
+    /// Γ2 = 1 when I2 is below this.
+    pub i2_threshold: f64,
+    /// An entry's re-tests bind at least this often.
+    pub min_reproduction: f64,
+    /// Re-tests per candidate.
+    pub retests: u32,
+    /// Physics steps between samples.
+    pub sample_every: u32,
+}
+
 /// One finding and the runs it holds in.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct FindingCount {
@@ -31,9 +56,11 @@ pub struct Findings {
     pub entries: usize,
     /// Of those, the entries whose wrist-frame I1 is at most their arm-frame I1.
     pub wrist_at_most_arm: usize,
-    /// Entries whose I2 in some frame that moved at the object is below the
-    /// I2 threshold (all of them under the `follow` rule).
+    /// Entries whose I2 in their binding frame is below the I2 threshold
+    /// (all of them under the `follow` rule).
     pub i2_below_threshold: usize,
+    /// The thresholds the runs used, from their provenance.
+    pub thresholds: Thresholds,
 }
 
 fn behaviors(e: &EntryJson) -> Vec<Behavior> {
@@ -90,40 +117,66 @@ fn lifts_after_close(seq: &[Behavior]) -> bool {
         .is_some_and(|c| seq[c..].iter().any(|b| is(b, BehaviorKind::LiftArm)))
 }
 
-type Rule = (&'static str, fn(&[Vec<Behavior>]) -> bool);
+/// A grasp at one of `offsets` (as [`grasped_at`]) and a lift-arm after it.
+fn lifts_after_grasp_at(seq: &[Behavior], offsets: &[f64]) -> bool {
+    let mut touch = None;
+    for (i, b) in seq.iter().enumerate() {
+        match b.kind {
+            BehaviorKind::TouchObject => touch = Some(b.parameter),
+            BehaviorKind::CloseGripper
+                if touch.is_some_and(|t| offsets.contains(&t))
+                    && seq[i..].iter().any(|b| is(b, BehaviorKind::LiftArm)) =>
+            {
+                return true;
+            }
+            _ => {}
+        }
+    }
+    false
+}
 
-/// The findings the paper's results say about `object`, as rules over the
-/// sequences of one run's entries.
+/// One entry as the rules read it.
+struct Seen {
+    sequence: Vec<Behavior>,
+    /// Bound in the wrist frame: it moved at the object and I1 < ε there.
+    with_wrist: bool,
+}
+
+type Rule = (&'static str, fn(&[Seen]) -> bool);
+
+/// The findings the paper's results say about `object`, as rules over one
+/// run's entries.
 fn rules(object: &str) -> Vec<Rule> {
     match object {
         "stick" => vec![(
             "a grasp at -10, 0 or +10 ending in rotate-arm or lift-arm",
             |e| {
                 e.iter()
-                    .any(|s| grasp_ending_in_arm_move(s, &[-10.0, 0.0, 10.0]))
+                    .any(|s| grasp_ending_in_arm_move(&s.sequence, &[-10.0, 0.0, 10.0]))
             },
         )],
         "spindle" => vec![(
             "a grasp at -10 or +10 ending in rotate-arm or lift-arm",
             |e| {
                 e.iter()
-                    .any(|s| grasp_ending_in_arm_move(s, &[-10.0, 10.0]))
+                    .any(|s| grasp_ending_in_arm_move(&s.sequence, &[-10.0, 10.0]))
             },
         )],
         "mallet" => vec![("a grasp at 0 ending in rotate-arm or lift-arm", |e| {
-            e.iter().any(|s| grasp_ending_in_arm_move(s, &[0.0]))
+            e.iter()
+                .any(|s| grasp_ending_in_arm_move(&s.sequence, &[0.0]))
         })],
         "dumbbell" => vec![
             ("an entry with touch-object(0) then close-gripper", |e| {
-                e.iter().any(|s| grasped_at(s, &[0.0]))
+                e.iter().any(|s| grasped_at(&s.sequence, &[0.0]))
             }),
             (
                 "no entry that lifts after touch-object(±10) and close-gripper without touch-object(0)",
                 |e| {
                     !e.iter().any(|s| {
-                        grasped_at(s, &[-10.0, 10.0])
-                            && lifts_after_close(s)
+                        lifts_after_grasp_at(&s.sequence, &[-10.0, 10.0])
                             && !s
+                                .sequence
                                 .iter()
                                 .any(|b| is(b, BehaviorKind::TouchObject) && b.parameter == 0.0)
                     })
@@ -132,16 +185,23 @@ fn rules(object: &str) -> Vec<Rule> {
         ],
         "beam" => vec![
             ("no entry that lifts after close-gripper", |e| {
-                !e.iter().any(|s| lifts_after_close(s))
+                !e.iter().any(|s| lifts_after_close(&s.sequence))
             }),
-            ("a sliding entry (ending in rotate-arm)", |e| {
-                e.iter()
-                    .any(|s| s.last().is_some_and(|b| is(b, BehaviorKind::RotateArm)))
-            }),
+            (
+                "a sliding entry (ending in rotate-arm, bound in the wrist frame)",
+                |e| {
+                    e.iter().any(|s| {
+                        s.with_wrist
+                            && s.sequence
+                                .last()
+                                .is_some_and(|b| is(b, BehaviorKind::RotateArm))
+                    })
+                },
+            ),
         ],
         "h-frame" | "pi-frame" => vec![(
             "an opening entry: touch-object, open-gripper, one more behavior, no close-gripper",
-            |e| e.iter().any(|s| opening(s)),
+            |e| e.iter().any(|s| opening(&s.sequence)),
         )],
         _ => vec![("at least one entry", |e| !e.is_empty())],
     }
@@ -152,14 +212,38 @@ pub fn count(runs: &[Vec<TableJson>]) -> Findings {
     let mut findings = Vec::new();
     let (mut entries, mut wrist, mut i2) = (0, 0, 0);
     let mut detect = String::new();
+    let mut thresholds = Thresholds::default();
     for tables in runs {
         let Some(first) = tables.first() else {
             continue;
         };
-        detect.clone_from(&first.provenance.detect);
-        let sequences: Vec<Vec<Vec<Behavior>>> = tables
+        let p = &first.provenance;
+        detect.clone_from(&p.detect);
+        thresholds = Thresholds {
+            version: p.version.clone(),
+            base_seed: p.base_seed,
+            budget_sim_seconds: p.budget_sim_seconds,
+            excursion: p.excursion,
+            epsilon_cm: p.epsilon_cm,
+            moved_threshold_cm: p.moved_threshold_cm,
+            i2_threshold: p.i2_threshold,
+            min_reproduction: p.min_reproduction,
+            retests: p.retests,
+            sample_every: p.sample_every,
+        };
+        let sequences: Vec<Vec<Seen>> = tables
             .iter()
-            .map(|t| t.entries.iter().map(behaviors).collect())
+            .map(|t| {
+                let epsilon = t.provenance.epsilon_cm;
+                t.entries
+                    .iter()
+                    .map(|e| Seen {
+                        sequence: behaviors(e),
+                        with_wrist: e.frame_moved.get("wrist").copied().unwrap_or(false)
+                            && e.invariant_cm.get("wrist").is_some_and(|&i| i < epsilon),
+                    })
+                    .collect()
+            })
             .collect();
         for (finding, rule) in rules(&first.object) {
             findings.push(FindingCount {
@@ -178,10 +262,11 @@ pub fn count(runs: &[Vec<TableJson>]) -> Findings {
                 {
                     wrist += 1;
                 }
-                let follows = e.i2.iter().any(|(f, r)| {
-                    e.frame_moved.get(f).copied().unwrap_or(false)
-                        && r.is_some_and(|r| r < threshold)
-                });
+                let follows = e
+                    .binding_frame
+                    .as_ref()
+                    .and_then(|f| e.i2.get(f).copied().flatten())
+                    .is_some_and(|r| r < threshold);
                 if follows {
                     i2 += 1;
                 }
@@ -194,6 +279,7 @@ pub fn count(runs: &[Vec<TableJson>]) -> Findings {
         entries,
         wrist_at_most_arm: wrist,
         i2_below_threshold: i2,
+        thresholds,
     }
 }
 
@@ -214,7 +300,7 @@ impl Findings {
             ));
         }
         out.push_str(&format!(
-            "  wrist I1 <= arm I1 for {} of {} entries ({:.0}%); I2 below its threshold in a moved frame for {}\n",
+            "  wrist I1 <= arm I1 for {} of {} entries ({:.0}%); I2 below its threshold in the binding frame for {}\n",
             self.wrist_at_most_arm,
             self.entries,
             100.0 * self.wrist_at_most_arm as f64 / self.entries.max(1) as f64,
@@ -236,7 +322,7 @@ impl Findings {
             ));
         }
         out.push_str(&format!(
-            "\nWrist-frame I1 ≤ arm-frame I1 for {} of {} entries ({:.0}%); I2 below its threshold in a frame that moved at the object for {} of them.\n",
+            "\nWrist-frame I1 ≤ arm-frame I1 for {} of {} entries ({:.0}%); I2 below its threshold in the frame that bound for {} of them.\n",
             self.wrist_at_most_arm,
             self.entries,
             100.0 * self.wrist_at_most_arm as f64 / self.entries.max(1) as f64,
@@ -280,13 +366,21 @@ mod tests {
     #[test]
     fn rules_say_what_the_paper_found() {
         let holds = |object: &str, which: usize, entries: &[&str]| {
-            let e: Vec<Vec<Behavior>> = entries.iter().map(|s| seq(s)).collect();
+            let e: Vec<Seen> = entries
+                .iter()
+                .map(|s| Seen {
+                    sequence: seq(s),
+                    with_wrist: true,
+                })
+                .collect();
             (rules(object)[which].1)(&e)
         };
         assert!(holds("dumbbell", 0, &["b3(0) b7 b0(+20)"]));
         assert!(!holds("dumbbell", 0, &["b3(+10) b7 b0(+20)"]));
         assert!(holds("dumbbell", 1, &["b3(0) b7 b4(+20)"]));
         assert!(!holds("dumbbell", 1, &["b3(+10) b7 b4(+20)"]));
+        // The lift came before the grasp at +10: it did not lift it.
+        assert!(holds("dumbbell", 1, &["b7 b4(+20) b3(+10) b7"]));
         assert!(holds("beam", 0, &["b6 b3(0) b0(-20)"]));
         assert!(holds("beam", 1, &["b6 b3(0) b0(-20)"]));
         assert!(!holds("beam", 0, &["b7 b3(0) b4(+20)"]));

@@ -25,7 +25,8 @@ pub struct StepData {
     pub corner_count: usize,
     /// The object left the reachable zone (or the world was lost).
     pub out_of_reach: bool,
-    /// What ended the behavior (`None` when the server did not say).
+    /// What ended the behavior (`None` when the server did not say; an h0
+    /// without an outcome is taken as completed).
     pub outcome: Option<Outcome>,
 }
 
@@ -36,7 +37,7 @@ impl StepData {
     fn usable_after(&self, b: Behavior) -> bool {
         !self.out_of_reach
             && (b.kind != sim_server::BehaviorKind::ResetRobot
-                || self.outcome == Some(Outcome::Completed))
+                || matches!(self.outcome, Some(Outcome::Completed) | None))
     }
 }
 
@@ -174,6 +175,10 @@ pub struct RetestReport {
     /// Re-tests drawn again because their setup failed (h0 not completed, or
     /// the fresh placement out of reach).
     pub redrawn: u64,
+    /// Re-tests given up after their setup failed every time they were
+    /// drawn; they count neither for nor against a rate.
+    #[serde(default)]
+    pub abandoned: u64,
     /// Where the time went.
     pub spending: Spending,
 }
@@ -228,10 +233,7 @@ impl<'a> Learner<'a> {
             Phase::Test => s.tests.add(took),
         }
         s.behavior(b, data.outcome, took);
-        if b.kind == sim_server::BehaviorKind::ResetRobot
-            && !data.out_of_reach
-            && data.outcome != Some(Outcome::Completed)
-        {
+        if !data.usable_after(b) && !data.out_of_reach {
             self.counts.h0_failures += 1;
         }
         let j = self.perception.judge(&refs(&data), data.corner_count);
@@ -359,24 +361,30 @@ impl<'a> Learner<'a> {
                 continue;
             }
             let sequence = table.entries[i].sequence.clone();
-            let mut bound = 0;
+            let (mut bound, mut valid) = (0, 0);
             for _ in 0..self.config.retests {
-                let mut result = None;
-                for _ in 0..=MAX_REDRAWS {
+                // A setup that fails is drawn again, a few times at most;
+                // a re-test that never got a setup does not count either way.
+                for attempt in 0..=MAX_REDRAWS {
                     self.new_placement(env)?;
                     let (d, _) = self.step(env, ACTIONS[0], Phase::Test)?;
                     if d.usable_after(ACTIONS[0]) {
-                        result = Some(self.run_from_here(env, &sequence)?);
+                        let result = self.run_from_here(env, &sequence)?;
+                        valid += 1;
+                        report.runs += 1;
+                        if result.is_some_and(|j| j.bound()) {
+                            bound += 1;
+                        }
                         break;
                     }
-                    report.redrawn += 1;
-                }
-                report.runs += 1;
-                if result.flatten().is_some_and(|j| j.bound()) {
-                    bound += 1;
+                    if attempt < MAX_REDRAWS {
+                        report.redrawn += 1;
+                    } else {
+                        report.abandoned += 1;
+                    }
                 }
             }
-            table.entries[i].reproduction = Some((bound, self.config.retests));
+            table.entries[i].reproduction = Some((bound, valid));
         }
         report.spending = std::mem::take(&mut self.counts.spending);
         // Re-tests are reported apart: the learner's own counters stay.
@@ -433,6 +441,24 @@ mod tests {
         since_h0: Vec<Behavior>,
         time: f64,
         placements: u32,
+        /// Every this many h0s fails (0: none does).
+        fail_h0_every: u32,
+        h0s: u32,
+        /// The most behaviors run since an h0.
+        longest: usize,
+    }
+
+    impl Toy {
+        fn new(fail_h0_every: u32) -> Self {
+            Toy {
+                since_h0: Vec::new(),
+                time: 0.0,
+                placements: 0,
+                fail_h0_every,
+                h0s: 0,
+                longest: 0,
+            }
+        }
     }
 
     fn sample(x: f32) -> Vec<f32> {
@@ -447,10 +473,16 @@ mod tests {
     impl Env for Toy {
         fn step(&mut self, b: Behavior) -> Result<StepData, EnvError> {
             self.time += 1.0;
+            let mut outcome = Outcome::Completed;
             if b.kind == BehaviorKind::ResetRobot {
                 self.since_h0.clear();
+                self.h0s += 1;
+                if self.fail_h0_every > 0 && self.h0s.is_multiple_of(self.fail_h0_every) {
+                    outcome = Outcome::Blocked;
+                }
             } else {
                 self.since_h0.push(b);
+                self.longest = self.longest.max(self.since_h0.len());
             }
             let n = self.since_h0.len();
             let grasped = n >= 3
@@ -471,7 +503,7 @@ mod tests {
                 samples,
                 corner_count: 1,
                 out_of_reach: false,
-                outcome: Some(Outcome::Completed),
+                outcome: Some(outcome),
             })
         }
         fn new_placement(&mut self) -> Result<(), EnvError> {
@@ -499,11 +531,7 @@ mod tests {
             retests: 3,
             excursion: DEFAULT_EXCURSION,
         };
-        let mut env = Toy {
-            since_h0: Vec::new(),
-            time: 0.0,
-            placements: 0,
-        };
+        let mut env = Toy::new(0);
         let mut learner = Learner::new(config, &perception, Counts::default());
         let mut table = Table::new(vec!["wrist".into()]);
         learner
@@ -514,7 +542,10 @@ mod tests {
         // Every binding needs the grasp before the lift: the shortest
         // reproducing sequence is exactly those three.
         assert_eq!(texts, ["touch-object(0) close-gripper lift-arm(+20)"]);
-        assert!(table.entries[0].times_found >= 1);
+        assert!(table.entries[0].times_found > 1, "found only once");
+        // Excursions: never more than 6 behaviors after an h0.
+        assert_eq!(env.longest, DEFAULT_EXCURSION);
+        assert_eq!(learner.counts.h0_failures, 0);
         // The first binding came from babbling, before any test.
         let first = learner.counts.first_binding.expect("a binding was seen");
         assert!(first >= 4 && first <= learner.counts.behaviors, "{first}");
@@ -528,5 +559,53 @@ mod tests {
             "re-tests are apart from the budget"
         );
         assert_eq!(table.entries[0].reproduction, Some((3, 3)));
+    }
+
+    #[test]
+    fn a_failed_h0_gets_a_new_placement_and_a_failed_setup_is_drawn_again() {
+        let layout = Layout {
+            markers_offset: 0,
+            corners_offset: 77,
+            frames: vec![("wrist".into(), [0, 1, 2])],
+        };
+        let perception = Perception::new(layout);
+        let config = LearnerConfig {
+            seed: 9,
+            budget: 20_000.0,
+            max_len: 4,
+            retests: 4,
+            excursion: 0,
+        };
+        // Every fifth h0 fails: the learner places the object anew each
+        // time, and still finds the grasp.
+        let mut env = Toy::new(5);
+        let mut learner = Learner::new(config, &perception, Counts::default());
+        let mut table = Table::new(vec!["wrist".into()]);
+        learner
+            .learn(&mut env, &mut table, &mut |_, _, _| {})
+            .unwrap();
+        let c = &learner.counts;
+        assert!(c.h0_failures >= 3, "{c:?}");
+        assert!(c.restarts >= c.h0_failures, "{c:?}");
+        assert!(
+            table
+                .entries
+                .iter()
+                .any(|e| e.text() == "touch-object(0) close-gripper lift-arm(+20)")
+        );
+        // Unbounded excursions: walks run long between bindings.
+        assert!(env.longest > DEFAULT_EXCURSION, "{}", env.longest);
+        // A re-test whose h0 fails is drawn again and does not count
+        // against the rate.
+        let report = learner.retest(&mut env, &mut table).unwrap();
+        assert!(report.redrawn > 0, "{report:?}");
+        assert_eq!(report.abandoned, 0);
+        let grasp = table
+            .entries
+            .iter()
+            .find(|e| e.text() == "touch-object(0) close-gripper lift-arm(+20)")
+            .unwrap();
+        assert_eq!(grasp.reproduction, Some((4, 4)));
+        assert!(table.is_reliable(grasp));
     }
 }

@@ -175,8 +175,12 @@ struct VerifyArgs {
     /// Replays of every entry.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]
     tries: u32,
-    #[command(flatten)]
-    detection: Detection,
+    /// The detection rule (default: the one the table was learned with).
+    #[arg(long)]
+    detect: Option<babbler::perception::Detect>,
+    /// The I2 threshold (default: the table's).
+    #[arg(long)]
+    i2_threshold: Option<f64>,
 }
 
 /// A mistake in what the user typed: exit code 2.
@@ -239,7 +243,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             parse_sequence(&a.sequence).map_err(|e| Usage(format!("the sequence: {e}")))?;
         }
         Command::Verify(a) => {
-            a.detection.check()?;
+            if let Some(t) = a.i2_threshold {
+                Detection {
+                    detect: Default::default(),
+                    i2_threshold: t,
+                }
+                .check()?;
+            }
             if let Some(o) = &a.object {
                 parse_object(o)?;
             }
@@ -547,11 +557,32 @@ fn learn_object(
                     wall: 0.0,
                 });
             }
+            let p = &saved.provenance;
+            let same = p.detect == provenance.detect
+                && p.i2_threshold == provenance.i2_threshold
+                && p.max_len == provenance.max_len
+                && p.excursion == provenance.excursion
+                && p.seed == provenance.seed
+                && p.sample_every == provenance.sample_every
+                && p.budget_sim_seconds == provenance.budget_sim_seconds;
+            if !same {
+                bail!(Usage(format!(
+                    "{}: the checkpoint was made with other settings (seed {}, --detect {}, --i2-threshold {}, --max-len {}, --excursion {}, --sample-every {}, {} simulated s); resume with the same ones, or start afresh in another --out",
+                    json_path.display(),
+                    p.seed,
+                    p.detect,
+                    p.i2_threshold,
+                    p.max_len,
+                    p.excursion,
+                    p.sample_every,
+                    p.budget_sim_seconds
+                )));
+            }
             say(
                 bar,
                 &format!(
-                    "{name}: resuming with {} entries after {:.0} simulated s",
-                    saved.entries.len(),
+                    "{name}: resuming with {} candidates after {:.0} simulated s",
+                    saved.entries.len() + saved.candidates.len(),
                     saved.sim_seconds
                 ),
             );
@@ -718,7 +749,16 @@ fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
         eprintln!("wrote {n} frames to {}", path.display());
     }
     if a.json {
-        let out = serde_json::json!({"object": object.name(), "seed": a.seed, "steps": steps});
+        let out = serde_json::json!({
+            "object": object.name(),
+            "seed": a.seed,
+            "steps": steps,
+            "detect": perception.detect.name(),
+            "epsilon_cm": perception.epsilon * 100.0,
+            "moved_threshold_cm": perception.moved_threshold * 100.0,
+            "i2_threshold": perception.i2_threshold,
+            "version": env!("CARGO_PKG_VERSION"),
+        });
         println!("{}", serde_json::to_string(&out)?);
     } else {
         let mut header = format!("{:<24}", "behavior");
@@ -762,12 +802,24 @@ fn verify(conn: &Connection, a: VerifyArgs) -> anyhow::Result<()> {
     let (mut table, _) = saved
         .table()
         .map_err(|e| Usage(format!("{}: {e}", a.table.display())))?;
+    // Judged as the table was made, unless told otherwise.
+    let p = &saved.provenance;
+    let detection = Detection {
+        detect: match a.detect {
+            Some(d) => d,
+            None => p
+                .detect
+                .parse()
+                .map_err(|e: String| Usage(format!("{}: provenance: {e}", a.table.display())))?,
+        },
+        i2_threshold: a.i2_threshold.unwrap_or(p.i2_threshold),
+    };
     let (mut env, perception) = open_session(
         conn,
         object.name(),
         a.seed,
-        0,
-        &a.detection,
+        p.sample_every,
+        &detection,
         Box::new(|m: &str| eprintln!("{m}")),
     )?;
     // The affordance table's entries (not its other candidates), re-tested

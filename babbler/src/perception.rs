@@ -189,7 +189,8 @@ pub struct Judgement {
     pub frame_moved: Vec<bool>,
     /// Whether some corner moved more than the threshold (camera coordinates).
     pub moved: bool,
-    /// Whether I1 < ε in some frame (any frame, moved or not).
+    /// Γ: whether I1 < ε in some frame that moved at the object (Γ in a
+    /// frame that did not move there does not count).
     pub gamma: bool,
     /// The first frame in which the detection rule holds, if any.
     pub binding_frame: Option<usize>,
@@ -287,7 +288,7 @@ impl Perception {
                 .any(|i| (l.corner(last, i) - l.corner(first, i)).norm() > self.moved_threshold),
             _ => false,
         };
-        let gamma = invariants.iter().any(|&i| i < self.epsilon);
+        let gamma = (0..invariants.len()).any(|j| frame_moved[j] && invariants[j] < self.epsilon);
         let binding_frame = (0..invariants.len()).find(|&j| {
             moved
                 && frame_moved[j]
@@ -485,8 +486,8 @@ mod tests {
             .map(|s| obs(&layout, &m, &[Vector3::new(0.003 * s as f64, 0.0, 0.3)]))
             .collect();
         let j = judge_with(&p, &samples);
-        assert!(j.moved && j.gamma, "{j:?}");
-        assert!(!j.frame_moved[0]);
+        assert!(j.moved && j.invariants[0] < p.epsilon, "{j:?}");
+        assert!(!j.frame_moved[0] && !j.gamma);
         assert_eq!(j.i2[0], None);
         assert!(!j.bound());
     }

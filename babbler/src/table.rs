@@ -29,6 +29,8 @@ pub struct Entry {
     pub i2: Vec<Option<f64>>,
     /// Whether each frame moved at the object in that test.
     pub frame_moved: Vec<bool>,
+    /// The frame in which the detection rule held in that test.
+    pub binding_frame: Option<usize>,
     /// How many times babbling found it.
     pub times_found: u32,
     /// Simulated seconds into the budget when it was first found.
@@ -113,6 +115,7 @@ impl Table {
                 invariants: j.invariants.clone(),
                 i2: j.i2.clone(),
                 frame_moved: j.frame_moved.clone(),
+                binding_frame: j.binding_frame,
                 times_found: 1,
                 found_at: at,
                 reproduction: None,
@@ -285,6 +288,9 @@ pub struct EntryJson {
     /// Whether each frame moved at the object in that test.
     #[serde(default)]
     pub frame_moved: BTreeMap<String, bool>,
+    /// The frame in which the detection rule held in that test.
+    #[serde(default)]
+    pub binding_frame: Option<String>,
     /// Fraction of re-tests that bound (null before re-testing).
     pub reproduction_rate: Option<f64>,
     /// Re-tests run.
@@ -317,6 +323,7 @@ impl EntryJson {
                 .cloned()
                 .zip(e.frame_moved.iter().copied())
                 .collect(),
+            binding_frame: e.binding_frame.and_then(|i| frames.get(i).cloned()),
             reproduction_rate: e.reproduction_rate(),
             retests: e.reproduction.map(|(_, n)| n).unwrap_or(0),
             times_found: e.times_found,
@@ -343,6 +350,10 @@ impl EntryJson {
                 .iter()
                 .map(|f| self.frame_moved.get(f).copied().unwrap_or(false))
                 .collect(),
+            binding_frame: self
+                .binding_frame
+                .as_ref()
+                .and_then(|b| frames.iter().position(|f| f == b)),
             times_found: self.times_found,
             found_at: self.found_at_sim_seconds,
             reproduction: self

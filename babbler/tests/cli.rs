@@ -24,7 +24,12 @@ fn read_json(path: &Path) -> serde_json::Value {
 }
 
 fn sequences(table: &serde_json::Value) -> Vec<String> {
-    table["entries"]
+    list(table, "entries")
+}
+
+/// The sequences of a table's `entries` or `candidates`.
+fn list(table: &serde_json::Value, key: &str) -> Vec<String> {
+    table[key]
         .as_array()
         .unwrap()
         .iter()
@@ -126,7 +131,8 @@ fn an_interrupted_run_resumes_without_losing_or_duplicating_entries() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    // Stop it once its checkpoint holds an entry.
+    // Stop it once its checkpoint holds a candidate (a checkpoint's
+    // candidates are not re-tested yet, so none is an entry).
     let started = Instant::now();
     let before = loop {
         assert!(
@@ -139,7 +145,7 @@ fn an_interrupted_run_resumes_without_losing_or_duplicating_entries() {
         );
         if let Ok(text) = std::fs::read_to_string(&json)
             && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
-            && !v["entries"].as_array().unwrap().is_empty()
+            && !v["candidates"].as_array().unwrap().is_empty()
         {
             break v;
         }
@@ -148,6 +154,27 @@ fn an_interrupted_run_resumes_without_losing_or_duplicating_entries() {
     child.kill().unwrap();
     child.wait().unwrap();
     assert_eq!(before["complete"], false);
+    assert!(sequences(&before).is_empty(), "{before}");
+    // Resuming with another detection rule would mix two rules in one table.
+    let output = babbler()
+        .args([
+            "learn",
+            "--object",
+            "h-frame",
+            "--seed",
+            "2",
+            "--retests",
+            "1",
+            "--resume",
+            "--detect",
+            "follow",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("other settings"));
 
     let status = babbler()
         .args([
@@ -171,7 +198,9 @@ fn an_interrupted_run_resumes_without_losing_or_duplicating_entries() {
     assert!(status.success());
     let after = read_json(&json);
     assert_eq!(after["complete"], true);
-    let (old, new) = (sequences(&before), sequences(&after));
+    let old = list(&before, "candidates");
+    let mut new = sequences(&after);
+    new.extend(list(&after, "candidates"));
     for s in &old {
         assert!(new.contains(s), "resuming lost {s:?}");
     }

@@ -59,6 +59,8 @@ const SETTLE_STEPS: u32 = 60;
 const BACK_OFF: f32 = 0.003;
 /// Steps the arm settles after backing off.
 const CONTACT_SETTLE_STEPS: u32 = 20;
+/// h0 ends at the start posture: every joint within this of it (rad).
+const HOME_ERROR: f32 = 0.02;
 /// How far h0 closes the fingers away from what their outer faces press on (m).
 const RELEASE_CLEARANCE: f32 = 0.01;
 /// Steps h0 gives the fingers to reach an opening.
@@ -610,7 +612,7 @@ impl World {
         let opening_ok =
             (l - START_OPENING / 2.0).abs() < 0.003 && (r - START_OPENING / 2.0).abs() < 0.003;
         let free = self.touch.channels().iter().all(|&f| f <= TOUCH_THRESHOLD);
-        if self.tracking_error() > BLOCKED_ERROR || !opening_ok || !free {
+        if self.tracking_error() > HOME_ERROR || !opening_ok || !free {
             End::Blocked
         } else {
             End::Done

@@ -447,12 +447,34 @@ fn an_object_carried_behind_the_robot_is_out_of_reach() {
     );
 }
 
+/// The contact force on the whole hand at the end of a behavior (N).
+fn hand_force(r: &StepResult) -> f32 {
+    let t = r.last().truth.touch;
+    t.sensors.iter().chain(&t.tips).sum::<f32>() + t.edges
+}
+
 /// Asserts that h0 let go and went home: COMPLETED, the start posture and
 /// opening, nothing touching the hand, the object back down on the table.
-fn assert_let_go(object: ObjectKind, start: (u64, Option<Placement>), sequence: &str) {
+/// With `holding`, first that the sequence left the object held or hooked
+/// (pressed by the hand with more than 5 N), so that there was something
+/// to let go of.
+fn assert_let_go(
+    object: ObjectKind,
+    start: (u64, Option<Placement>),
+    sequence: &str,
+    holding: bool,
+) {
     let r = run(object, start, &format!("{sequence} reset-robot"));
     let h0 = r.last().unwrap();
     let what = format!("{object}: {sequence} from {start:?}");
+    if holding {
+        let before = &r[r.len() - 2];
+        assert!(
+            hand_force(before) > 5.0,
+            "{what}: nothing held before h0 ({:.1} N)",
+            hand_force(before)
+        );
+    }
     assert_eq!(h0.outcome, Outcome::Completed, "{what}");
     let t = h0.last().truth;
     let home = sim_server::robot::start_pose();
@@ -465,7 +487,7 @@ fn assert_let_go(object: ObjectKind, start: (u64, Option<Placement>), sequence: 
         "{what}: fingers at {:?}",
         t.fingers
     );
-    let on_hand = t.touch.sensors.iter().chain(&t.touch.tips).sum::<f32>() + t.touch.edges;
+    let on_hand = hand_force(h0);
     assert!(on_hand < 0.3, "{what}: {on_hand:.1} N still on the hand");
     assert!(
         t.object_position[2] < 0.08,
@@ -479,6 +501,22 @@ fn reset_robot_lets_go_of_every_grasp_and_hook() {
     let held = "touch-object(0) close-gripper lift-arm(+20)";
     let cases = [
         (ObjectKind::Stick, held),
+        (
+            ObjectKind::Stick,
+            "touch-object(-10) close-gripper lift-arm(+20)",
+        ),
+        (
+            ObjectKind::Stick,
+            "touch-object(+10) close-gripper rotate-arm(-20)",
+        ),
+        (
+            ObjectKind::Spindle,
+            "touch-object(+10) close-gripper lift-arm(+20)",
+        ),
+        (
+            ObjectKind::Spindle,
+            "touch-object(-10) close-gripper rotate-arm(+20)",
+        ),
         (ObjectKind::Mallet, held),
         (ObjectKind::Dumbbell, held),
         // Held tipped in the hand.
@@ -492,13 +530,17 @@ fn reset_robot_lets_go_of_every_grasp_and_hook() {
             "touch-object(-10) open-gripper rotate-arm(+20)",
         ),
         (
+            ObjectKind::HFrame,
+            "touch-object(+10) open-gripper rotate-arm(-20)",
+        ),
+        (
             ObjectKind::PiFrame,
             "touch-object(-10) open-gripper lift-arm(+20)",
         ),
     ];
     for (object, sequence) in cases {
         for start in placements() {
-            assert_let_go(object, start, sequence);
+            assert_let_go(object, start, sequence, true);
         }
     }
 }
@@ -536,6 +578,6 @@ fn reset_robot_leaves_the_states_it_once_timed_out_in() {
         ),
     ];
     for (object, seed, sequence) in cases {
-        assert_let_go(object, (seed, None), sequence);
+        assert_let_go(object, (seed, None), sequence, false);
     }
 }
