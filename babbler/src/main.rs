@@ -114,12 +114,8 @@ struct Detection {
 
 impl Detection {
     fn check(&self) -> anyhow::Result<()> {
-        if !(self.i2_threshold.is_finite() && self.i2_threshold > 0.0) {
-            bail!(Usage(format!(
-                "--i2-threshold {} must be a positive number",
-                self.i2_threshold
-            )));
-        }
+        babbler::perception::check_i2_threshold(self.i2_threshold)
+            .map_err(|e| Usage(format!("--i2-threshold {e}")))?;
         Ok(())
     }
 

@@ -210,6 +210,18 @@ pub const MIN_STILL_SPREAD: f64 = 0.001;
 /// Γ2 = 1 when I2 is below this (SPEC §5).
 pub const DEFAULT_I2_THRESHOLD: f64 = 0.5;
 
+/// Checks an I2 threshold: a finite number above 0. The error says what
+/// is valid, after the value given.
+pub fn check_i2_threshold(t: f64) -> Result<f64, String> {
+    if t.is_finite() && t > 0.0 {
+        Ok(t)
+    } else {
+        Err(format!(
+            "{t}: give a finite number greater than 0 (default {DEFAULT_I2_THRESHOLD})"
+        ))
+    }
+}
+
 /// The perception of one object: the layout and the thresholds.
 #[derive(Clone, Debug)]
 pub struct Perception {

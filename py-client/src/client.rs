@@ -108,11 +108,8 @@ fn detection(detect: &str, i2_threshold: f64) -> Result<(Detect, f64), Failure> 
             "detect={detect:?}: choose \"paper\" (the object moved and I1 < ε in a frame that moved at it) or \"follow\" (also I2 < i2_threshold in that frame)"
         ))
     })?;
-    if !(i2_threshold.is_finite() && i2_threshold > 0.0) {
-        return Err(Failure::invalid(format!(
-            "i2_threshold={i2_threshold}: give a finite number greater than 0 (default {DEFAULT_I2_THRESHOLD})"
-        )));
-    }
+    let i2_threshold = babbler::perception::check_i2_threshold(i2_threshold)
+        .map_err(|e| Failure::invalid(format!("i2_threshold={e}")))?;
     Ok((rule, i2_threshold))
 }
 
