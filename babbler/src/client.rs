@@ -300,8 +300,17 @@ impl GrpcEnv {
             .ok_or_else(|| EnvError("Render: the server sent no image".into()))
     }
 
-    /// Closes the session.
-    pub fn close(mut self) {
+    /// Closes the session (dropping the env does the same).
+    pub fn close(self) {}
+}
+
+impl Drop for GrpcEnv {
+    /// Closes the session, so that an env that goes away early (an error,
+    /// a run found complete on resume) does not hold a server's place.
+    fn drop(&mut self) {
+        if self.session.is_empty() {
+            return;
+        }
         let req = v1::CloseSessionRequest {
             session_id: std::mem::take(&mut self.session),
         };

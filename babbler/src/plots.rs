@@ -247,13 +247,16 @@ pub fn findings(f: &Findings, path: &Path) -> Result<(), PlotError> {
         let top = i32::try_from(runs).unwrap_or(i32::MAX);
         let rows = i32::try_from(n).unwrap_or(i32::MAX);
         let (left, right) = root.split_horizontally(PLOT_SIZE.0 * 11 / 20);
-        // Labels on the left half, bars on the right, one row per finding.
-        let row_height = (PLOT_SIZE.1 as i32 - 110) / rows.max(1);
+        // Labels on the left, bars on the right, one row per finding; the
+        // chart's plotting area runs from below its caption to above its
+        // axis labels.
+        let (top_px, bottom_px) = (38, PLOT_SIZE.1 as i32 - 55);
+        let row_height = (bottom_px - top_px) / rows.max(1);
         for (i, c) in f.findings.iter().enumerate() {
-            let y = 64 + row_height * i as i32 + row_height / 2 - 7;
+            let y = top_px + row_height * i as i32 + row_height / 2 - 6;
             let text = format!("{}: {}", c.object, c.finding);
-            let text: String = if text.chars().count() > 62 {
-                text.chars().take(60).chain("…".chars()).collect()
+            let text: String = if text.chars().count() > 76 {
+                text.chars().take(75).chain("…".chars()).collect()
             } else {
                 text
             };
