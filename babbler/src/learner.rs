@@ -352,6 +352,10 @@ impl<'a> Learner<'a> {
         env: &mut dyn Env,
         table: &mut Table,
     ) -> Result<RetestReport, EnvError> {
+        if self.config.retests == 0 {
+            // Nothing re-tested: every candidate stays without a rate.
+            return Ok(RetestReport::default());
+        }
         let start = env.sim_time();
         let saved = self.counts.clone();
         self.counts.spending = Spending::default();

@@ -70,8 +70,9 @@ struct LearnArgs {
     /// this many exploratory behaviors without a binding (0: never).
     #[arg(long, default_value_t = babbler::learner::DEFAULT_EXCURSION as u32, value_parser = clap::value_parser!(u32).range(0..=1000))]
     excursion: u32,
-    /// Re-tests of every candidate, from h0 and fresh placements.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    /// Re-tests of every candidate, from h0 and fresh placements (0: none,
+    /// and then no candidate is reliable).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=1000))]
     retests: u32,
     /// The reliability threshold: a candidate enters the affordance table
     /// when at least this fraction of its re-tests bind (0..=1).
@@ -381,10 +382,16 @@ fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
         .collect();
     let mut per_object = Vec::new();
     let mut failed = Vec::new();
+    // A mistake in what was typed (a checkpoint made with other settings)
+    // keeps its exit code 2.
+    let mut usage = false;
     for (h, object) in handles.into_iter().zip(&objects) {
         match h.join() {
             Ok(Ok(r)) => per_object.push(r),
-            Ok(Err(e)) => failed.push(format!("{object}: {e:#}")),
+            Ok(Err(e)) => {
+                usage |= e.downcast_ref::<Usage>().is_some();
+                failed.push(format!("{object}: {e:#}"));
+            }
             Err(_) => failed.push(format!("{object}: the learner crashed")),
         }
     }
@@ -470,6 +477,9 @@ fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
         write_atomic(&a.out.join("report.md"), &report)?;
     }
     if !failed.is_empty() {
+        if usage {
+            bail!(Usage(failed.join("; ")));
+        }
         bail!("{}", failed.join("; "));
     }
     Ok(())

@@ -5,8 +5,9 @@ stable-baselines3 is installed and ``--agents`` names it) and the babbler
 explore for ``--sim-minutes`` simulated minutes. One table per object:
 
 - *to first binding*: behaviors run until the first one that bound;
-- *binding sequences*: distinct sequences found. For the babbler, its table's
-  entries (the shortest test sequence that reproduced each binding); for an
+- *binding sequences*: distinct sequences found. For the babbler, its
+  candidates (the shortest test sequence that reproduced each binding; its
+  table's entries are those of them that reproduce reliably); for an
   agent, the behaviors since its last reset-robot, at most four, ending with
   a binding behavior;
 - *reproduced*: each sequence replayed ``--trials`` times from h0 and fresh
@@ -113,13 +114,16 @@ def run_babbler(binary: str, objects: list[str], minutes: float, seed: int, tria
         rows = {}
         for o in objects:
             t = json.loads((Path(out) / f"{o}.json").read_text())
-            rates = [e["reproduction_rate"] for e in t["entries"] if e["reproduction_rate"] is not None]
+            # Every sequence it found: the table's reliable entries and the
+            # other candidates.
+            found = t["entries"] + t.get("candidates", [])
+            rates = [e["reproduction_rate"] for e in found if e["reproduction_rate"] is not None]
             rows[o] = {
                 "agent": "babbler",
                 "behaviors": t["behaviors_run"],
                 "sim_minutes": t["sim_seconds"] / 60,
                 "first": t.get("first_binding_behaviors"),
-                "sequences": len(t["entries"]),
+                "sequences": len(found),
                 "replayed": len(rates),
                 "rate": float(np.mean(rates)) if rates else None,
                 "reliable": sum(r >= 0.8 for r in rates),
