@@ -299,14 +299,19 @@ impl Findings {
                 f.object, f.finding, f.runs_holding, f.runs
             ));
         }
-        out.push_str(&format!(
-            "  wrist I1 <= arm I1 for {} of {} entries ({:.0}%); I2 below its threshold in the binding frame for {}\n",
+        out.push_str(&format!("  {}\n", self.frames_line()));
+        out
+    }
+
+    /// The frame comparison over all entries, in one sentence.
+    fn frames_line(&self) -> String {
+        format!(
+            "wrist-frame I1 ≤ arm-frame I1 for {} of {} entries ({:.0}%); I2 below its threshold in the binding frame for {} of them.",
             self.wrist_at_most_arm,
             self.entries,
             100.0 * self.wrist_at_most_arm as f64 / self.entries.max(1) as f64,
             self.i2_below_threshold
-        ));
-        out
+        )
     }
 
     /// As a Markdown section.
@@ -321,13 +326,7 @@ impl Findings {
                 f.object, f.finding, f.runs_holding, f.runs
             ));
         }
-        out.push_str(&format!(
-            "\nWrist-frame I1 ≤ arm-frame I1 for {} of {} entries ({:.0}%); I2 below its threshold in the frame that bound for {} of them.\n",
-            self.wrist_at_most_arm,
-            self.entries,
-            100.0 * self.wrist_at_most_arm as f64 / self.entries.max(1) as f64,
-            self.i2_below_threshold
-        ));
+        out.push_str(&format!("\nAll objects: {}\n", self.frames_line()));
         out
     }
 }
@@ -388,5 +387,69 @@ mod tests {
         assert!(!holds("h-frame", 0, &["b3(-10) b7 b0(-20)"]));
         assert!(holds("spindle", 0, &["b3(+10) b7 b4(+20)"]));
         assert!(!holds("spindle", 0, &["b3(0) b7 b4(+20)"]));
+    }
+
+    /// A finished table of `object` with these entries (sequence, I1 arm
+    /// and wrist in cm, I2 in the wrist frame, which also bound).
+    fn table(object: &str, entries: &[(&str, f64, f64, f64)]) -> TableJson {
+        let entries: Vec<serde_json::Value> = entries
+            .iter()
+            .map(|(s, arm, wrist, i2)| {
+                serde_json::json!({
+                    "sequence": seq(s).iter().map(|b| b.to_string()).collect::<Vec<_>>(),
+                    "invariant_cm": {"arm": arm, "wrist": wrist},
+                    "i2": {"arm": null, "wrist": i2},
+                    "frame_moved": {"arm": false, "wrist": true},
+                    "binding_frame": "wrist",
+                    "reproduction_rate": 1.0, "retests": 5, "times_found": 1,
+                    "found_at_sim_seconds": 1.0
+                })
+            })
+            .collect();
+        serde_json::from_value(serde_json::json!({
+            "object": object, "seed": 1, "sim_seconds": 1800.0, "retest_sim_seconds": 0.0,
+            "behaviors_run": 10, "tests_run": 1, "restarts": 0, "complete": true,
+            "entries": entries, "behavior_counts": {}, "shared_by_all": [],
+            "wrist_frame_detects_all": true, "wrist_at_most_arm": 0,
+            "provenance": {"version": "x", "seed": 1, "base_seed": 0, "budget_sim_seconds": 1800.0,
+                "max_len": 4, "retests": 5, "epsilon_cm": 2.0, "moved_threshold_cm": 1.0,
+                "detect": "follow", "sample_every": 10, "dt": 0.005, "solver": "s", "servers": []}
+        }))
+        .unwrap()
+    }
+
+    #[test]
+    fn findings_are_counted_over_runs() {
+        let runs = vec![
+            vec![
+                table("dumbbell", &[("b3(0) b7 b0(+20)", 0.1, 0.1, 0.01)]),
+                table("dumbbell", &[("b3(+10) b7 b4(+20)", 1.0, 0.5, 0.2)]),
+                table("dumbbell", &[]),
+            ],
+            vec![table("beam", &[("b6 b3(0) b0(-20)", 1.7, 1.7, 0.6)])],
+        ];
+        let f = count(&runs);
+        assert_eq!(f.detect, "follow");
+        let holding: Vec<(String, usize, usize)> = f
+            .findings
+            .iter()
+            .map(|c| (c.object.clone(), c.runs_holding, c.runs))
+            .collect();
+        assert_eq!(
+            holding,
+            [
+                ("dumbbell".to_string(), 1, 3),
+                ("dumbbell".to_string(), 2, 3),
+                ("beam".to_string(), 1, 1),
+                ("beam".to_string(), 1, 1),
+            ]
+        );
+        assert_eq!(f.entries, 3);
+        // Wrist ≤ arm: 0.1 ≤ 0.1, 0.5 ≤ 1.0, 1.7 ≤ 1.7.
+        assert_eq!(f.wrist_at_most_arm, 3);
+        // I2 below 0.5 in the binding frame: two of three.
+        assert_eq!(f.i2_below_threshold, 2);
+        assert_eq!(f.thresholds.epsilon_cm, 2.0);
+        assert!(f.render().contains("3 of 3 entries (100%)"));
     }
 }

@@ -520,14 +520,18 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_learner_finds_the_shortest_reproducing_sequence_and_counts_repeats() {
-        let layout = Layout {
+    /// Perception of the toy's one frame, `wrist`, on markers 0, 1, 2.
+    fn toy_perception() -> Perception {
+        Perception::new(Layout {
             markers_offset: 0,
             corners_offset: 77,
             frames: vec![("wrist".into(), [0, 1, 2])],
-        };
-        let perception = Perception::new(layout);
+        })
+    }
+
+    #[test]
+    fn the_learner_finds_the_shortest_reproducing_sequence_and_counts_repeats() {
+        let perception = toy_perception();
         let config = LearnerConfig {
             seed: 5,
             budget: 20_000.0,
@@ -567,12 +571,7 @@ mod tests {
 
     #[test]
     fn a_failed_h0_gets_a_new_placement_and_a_failed_setup_is_drawn_again() {
-        let layout = Layout {
-            markers_offset: 0,
-            corners_offset: 77,
-            frames: vec![("wrist".into(), [0, 1, 2])],
-        };
-        let perception = Perception::new(layout);
+        let perception = toy_perception();
         let config = LearnerConfig {
             seed: 9,
             budget: 20_000.0,
