@@ -84,12 +84,7 @@ pub async fn serve(
     config: ServerConfig,
     shutdown: impl Future<Output = ()> + Send,
 ) -> anyhow::Result<()> {
-    let salt = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_nanos() as u64)
-        .unwrap_or(0)
-        ^ u64::from(std::process::id());
-    let sessions = Arc::new(Sessions::new(config.max_sessions, salt));
+    let sessions = Arc::new(Sessions::new(config.max_sessions));
 
     // Idle sessions expire.
     let expiring = Arc::clone(&sessions);

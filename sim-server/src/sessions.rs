@@ -65,14 +65,16 @@ impl Session {
     }
 
     /// Runs `f` on the session's world, on its thread, and waits for it
-    /// without blocking the executor.
+    /// without blocking the executor. The session counts as in use until
+    /// this returns or its future is dropped (a cancelled call, a deadline,
+    /// a connection gone), so that idle expiry sees the truth.
     pub async fn run<T: Send + 'static>(
         &self,
         id: &str,
         f: impl FnOnce(&mut World) -> T + Send + 'static,
     ) -> Result<T, SessionError> {
         self.touch();
-        self.in_flight.fetch_add(1, Ordering::SeqCst);
+        let _in_use = InUse::new(self);
         let (tx, rx) = tokio::sync::oneshot::channel();
         let job: Job = Box::new(move |w| {
             let _ = tx.send(f(w));
@@ -85,8 +87,6 @@ impl Session {
             .is_ok();
         // A job that panicked drops its sender: the world is broken.
         let result = if sent { rx.await.ok() } else { None };
-        self.in_flight.fetch_sub(1, Ordering::SeqCst);
-        self.touch();
         result.ok_or_else(|| SessionError::Broken(id.to_string()))
     }
 
@@ -99,23 +99,38 @@ impl Session {
     }
 }
 
+/// Marks a session in use while it lives: released however the request
+/// ends, its future dropped included.
+struct InUse<'a>(&'a Session);
+
+impl<'a> InUse<'a> {
+    fn new(s: &'a Session) -> Self {
+        s.in_flight.fetch_add(1, Ordering::SeqCst);
+        InUse(s)
+    }
+}
+
+impl Drop for InUse<'_> {
+    fn drop(&mut self) {
+        self.0.in_flight.fetch_sub(1, Ordering::SeqCst);
+        self.0.touch();
+    }
+}
+
 /// The registry of sessions.
 pub struct Sessions {
     map: Mutex<HashMap<String, Arc<Session>>>,
     max: usize,
     counter: AtomicU64,
-    salt: u64,
 }
 
 impl Sessions {
-    /// A registry holding at most `max` sessions. `salt` makes session ids
-    /// hard to guess across server runs.
-    pub fn new(max: usize, salt: u64) -> Self {
+    /// A registry holding at most `max` sessions.
+    pub fn new(max: usize) -> Self {
         Sessions {
             map: Mutex::new(HashMap::new()),
             max,
             counter: AtomicU64::new(0),
-            salt,
         }
     }
 
@@ -139,7 +154,7 @@ impl Sessions {
             return Err(SessionError::Full(self.max));
         }
         let n = self.counter.fetch_add(1, Ordering::Relaxed);
-        let id = format!("s{n}-{:016x}", mix(self.salt ^ n));
+        let id = format!("s{n}-{}", random_hex()?);
         let session = Session::start(world, format!("world-{n}"))
             .map_err(|e| SessionError::Thread(e.to_string()))?;
         map.insert(id.clone(), Arc::new(session));
@@ -183,12 +198,14 @@ impl Sessions {
     }
 }
 
-/// SplitMix64: spreads a counter into an id suffix.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
+/// 128 bits from the operating system's random source, as 32 hex digits:
+/// a session id that no other client can derive from its own.
+fn random_hex() -> Result<String, SessionError> {
+    let mut bytes = [0u8; 16];
+    getrandom::fill(&mut bytes).map_err(|e| {
+        SessionError::Thread(format!("the operating system's random source failed: {e}"))
+    })?;
+    Ok(bytes.iter().map(|b| format!("{b:02x}")).collect())
 }
 
 #[cfg(test)]
@@ -202,7 +219,7 @@ mod tests {
 
     #[test]
     fn the_registry_is_bounded_and_frees_on_close_and_expiry() {
-        let s = Sessions::new(2, 7);
+        let s = Sessions::new(2);
         let a = s.insert(world()).unwrap();
         let b = s.insert(world()).unwrap();
         assert_ne!(a, b);
@@ -220,7 +237,7 @@ mod tests {
         let rt = tokio::runtime::Builder::new_current_thread()
             .build()
             .unwrap();
-        let s = Sessions::new(4, 1);
+        let s = Sessions::new(4);
         let a = s.insert(world()).unwrap();
         let b = s.insert(world()).unwrap();
         let sa = s.get(&a).unwrap();
@@ -239,5 +256,42 @@ mod tests {
                 .unwrap();
             assert!(!sa.run(&a, |w| w.diverged()).await.unwrap());
         });
+    }
+
+    #[test]
+    fn session_ids_carry_128_random_bits() {
+        let s = Sessions::new(8);
+        let ids: Vec<String> = (0..4).map(|_| s.insert(world()).unwrap()).collect();
+        for id in &ids {
+            let (_, random) = id.split_once('-').expect("s<n>-<hex>");
+            assert_eq!(random.len(), 32, "{id}");
+            assert!(random.chars().all(|c| c.is_ascii_hexdigit()), "{id}");
+        }
+        // Consecutive ids share no suffix: nothing links one to the next.
+        let suffixes: std::collections::HashSet<&str> =
+            ids.iter().map(|id| id.split_once('-').unwrap().1).collect();
+        assert_eq!(suffixes.len(), ids.len());
+    }
+
+    #[test]
+    fn a_request_whose_caller_gave_up_does_not_keep_its_session_alive() {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_time()
+            .build()
+            .unwrap();
+        let s = Sessions::new(2);
+        let a = s.insert(world()).unwrap();
+        let sa = s.get(&a).unwrap();
+        rt.block_on(async {
+            // The caller stops waiting (a cancel, a deadline, a dropped
+            // connection) while the world is still busy.
+            let slow = sa.run(&a, |_| std::thread::sleep(Duration::from_millis(200)));
+            let gave_up = tokio::time::timeout(Duration::from_millis(20), slow).await;
+            assert!(gave_up.is_err());
+        });
+        assert_eq!(sa.in_flight.load(Ordering::SeqCst), 0);
+        drop(sa);
+        std::thread::sleep(Duration::from_millis(250));
+        assert_eq!(s.expire(Duration::from_millis(10)), 1, "the session leaked");
     }
 }
