@@ -158,6 +158,8 @@ pub struct GrpcEnv {
     offset: f64,
     last: f64,
     notify: Box<dyn Fn(&str) + Send>,
+    /// The last Step's request id.
+    steps: u64,
 }
 
 impl GrpcEnv {
@@ -189,6 +191,7 @@ impl GrpcEnv {
             offset: 0.0,
             last: 0.0,
             notify,
+            steps: 0,
         };
         env.open()?;
         Ok(env)
@@ -247,11 +250,16 @@ impl GrpcEnv {
         b: Behavior,
         frames: Option<v1::FrameRequest>,
     ) -> Result<Option<v1::StepResponse>, EnvError> {
+        // Numbered, so that a retry after a lost response (a deadline, a
+        // cut connection) returns that response instead of running the
+        // behavior again.
+        self.steps += 1;
         let req = v1::StepRequest {
             session_id: self.session.clone(),
             action: Some(proto_action(b)),
             include_trajectory: true,
             frames,
+            request_id: self.steps,
         };
         let client = self.client.clone();
         let result = self

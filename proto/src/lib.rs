@@ -27,6 +27,7 @@ mod tests {
             action: Some(v1::step_request::Action::Discrete(13)),
             include_trajectory: true,
             frames: None,
+            request_id: 7,
         };
         let back = v1::StepRequest::decode(req.encode_to_vec().as_slice()).unwrap();
         assert_eq!(back, req);

@@ -4,7 +4,7 @@
 //! the babbler's perception.
 
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use affordance_proto::v1;
@@ -158,6 +158,9 @@ pub struct Client {
     spec: v1::Spec,
     perception: Perception,
     rt: Runtime,
+    /// The last Step's request id: each Step gets the next one, so that a
+    /// retry of it by the same id runs nothing twice.
+    steps: AtomicU64,
 }
 
 impl Client {
@@ -298,6 +301,7 @@ impl Client {
             spec,
             perception,
             rt,
+            steps: AtomicU64::new(0),
         })
     }
 
@@ -456,6 +460,7 @@ impl Client {
             // Perception needs the samples, whether or not Python sees them.
             include_trajectory: true,
             frames: None,
+            request_id: self.steps.fetch_add(1, Ordering::Relaxed) + 1,
         };
         let r = self.call(py, "Step", |mut c| async move { c.step(req).await })?;
         let (values, count, time) = observation_parts(r.observation)?;

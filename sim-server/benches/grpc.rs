@@ -77,6 +77,7 @@ fn overhead(url: &str) {
             .session_id;
         for (i, t) in remote.iter_mut().enumerate() {
             let req = v1::StepRequest {
+                request_id: 0,
                 session_id: id.clone(),
                 action: Some(Action::Discrete(i as u32)),
                 include_trajectory: true,
@@ -186,6 +187,7 @@ fn scaling(url: &str) {
                             for i in 0..14u32 {
                                 let r = c
                                     .step(v1::StepRequest {
+                                        request_id: 0,
                                         session_id: id.clone(),
                                         action: Some(Action::Discrete((i + round) % 14)),
                                         include_trajectory: false,

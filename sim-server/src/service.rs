@@ -277,17 +277,26 @@ impl Simulator for SimulatorService {
             Some(f) => Some((render_settings(f.settings)?, f.every)),
             None => None,
         };
+        let request_id = req.request_id;
+        let memo = session.last_step();
         let response = session
             .run(&req.session_id, move |world| -> Result<_, Fault> {
-                let Some(((camera, format), every)) = frames else {
-                    return Ok(step_response(world.step(behavior)?, include));
-                };
-                let (result, images) = world.step_with_frames(behavior, &camera, every)?;
-                let mut response = step_response(result, include);
-                response.frames = images
-                    .into_iter()
-                    .map(|(t, image)| proto_image(t, image, format))
-                    .collect::<Result<_, _>>()?;
+                // On the world's thread, after any Step queued before it:
+                // a retry of the previous Step gets its response again, even
+                // when the first try is the one still running.
+                let mut last = memo.lock().unwrap_or_else(|p| p.into_inner());
+                if request_id != 0
+                    && let Some((id, previous)) = last.as_ref()
+                    && *id == request_id
+                    && let Some(r) = previous.downcast_ref::<v1::StepResponse>()
+                {
+                    return Ok(r.clone());
+                }
+                *last = None;
+                let response = run_step(world, behavior, include, frames)?;
+                if request_id != 0 {
+                    *last = Some((request_id, Box::new(response.clone())));
+                }
                 Ok(response)
             })
             .await
@@ -321,6 +330,25 @@ impl Simulator for SimulatorService {
         tracing::debug!(session_id = %id, "session closed");
         Ok(Response::new(v1::CloseSessionResponse {}))
     }
+}
+
+/// Runs one behavior, with frames when asked, as a Step's response.
+fn run_step(
+    world: &mut World,
+    behavior: Behavior,
+    include: bool,
+    frames: Option<((Camera, v1::ImageFormat), u32)>,
+) -> Result<v1::StepResponse, Fault> {
+    let Some(((camera, format), every)) = frames else {
+        return Ok(step_response(world.step(behavior)?, include));
+    };
+    let (result, images) = world.step_with_frames(behavior, &camera, every)?;
+    let mut response = step_response(result, include);
+    response.frames = images
+        .into_iter()
+        .map(|(t, image)| proto_image(t, image, format))
+        .collect::<Result<_, _>>()?;
+    Ok(response)
 }
 
 /// A constant as the decimal it was written as (0.005, not 0.004999999888).

@@ -3,6 +3,7 @@
 //! parallel off the async executor), in a registry bounded in size, with
 //! idle sessions expiring. Knows nothing of the network.
 
+use std::any::Any;
 use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
@@ -42,7 +43,12 @@ pub struct Session {
     jobs: Mutex<mpsc::Sender<Job>>,
     in_flight: AtomicUsize,
     last_used: Mutex<Instant>,
+    last_step: Memo,
 }
+
+/// What the session's previous Step answered, under its request id, for a
+/// retry of it (the service's own type, kept opaque here).
+pub type Memo = Arc<Mutex<Option<(u64, Box<dyn Any + Send>)>>>;
 
 impl Session {
     fn start(world: World, name: String) -> std::io::Result<Self> {
@@ -61,7 +67,14 @@ impl Session {
             jobs: Mutex::new(tx),
             in_flight: AtomicUsize::new(0),
             last_used: Mutex::new(Instant::now()),
+            last_step: Memo::default(),
         })
+    }
+
+    /// The slot for the previous Step's response; jobs on the session's
+    /// thread read and write it in the order they run.
+    pub fn last_step(&self) -> Memo {
+        Arc::clone(&self.last_step)
     }
 
     /// Runs `f` on the session's world, on its thread, and waits for it

@@ -88,6 +88,7 @@ async fn create(
 
 fn discrete(session_id: &str, index: u32, include_trajectory: bool) -> v1::StepRequest {
     v1::StepRequest {
+        request_id: 0,
         session_id: session_id.into(),
         action: Some(Action::Discrete(index)),
         include_trajectory,
@@ -97,6 +98,7 @@ fn discrete(session_id: &str, index: u32, include_trajectory: bool) -> v1::StepR
 
 fn behavior(session_id: &str, kind: i32, parameter: f64) -> v1::StepRequest {
     v1::StepRequest {
+        request_id: 0,
         session_id: session_id.into(),
         action: Some(Action::Behavior(v1::Behavior { kind, parameter })),
         include_trajectory: false,
@@ -249,6 +251,7 @@ async fn bad_requests_get_their_status_codes() {
         ),
         (
             v1::StepRequest {
+                request_id: 0,
                 session_id: s.clone(),
                 action: None,
                 include_trajectory: false,
@@ -743,5 +746,51 @@ async fn step_returns_frames_from_inside_the_behavior() {
         .width = 5;
     let e = c.step(bad).await.unwrap_err();
     assert_eq!(e.code(), Code::InvalidArgument);
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_step_retried_with_its_request_id_runs_once() {
+    let server = TestServer::start(ServerConfig::default()).await;
+    let mut c = server.client().await;
+    let sim_time = |r: &v1::StepResponse| r.observation.as_ref().unwrap().sim_time;
+    // A twin session runs touch-object(0) once, undisturbed.
+    let twin = create(&mut c, "stick", 4).await.session_id;
+    let once = c
+        .step(discrete(&twin, 8, false))
+        .await
+        .unwrap()
+        .into_inner();
+
+    let id = create(&mut c, "stick", 4).await.session_id;
+    let mut req = discrete(&id, 8, false);
+    req.request_id = 41;
+    // The caller gives up 10 ms into a behavior of about 3 simulated
+    // seconds; the world runs it to its end all the same.
+    let mut hasty = tonic::Request::new(req.clone());
+    hasty.set_timeout(Duration::from_millis(10));
+    let err = c.step(hasty).await.unwrap_err();
+    assert!(
+        matches!(
+            err.code(),
+            tonic::Code::DeadlineExceeded | tonic::Code::Cancelled
+        ),
+        "{err}"
+    );
+    // The retry, with the same id, gets that behavior's response: it ran once.
+    let retried = c.step(req.clone()).await.unwrap().into_inner();
+    assert_eq!(sim_time(&retried), sim_time(&once));
+    assert_eq!(retried.observation, once.observation);
+    // Again: still the same response, nothing more run.
+    let again = c.step(req.clone()).await.unwrap().into_inner();
+    assert_eq!(sim_time(&again), sim_time(&once));
+    // A new id runs a new behavior; id 0 never repeats a response.
+    req.request_id = 42;
+    let next = c.step(req.clone()).await.unwrap().into_inner();
+    assert!(sim_time(&next) > sim_time(&once));
+    req.request_id = 0;
+    let plain = c.step(req.clone()).await.unwrap().into_inner();
+    let plain_again = c.step(req).await.unwrap().into_inner();
+    assert!(sim_time(&plain_again) > sim_time(&plain));
     server.shutdown().await;
 }
