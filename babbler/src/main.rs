@@ -12,7 +12,7 @@ use anyhow::{Context, bail};
 use babbler::client::{Connection, GrpcEnv};
 use babbler::learner::{Counts, Event, Learner, LearnerConfig};
 use babbler::perception::{Layout, Perception};
-use babbler::table::{Provenance, Table, TableJson, markdown_report};
+use babbler::table::{Provenance, Table, TableJson, count_noun, markdown_report};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use sim_server::{ACTIONS, Behavior, ObjectKind, parse_sequence};
@@ -407,8 +407,8 @@ fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
         .sum();
     eprintln!(
         "{} x {} in {wall:.1} s wall: {sim:.0} simulated s, {:.0}x real time (slowest run {:.1} s)",
-        count(runs.len(), "object"),
-        count(a.repeat as usize, "run"),
+        count_noun(runs.len(), "object"),
+        count_noun(a.repeat as usize, "run"),
         sim / wall.max(1e-9),
         per_object
             .iter()
@@ -861,13 +861,4 @@ fn verify(conn: &Connection, a: VerifyArgs) -> anyhow::Result<()> {
     );
     env.close();
     Ok(())
-}
-
-/// "1 run", "3 runs".
-fn count(n: usize, noun: &str) -> String {
-    if n == 1 {
-        format!("1 {noun}")
-    } else {
-        format!("{n} {noun}s")
-    }
 }

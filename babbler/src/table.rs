@@ -214,7 +214,7 @@ impl Table {
 }
 
 /// "1 candidate", "3 candidates".
-fn count_noun(n: usize, noun: &str) -> String {
+pub fn count_noun(n: usize, noun: &str) -> String {
     if n == 1 {
         format!("1 {noun}")
     } else {
