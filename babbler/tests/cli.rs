@@ -19,6 +19,21 @@ fn temp_dir(name: &str) -> std::path::PathBuf {
     dir
 }
 
+/// `babbler run --object stick --seed 3 --json` with `args` after it: its JSON.
+fn run_json_stick(args: &[&str]) -> serde_json::Value {
+    let output = babbler()
+        .args(["run", "--object", "stick", "--seed", "3", "--json"])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).unwrap()
+}
+
 fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -214,24 +229,7 @@ fn an_interrupted_run_resumes_without_losing_or_duplicating_entries() {
 
 #[test]
 fn run_json_prints_one_object_with_a_step_per_behavior() {
-    let output = babbler()
-        .args([
-            "run",
-            "--object",
-            "stick",
-            "--seed",
-            "3",
-            "--json",
-            "b3(0) close-gripper lift-arm(+20)",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let v = run_json_stick(&["b3(0) close-gripper lift-arm(+20)"]);
     assert_eq!(v["object"], "stick");
     assert_eq!(v["seed"], 3);
     let steps = v["steps"].as_array().unwrap();
@@ -256,26 +254,12 @@ fn run_json_prints_one_object_with_a_step_per_behavior() {
 
 #[test]
 fn run_detect_follow_also_asks_that_the_object_followed_the_frame() {
-    let output = babbler()
-        .args([
-            "run",
-            "--object",
-            "stick",
-            "--seed",
-            "3",
-            "--json",
-            "--detect",
-            "follow",
-            "b3(0) close-gripper lift-arm(+20) rotate-wrist(+20)",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let v = run_json_stick(&[
+        "--detect",
+        "follow",
+        "b3(0) close-gripper lift-arm(+20) rotate-wrist(+20)",
+    ]);
+    assert_eq!(v["detect"], "follow");
     let steps = v["steps"].as_array().unwrap();
     for s in &steps[2..] {
         assert_eq!(s["bound"], true, "{s}");
