@@ -13,6 +13,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     tonic_prost_build::configure()
         .build_server(true)
         .build_client(true)
+        // Frames as shared buffers: a response kept for a retry costs no copy.
+        .bytes(".affordance.v1.Image.data")
         .compile_fds(fds)?;
     Ok(())
 }

@@ -1,7 +1,10 @@
 //! A blocking client of one `sim-server` session, as the learner's [`Env`]:
 //! owns a current-thread tokio runtime and the tonic client, sends the token,
-//! trusts a CA for TLS, and retries with backoff when the server goes away —
-//! recreating the session when the server came back without it.
+//! trusts a CA for TLS, and retries with backoff only while the server is
+//! down or restarting — with the same request id, so that nothing runs
+//! twice — recreating the session when the server came back without it.
+//! A refused certificate, a failed handshake or a wrong token fail at once,
+//! each as its own [`EnvError`].
 
 use std::time::Duration;
 
@@ -48,23 +51,23 @@ impl Connection {
     /// Connects (lazily: the first call opens the connection).
     pub fn client(&self) -> Result<Client, EnvError> {
         let mut endpoint = Endpoint::from_shared(self.url.clone())
-            .map_err(|e| EnvError(format!("{:?} is not a valid server URL: {e}", self.url)))?
+            .map_err(|e| {
+                EnvError::InvalidArgument(format!("{:?} is not a valid server URL: {e}", self.url))
+            })?
             .tcp_nodelay(true)
             .connect_timeout(Duration::from_secs(5));
         sim_server::server::check_ca_cert(&self.url, self.ca_cert.is_some(), "--ca-cert")
-            .map_err(EnvError)?;
+            .map_err(EnvError::InvalidArgument)?;
         if let Some(pem) = &self.ca_cert {
             let tls = ClientTlsConfig::new().ca_certificate(Certificate::from_pem(pem));
             endpoint = endpoint
                 .tls_config(tls)
-                .map_err(|e| EnvError(format!("TLS for {}: {e}", self.url)))?;
+                .map_err(|e| EnvError::Certificate(format!("TLS for {}: {e}", self.url)))?;
         }
         let auth = match &self.token {
-            Some(t) => Some(
-                format!("Bearer {t}")
-                    .parse()
-                    .map_err(|_| EnvError("the token must be printable ASCII".into()))?,
-            ),
+            Some(t) => Some(format!("Bearer {t}").parse().map_err(|_| {
+                EnvError::InvalidArgument("the token must be printable ASCII".into())
+            })?),
             None => None,
         };
         // Steps with rendered frames run to megabytes; the default bound
@@ -76,13 +79,21 @@ impl Connection {
     }
 }
 
-/// Whether a failed call may succeed when tried again (the server is
-/// restarting, or the network hiccuped).
-fn transient(s: &Status) -> bool {
-    matches!(
-        s.code(),
-        Code::Unavailable | Code::Unknown | Code::Cancelled | Code::DeadlineExceeded
-    )
+/// Whether a failed call may succeed when tried again with the same
+/// request id: the server is down or restarting, the connection was cut,
+/// or the session is still busy with the call's first try. Not a refused
+/// certificate or a failed handshake, which fail the same way every time.
+pub fn transient(s: &Status) -> bool {
+    let retryable = match s.code() {
+        Code::Unavailable | Code::Cancelled | Code::Aborted => true,
+        // A connection cut under a call.
+        Code::Unknown => {
+            let m = s.message();
+            m.contains("transport") || m.contains("connection") || m.contains("h2 protocol")
+        }
+        _ => false,
+    };
+    retryable && sim_server::server::tls_failure(s, "--ca-cert").is_none()
 }
 
 /// Runs `call` until it succeeds, fails for good, or the retries run out.
@@ -141,8 +152,34 @@ pub fn outcome_of(value: i32) -> Option<Outcome> {
     }
 }
 
-fn env_error(what: &str, url: &str, s: Status) -> EnvError {
-    EnvError(format!("{what} on {url}: {} ({:?})", s.message(), s.code()))
+/// The error of rpc `what` that failed with `s`, by its cause.
+pub fn env_error(what: &str, url: &str, s: Status) -> EnvError {
+    if let Some(advice) = sim_server::server::tls_failure(&s, "--ca-cert") {
+        return EnvError::Certificate(format!("{what} on {url}: {advice}"));
+    }
+    let m = format!("{what} on {url}: {} ({:?})", s.message(), s.code());
+    match s.code() {
+        Code::NotFound => EnvError::SessionLost(m),
+        Code::Unavailable | Code::Cancelled | Code::Aborted | Code::Unknown => {
+            EnvError::Unavailable(format!(
+                "{m}; is sim-server running there? (tried again for about a minute)"
+            ))
+        }
+        Code::Unauthenticated | Code::PermissionDenied => EnvError::Unauthenticated(format!(
+            "{m}: give the server's token with --token (or SIM_SERVER_TOKEN)"
+        )),
+        Code::InvalidArgument | Code::OutOfRange => EnvError::InvalidArgument(m),
+        _ => EnvError::Other(m),
+    }
+}
+
+/// A CreateSession request id: 64 bits from the operating system's random
+/// source, so that no other client can claim the session by it.
+pub fn creation_id() -> Result<u64, EnvError> {
+    let mut b = [0u8; 8];
+    getrandom::fill(&mut b)
+        .map_err(|e| EnvError::Other(format!("the operating system's random source: {e}")))?;
+    Ok(u64::from_le_bytes(b).max(1))
 }
 
 /// One session on a server, as the learner's environment.
@@ -158,8 +195,8 @@ pub struct GrpcEnv {
     offset: f64,
     last: f64,
     notify: Box<dyn Fn(&str) + Send>,
-    /// The last Step's request id.
-    steps: u64,
+    /// The last Step's or Reset's request id.
+    requests: u64,
 }
 
 impl GrpcEnv {
@@ -174,7 +211,7 @@ impl GrpcEnv {
         let rt = tokio::runtime::Builder::new_current_thread()
             .enable_all()
             .build()
-            .map_err(|e| EnvError(format!("cannot start a runtime: {e}")))?;
+            .map_err(|e| EnvError::Other(format!("cannot start a runtime: {e}")))?;
         // The channel's connection tasks run on this runtime.
         let client = {
             let _inside = rt.enter();
@@ -191,18 +228,20 @@ impl GrpcEnv {
             offset: 0.0,
             last: 0.0,
             notify,
-            steps: 0,
+            requests: 0,
         };
         env.open()?;
         Ok(env)
     }
 
+    /// Opens a session; a retry after a lost response gets the same one.
     fn open(&mut self) -> Result<(), EnvError> {
         let req = v1::CreateSessionRequest {
             object: self.object.clone(),
             seed: self.seed,
             sample_every: self.sample_every,
             placement: None,
+            request_id: creation_id()?,
         };
         let client = self.client.clone();
         let r = self
@@ -238,28 +277,29 @@ impl GrpcEnv {
     }
 
     /// Runs one behavior and returns the whole response.
-    pub fn step_raw(&mut self, b: Behavior) -> Result<Option<v1::StepResponse>, EnvError> {
+    pub fn step_raw(&mut self, b: Behavior) -> Result<v1::StepResponse, EnvError> {
         self.step_with_frames(b, None)
     }
 
     /// Runs one behavior, with frames drawn during it when `frames` asks,
-    /// and returns the whole response (None: the session was lost and a new
-    /// one opened).
+    /// and returns the whole response. [`EnvError::SessionLost`]: the server
+    /// no longer had the session, and a new one is open (the caller starts
+    /// over from h0).
     pub fn step_with_frames(
         &mut self,
         b: Behavior,
         frames: Option<v1::FrameRequest>,
-    ) -> Result<Option<v1::StepResponse>, EnvError> {
+    ) -> Result<v1::StepResponse, EnvError> {
         // Numbered, so that a retry after a lost response (a deadline, a
         // cut connection) returns that response instead of running the
         // behavior again.
-        self.steps += 1;
+        self.requests += 1;
         let req = v1::StepRequest {
             session_id: self.session.clone(),
             action: Some(proto_action(b)),
             include_trajectory: true,
             frames,
-            request_id: self.steps,
+            request_id: self.requests,
         };
         let client = self.client.clone();
         let result = self
@@ -275,22 +315,21 @@ impl GrpcEnv {
                 if let Some(o) = &r.observation {
                     self.last = o.sim_time;
                 }
-                Ok(Some(r))
+                Ok(r)
             }
-            // The server came back without our session (restarted, or the
-            // session expired): open a new one. The world is new, so the
-            // caller must start over from h0.
-            Err(s) if s.code() == Code::NotFound => {
-                (self.notify)(&format!(
-                    "session lost on {} ({}); opening a new one",
-                    self.url,
-                    s.message()
-                ));
-                self.open()?;
-                Ok(None)
-            }
-            Err(s) => Err(env_error("Step", &self.url, s)),
+            Err(s) => Err(self.lost_or(env_error("Step", &self.url, s))?),
         }
+    }
+
+    /// `e`, after opening a new session when `e` is a lost one: the server
+    /// came back without ours (restarted, or the session expired). The
+    /// world is new, so the caller starts over from h0.
+    fn lost_or(&mut self, e: EnvError) -> Result<EnvError, EnvError> {
+        if let EnvError::SessionLost(why) = &e {
+            (self.notify)(&format!("{why}; opening a new session"));
+            self.open()?;
+        }
+        Ok(e)
     }
 
     /// Draws the session's world as it is now.
@@ -305,7 +344,7 @@ impl GrpcEnv {
             .map_err(|s| env_error("Render", &self.url, s))?
             .into_inner()
             .image
-            .ok_or_else(|| EnvError("Render: the server sent no image".into()))
+            .ok_or_else(|| EnvError::Other("Render: the server sent no image".into()))
     }
 
     /// Closes the session (dropping the env does the same).
@@ -329,31 +368,25 @@ impl Drop for GrpcEnv {
 
 impl Env for GrpcEnv {
     fn step(&mut self, b: Behavior) -> Result<StepData, EnvError> {
-        let Some(r) = self.step_raw(b)? else {
-            // A new world: tell the learner to start over, as when the
-            // object leaves reach.
-            return Ok(StepData {
-                samples: Vec::new(),
-                corner_count: 0,
-                out_of_reach: true,
-                outcome: None,
-            });
-        };
+        let r = self.step_raw(b)?;
         let corner_count = r.observation.as_ref().map(|o| o.corner_count).unwrap_or(0) as usize;
         Ok(StepData {
             samples: r.trajectory.into_iter().map(|o| o.values).collect(),
             corner_count,
             out_of_reach: r.object_out_of_reach,
             outcome: outcome_of(r.outcome),
+            session_lost: false,
         })
     }
 
     fn new_placement(&mut self) -> Result<(), EnvError> {
+        self.requests += 1;
         let req = v1::ResetRequest {
             session_id: self.session.clone(),
             seed: None,
             object: String::new(),
             placement: None,
+            request_id: self.requests,
         };
         let client = self.client.clone();
         let result = self
@@ -370,8 +403,7 @@ impl Env for GrpcEnv {
                 }
                 Ok(())
             }
-            Err(s) if s.code() == Code::NotFound => self.open(),
-            Err(s) => Err(env_error("Reset", &self.url, s)),
+            Err(s) => Err(self.lost_or(env_error("Reset", &self.url, s))?),
         }
     }
 

@@ -23,11 +23,14 @@ pub struct StepData {
     pub samples: Vec<Vec<f32>>,
     /// Used corner slots.
     pub corner_count: usize,
-    /// The object left the reachable zone (or the world was lost).
+    /// The object left the reachable zone.
     pub out_of_reach: bool,
     /// What ended the behavior (`None` when the server did not say; an h0
     /// without an outcome is taken as completed).
     pub outcome: Option<Outcome>,
+    /// The session was lost instead (the behavior's effect is unknown; a
+    /// new session's world waits at its first placement).
+    pub session_lost: bool,
 }
 
 impl StepData {
@@ -36,15 +39,36 @@ impl StepData {
     /// like an object out of reach).
     fn usable_after(&self, b: Behavior) -> bool {
         !self.out_of_reach
+            && !self.session_lost
             && (b.kind != sim_server::BehaviorKind::ResetRobot
                 || matches!(self.outcome, Some(Outcome::Completed) | None))
     }
 }
 
-/// A failure of the environment (the server went away for good, ...).
+/// A failure of the environment, by cause: the learner goes on after a lost
+/// session (from h0, in the new one) and stops on any other.
 #[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct EnvError(pub String);
+pub enum EnvError {
+    /// The server no longer holds the session (it restarted, or the session
+    /// expired); a new session is open, its world placed anew.
+    #[error("{0}")]
+    SessionLost(String),
+    /// The server could not be reached, after retries.
+    #[error("{0}")]
+    Unavailable(String),
+    /// The server refused the token.
+    #[error("{0}")]
+    Unauthenticated(String),
+    /// TLS failed: the server's certificate was refused, or the handshake.
+    #[error("{0}")]
+    Certificate(String),
+    /// The server found a request invalid.
+    #[error("{0}")]
+    InvalidArgument(String),
+    /// Anything else: the server's resources, a broken world, a setting.
+    #[error("{0}")]
+    Other(String),
+}
 
 /// What the learner acts on: one world.
 pub trait Env {
@@ -159,6 +183,8 @@ pub struct Counts {
     pub restarts: u64,
     /// h0s that did not complete (each followed by a new placement).
     pub h0_failures: u64,
+    /// Sessions the server lost (each followed by h0 in a new one).
+    pub sessions_lost: u64,
     /// Behaviors run up to and including the first one that bound.
     pub first_binding: Option<u64>,
     /// Where the budget went.
@@ -223,7 +249,22 @@ impl<'a> Learner<'a> {
         phase: Phase,
     ) -> Result<(StepData, Judgement), EnvError> {
         let before = env.sim_time();
-        let data = env.step(b)?;
+        let data = match env.step(b) {
+            Ok(d) => d,
+            // The world is gone, not the object: start over from h0 in the
+            // new session, without a new placement.
+            Err(EnvError::SessionLost(_)) => {
+                self.counts.sessions_lost += 1;
+                StepData {
+                    samples: Vec::new(),
+                    corner_count: 0,
+                    out_of_reach: false,
+                    outcome: None,
+                    session_lost: true,
+                }
+            }
+            Err(e) => return Err(e),
+        };
         let took = env.sim_time() - before;
         self.counts.used += took;
         self.counts.behaviors += 1;
@@ -233,7 +274,7 @@ impl<'a> Learner<'a> {
             Phase::Test => s.tests.add(took),
         }
         s.behavior(b, data.outcome, took);
-        if !data.usable_after(b) && !data.out_of_reach {
+        if !data.usable_after(b) && !data.out_of_reach && !data.session_lost {
             self.counts.h0_failures += 1;
         }
         let j = self.perception.judge(&refs(&data), data.corner_count);
@@ -242,7 +283,12 @@ impl<'a> Learner<'a> {
 
     fn new_placement(&mut self, env: &mut dyn Env) -> Result<(), EnvError> {
         let before = env.sim_time();
-        env.new_placement()?;
+        match env.new_placement() {
+            // A new session is a new placement already.
+            Ok(()) => {}
+            Err(EnvError::SessionLost(_)) => self.counts.sessions_lost += 1,
+            Err(e) => return Err(e),
+        }
         let took = env.sim_time() - before;
         self.counts.used += took;
         self.counts.restarts += 1;
@@ -285,7 +331,9 @@ impl<'a> Learner<'a> {
                 history.clear();
                 need_reset = false;
                 if !d.usable_after(ACTIONS[0]) {
-                    self.new_placement(env)?;
+                    if !d.session_lost {
+                        self.new_placement(env)?;
+                    }
                     need_reset = true;
                 }
                 continue;
@@ -295,6 +343,10 @@ impl<'a> Learner<'a> {
             let (d, j) = self.step(env, b, Phase::Babbling)?;
             history.push(b);
             on_event(&Event::Progress, table, &self.counts);
+            if d.session_lost {
+                need_reset = true;
+                continue;
+            }
             if d.out_of_reach {
                 self.new_placement(env)?;
                 need_reset = true;
@@ -317,9 +369,13 @@ impl<'a> Learner<'a> {
                     break;
                 }
                 self.counts.tests += 1;
+                let lost = self.counts.sessions_lost;
                 match self.replay(env, &w)? {
                     None => {
-                        self.new_placement(env)?;
+                        // A lost session's new world is placed already.
+                        if self.counts.sessions_lost == lost {
+                            self.new_placement(env)?;
+                        }
                         after = None;
                         break;
                     }
@@ -372,8 +428,14 @@ impl<'a> Learner<'a> {
                 for attempt in 0..=MAX_REDRAWS {
                     self.new_placement(env)?;
                     let (d, _) = self.step(env, ACTIONS[0], Phase::Test)?;
+                    let lost = self.counts.sessions_lost;
                     if d.usable_after(ACTIONS[0]) {
                         let result = self.run_from_here(env, &sequence)?;
+                        if self.counts.sessions_lost != lost {
+                            // Neither for nor against: the world went away.
+                            report.redrawn += 1;
+                            continue;
+                        }
                         valid += 1;
                         report.runs += 1;
                         if result.is_some_and(|j| j.bound()) {
@@ -391,8 +453,11 @@ impl<'a> Learner<'a> {
             table.entries[i].reproduction = Some((bound, valid));
         }
         report.spending = std::mem::take(&mut self.counts.spending);
-        // Re-tests are reported apart: the learner's own counters stay.
+        // Re-tests are reported apart: the learner's own counters stay
+        // (but a lost session is one whoever lost it).
+        let lost = self.counts.sessions_lost;
         self.counts = saved;
+        self.counts.sessions_lost = lost;
         report.sim_seconds = env.sim_time() - start;
         Ok(report)
     }
@@ -407,7 +472,7 @@ impl<'a> Learner<'a> {
         let mut last = None;
         for &b in sequence {
             let (d, j) = self.step(env, b, Phase::Test)?;
-            if d.out_of_reach {
+            if d.out_of_reach || d.session_lost {
                 return Ok(None);
             }
             last = Some(j);
@@ -508,6 +573,7 @@ mod tests {
                 corner_count: 1,
                 out_of_reach: false,
                 outcome: Some(outcome),
+                session_lost: false,
             })
         }
         fn new_placement(&mut self) -> Result<(), EnvError> {

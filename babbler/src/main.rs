@@ -702,8 +702,8 @@ fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
     });
     for (i, b) in all.iter().enumerate() {
         let r = env
-            .step_with_frames(*b, frame_request.clone())?
-            .context("the server lost the session during the run")?;
+            .step_with_frames(*b, frame_request.clone())
+            .context("the run cannot go on")?;
         if let Some(v) = video.as_mut() {
             v.behavior(&r.frames, i > 0).map_err(anyhow::Error::msg)?;
         }

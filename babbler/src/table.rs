@@ -383,6 +383,10 @@ pub struct TableJson {
     /// h0s (babbling and tests) that did not complete.
     #[serde(default)]
     pub h0_failures: u64,
+    /// Sessions the server lost (restarted, expired); the learner went on
+    /// from h0 in a new one.
+    #[serde(default)]
+    pub sessions_lost: u64,
     /// Behaviors run (babbling and tests) up to and including the first one
     /// that bound; absent when none did.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -433,6 +437,7 @@ impl TableJson {
             tests_run: counts.tests,
             restarts: counts.restarts,
             h0_failures: counts.h0_failures,
+            sessions_lost: counts.sessions_lost,
             first_binding_behaviors: counts.first_binding,
             complete,
             entries: table
@@ -477,6 +482,7 @@ impl TableJson {
             tests: self.tests_run,
             restarts: self.restarts,
             h0_failures: self.h0_failures,
+            sessions_lost: self.sessions_lost,
             first_binding: self.first_binding_behaviors,
             spending: self.spending.clone(),
         };
@@ -840,6 +846,7 @@ mod tests {
             tests: 3,
             restarts: 1,
             h0_failures: 2,
+            sessions_lost: 1,
             first_binding: Some(17),
             spending: Spending::default(),
         };

@@ -148,7 +148,7 @@ mod tests {
             width: 16,
             height: 16,
             format: v1::ImageFormat::Rgb as i32,
-            data: vec![(t * 100.0) as u8; 16 * 16 * 3],
+            data: vec![(t * 100.0) as u8; 16 * 16 * 3].into(),
             sim_time: t,
         };
         let frames = [image(1.0), image(1.05), image(1.15)];

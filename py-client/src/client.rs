@@ -84,6 +84,16 @@ fn embedded_server(rt: &Runtime) -> Result<(String, Embedded), Failure> {
 /// network reaches it.
 const CALL_TIMEOUT: Duration = Duration::from_secs(300);
 
+/// Waits before the retries of a call whose server is down or restarting,
+/// or whose connection was cut (a retry carries the same request id, so
+/// nothing runs twice).
+const RETRY_WAITS: [Duration; 4] = [
+    Duration::from_millis(200),
+    Duration::from_millis(400),
+    Duration::from_millis(800),
+    Duration::from_millis(1600),
+];
+
 fn observation_parts(o: Option<v1::Observation>) -> Result<(Vec<f32>, u32, f64), Failure> {
     let o = o.ok_or_else(|| Failure::new(Cause::Other, "the server sent no observation"))?;
     Ok((o.values, o.corner_count, o.sim_time))
@@ -164,11 +174,13 @@ pub struct Client {
 }
 
 impl Client {
+    /// Runs rpc `what`, tried again (the same request) while the server
+    /// is down, restarting or cut off, a few times over about 3 s.
     fn call<T, F, Fut>(&self, py: Python<'_>, what: &str, f: F) -> Result<T, Failure>
     where
         T: Send,
-        F: FnOnce(Rpc) -> Fut + Send,
-        Fut: Future<Output = Result<tonic::Response<T>, tonic::Status>>,
+        F: Fn(Rpc) -> Fut + Send + Sync,
+        Fut: Future<Output = Result<tonic::Response<T>, tonic::Status>> + Send,
     {
         if self.closed.load(Ordering::Acquire) {
             return Err(Failure::invalid(format!(
@@ -185,10 +197,22 @@ impl Client {
             ));
         }
         let rpc = self.rpc.clone();
+        let attempts = async {
+            let mut waits = RETRY_WAITS.iter();
+            loop {
+                match f(rpc.clone()).await {
+                    Err(s) if babbler::client::transient(&s) => match waits.next() {
+                        Some(&w) => tokio::time::sleep(w).await,
+                        None => return Err(s),
+                    },
+                    r => return r,
+                }
+            }
+        };
         // The timer is made inside the runtime: it needs its context.
         match py.detach(|| {
             self.rt
-                .block_on(async move { tokio::time::timeout(CALL_TIMEOUT, f(rpc)).await })
+                .block_on(async move { tokio::time::timeout(CALL_TIMEOUT, attempts).await })
         }) {
             Ok(r) => r
                 .map(tonic::Response::into_inner)
@@ -264,7 +288,7 @@ impl Client {
         };
         let rpc = {
             let _inside = rt.enter();
-            conn.client().map_err(|e| Failure::invalid(e.0))?
+            conn.client().map_err(|e| Failure::invalid(e.to_string()))?
         };
         let spec = {
             let mut c = rpc.clone();
@@ -407,9 +431,13 @@ impl Client {
             seed,
             sample_every,
             placement: self::placement(placement)?,
+            // A retry after a lost response gets the same session.
+            request_id: babbler::client::creation_id()
+                .map_err(|e| Failure::new(Cause::Other, e.to_string()))?,
         };
-        let r = self.call(py, "CreateSession", |mut c| async move {
-            c.create_session(req).await
+        let r = self.call(py, "CreateSession", |mut c| {
+            let req = req.clone();
+            async move { c.create_session(req).await }
         })?;
         let (values, count, time) = observation_parts(r.observation)?;
         Ok((r.session_id, PyArray1::from_vec(py, values), count, time))
@@ -431,8 +459,13 @@ impl Client {
             seed,
             object: object.unwrap_or_default(),
             placement: self::placement(placement)?,
+            // Numbered with the Steps: a retry places nothing twice.
+            request_id: self.steps.fetch_add(1, Ordering::Relaxed) + 1,
         };
-        let r = self.call(py, "Reset", |mut c| async move { c.reset(req).await })?;
+        let r = self.call(py, "Reset", |mut c| {
+            let req = req.clone();
+            async move { c.reset(req).await }
+        })?;
         let (values, count, time) = observation_parts(r.observation)?;
         Ok((PyArray1::from_vec(py, values), count, time))
     }
@@ -462,7 +495,10 @@ impl Client {
             frames: None,
             request_id: self.steps.fetch_add(1, Ordering::Relaxed) + 1,
         };
-        let r = self.call(py, "Step", |mut c| async move { c.step(req).await })?;
+        let r = self.call(py, "Step", |mut c| {
+            let req = req.clone();
+            async move { c.step(req).await }
+        })?;
         let (values, count, time) = observation_parts(r.observation)?;
         let judgement = {
             let samples: Vec<&[f32]> = r.trajectory.iter().map(|o| o.values.as_slice()).collect();
@@ -533,23 +569,27 @@ impl Client {
                 format: v1::ImageFormat::Rgb as i32,
             }),
         };
-        let r = self.call(py, "Render", |mut c| async move { c.render(req).await })?;
+        let r = self.call(py, "Render", |mut c| {
+            let req = req.clone();
+            async move { c.render(req).await }
+        })?;
         let image = r
             .image
             .ok_or_else(|| Failure::new(Cause::Other, "Render: the server sent no image"))?;
-        let array =
-            Array3::from_shape_vec((image.height as usize, image.width as usize, 3), image.data)
-                .map_err(|e| {
-                    Failure::new(Cause::Other, format!("Render: a malformed image: {e}"))
-                })?;
+        let array = Array3::from_shape_vec(
+            (image.height as usize, image.width as usize, 3),
+            image.data.to_vec(),
+        )
+        .map_err(|e| Failure::new(Cause::Other, format!("Render: a malformed image: {e}")))?;
         Ok(array.into_pyarray(py))
     }
 
     /// Closes a session (its world is freed).
     fn close_session(&self, py: Python<'_>, session_id: String) -> PyResult<()> {
         let req = v1::CloseSessionRequest { session_id };
-        self.call(py, "CloseSession", |mut c| async move {
-            c.close_session(req).await
+        self.call(py, "CloseSession", |mut c| {
+            let req = req.clone();
+            async move { c.close_session(req).await }
         })?;
         Ok(())
     }
@@ -616,12 +656,12 @@ pub fn bench_rust_steps(
             ca_cert: None,
         };
         let mut env = GrpcEnv::new(&conn, &object, seed, 0, Box::new(|_| {}))
-            .map_err(|e| Failure::new(Cause::Connection, e.0))?;
+            .map_err(|e| Failure::new(Cause::Connection, e.to_string()))?;
         let mut times = Vec::with_capacity(behaviors.len());
         for b in behaviors {
             let t = Instant::now();
             env.step_raw(b)
-                .map_err(|e| Failure::new(Cause::Other, e.0))?;
+                .map_err(|e| Failure::new(Cause::Other, e.to_string()))?;
             times.push(t.elapsed().as_secs_f64());
         }
         env.close();

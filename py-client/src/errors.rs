@@ -14,6 +14,8 @@ use tonic::{Code, Status};
 pub enum Cause {
     /// The server cannot be reached.
     Connection,
+    /// TLS failed: the server's certificate was refused, or the handshake.
+    Certificate,
     /// The server refused the token.
     Authentication,
     /// An argument is invalid (checked here or by the server).
@@ -32,6 +34,7 @@ impl Cause {
     fn class_name(self) -> &'static str {
         match self {
             Cause::Connection => "ServerConnectionError",
+            Cause::Certificate => "CertificateError",
             Cause::Authentication => "AuthenticationError",
             Cause::InvalidArgument => "InvalidArgumentError",
             Cause::SessionNotFound => "SessionNotFoundError",
@@ -67,6 +70,9 @@ impl Failure {
 
     /// The failure of rpc `what` on the server at `url`, by its status code.
     pub fn from_status(what: &str, url: &str, s: &Status) -> Self {
+        if let Some(advice) = sim_server::server::tls_failure(s, "ca_cert") {
+            return Failure::new(Cause::Certificate, format!("{what} on {url}: {advice}"));
+        }
         let cause = match s.code() {
             Code::Unavailable | Code::Cancelled | Code::DeadlineExceeded => Cause::Connection,
             Code::Unknown if s.message().contains("transport") => Cause::Connection,

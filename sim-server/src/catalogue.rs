@@ -248,10 +248,10 @@ impl fmt::Display for ObjectKind {
 /// An object name that is not in the catalogue.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error(
-    "unknown object {given:?}: expected one of stick, spindle, mallet, dumbbell, beam, h-frame, pi-frame"
+    "unknown object {given}: expected one of stick, spindle, mallet, dumbbell, beam, h-frame, pi-frame"
 )]
 pub struct UnknownObject {
-    /// What was given.
+    /// What was given, quoted and cut to a short prefix.
     pub given: String,
 }
 
@@ -265,7 +265,7 @@ impl FromStr for ObjectKind {
             .find(|o| o.name == wanted)
             .map(|o| o.kind)
             .ok_or_else(|| UnknownObject {
-                given: s.to_string(),
+                given: crate::text::excerpt(s),
             })
     }
 }

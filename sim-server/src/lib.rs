@@ -24,6 +24,7 @@ pub mod scene;
 pub mod server;
 pub mod service;
 pub mod sessions;
+pub mod text;
 pub mod world;
 
 pub use behavior::{ACTIONS, Behavior, BehaviorError, BehaviorKind, parse_sequence};

@@ -26,7 +26,9 @@ struct Cli {
     idle_timeout: u64,
     /// Require `authorization: Bearer <TOKEN>` on every simulator rpc
     /// (health and reflection stay open). Also read from SIM_SERVER_TOKEN.
-    #[arg(long, env = "SIM_SERVER_TOKEN", hide_env_values = true)]
+    /// Printable ASCII without spaces.
+    #[arg(long, env = "SIM_SERVER_TOKEN", hide_env_values = true,
+          value_parser = parse_token)]
     token: Option<String>,
     /// PEM certificate chain for TLS (with --tls-key).
     #[arg(long, requires = "tls_key")]
@@ -34,6 +36,17 @@ struct Cli {
     /// PEM private key for TLS (with --tls-cert).
     #[arg(long, requires = "tls_cert")]
     tls_key: Option<PathBuf>,
+    /// Most client connections open at once (more wait to be accepted).
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    max_connections: u32,
+    /// Seconds that shutdown (SIGINT, SIGTERM) waits for open requests and
+    /// connections before closing them.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(0..=3600))]
+    shutdown_timeout: u64,
+    /// MiB of rendered frames that requests may hold at once, server-wide
+    /// (a Step's frames, and a response kept for a retry).
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=4095))]
+    frame_budget_mib: u32,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -110,14 +123,14 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
         )),
         _ => None,
     };
-    if cli.token.as_deref() == Some("") {
-        anyhow::bail!("--token is empty: give a token, or leave the flag out");
-    }
     let config = ServerConfig {
         max_sessions: cli.max_sessions as usize,
         idle_timeout: Duration::from_secs(cli.idle_timeout),
         token: cli.token,
         tls,
+        max_connections: cli.max_connections as usize,
+        shutdown_timeout: Duration::from_secs(cli.shutdown_timeout),
+        frame_budget_mib: cli.frame_budget_mib as usize,
     };
     let listener = tokio::net::TcpListener::bind(cli.listen)
         .await
@@ -132,6 +145,11 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
     serve(listener, config, shutdown_signal()).await?;
     tracing::info!("sim-server stopped");
     Ok(())
+}
+
+/// A `--token` as [`sim_server::server::check_token`] accepts it.
+fn parse_token(s: &str) -> Result<String, String> {
+    sim_server::server::check_token(s).map(|()| s.to_string())
 }
 
 /// Completes on SIGINT or SIGTERM.

@@ -106,7 +106,7 @@ impl FromStr for CameraView {
         CameraView::ALL
             .into_iter()
             .find(|v| v.name() == wanted)
-            .ok_or_else(|| RenderError::UnknownView(s.to_string()))
+            .ok_or_else(|| RenderError::UnknownView(crate::text::excerpt(s)))
     }
 }
 
@@ -124,7 +124,7 @@ pub enum RenderError {
         height: u32,
     },
     /// A camera name that is not `overhead` or `oblique`.
-    #[error("unknown camera view {0:?}: expected overhead or oblique")]
+    #[error("unknown camera view {0}: expected overhead or oblique")]
     UnknownView(String),
     /// The PNG encoder failed (it does not for a well-formed [`Image`]).
     #[error("PNG encoding failed: {0}")]

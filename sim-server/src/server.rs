@@ -1,20 +1,28 @@
 //! Serving the simulator over gRPC: the service with its token check and
 //! request bound, health and reflection (open without a token), optional
-//! TLS, idle-session expiry and graceful shutdown. The binary, the tests and
-//! embedding clients all serve through [`serve`].
+//! TLS, idle-session expiry, and bounds on everything a client can hold:
+//! connections (a cap, TCP and HTTP/2 keepalive, a silence timeout),
+//! streams per connection, frame bytes, and a deadline on graceful
+//! shutdown. The binary, the tests and embedding clients all serve through
+//! [`serve`].
 
 use std::future::Future;
+use std::io;
+use std::pin::Pin;
 use std::sync::Arc;
+use std::task::{Context, Poll};
 use std::time::Duration;
 
 use affordance_proto::v1::simulator_server::SimulatorServer;
-use tokio::net::TcpListener;
+use tokio::io::{AsyncRead, AsyncWrite, ReadBuf};
+use tokio::net::{TcpListener, TcpStream};
+use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 use tonic::service::interceptor::InterceptedService;
-use tonic::transport::server::TcpIncoming;
+use tonic::transport::server::{Connected, TcpConnectInfo};
 use tonic::transport::{Identity, Server, ServerTlsConfig};
 use tonic::{Request, Status};
 
-use crate::service::SimulatorService;
+use crate::service::{DEFAULT_FRAME_BUDGET_MIB, SimulatorService};
 use crate::sessions::Sessions;
 
 /// Largest request a client may send (bytes): the largest real request is a
@@ -32,6 +40,13 @@ pub struct ServerConfig {
     pub token: Option<String>,
     /// PEM certificate chain and private key, for TLS.
     pub tls: Option<(Vec<u8>, Vec<u8>)>,
+    /// Most client connections open at once; more wait to be accepted.
+    pub max_connections: usize,
+    /// How long graceful shutdown waits for open requests and connections
+    /// before it closes them.
+    pub shutdown_timeout: Duration,
+    /// MiB of frames that requests may hold at once, server-wide.
+    pub frame_budget_mib: usize,
 }
 
 impl Default for ServerConfig {
@@ -41,8 +56,47 @@ impl Default for ServerConfig {
             idle_timeout: Duration::from_secs(600),
             token: None,
             tls: None,
+            max_connections: DEFAULT_MAX_CONNECTIONS,
+            shutdown_timeout: Duration::from_secs(10),
+            frame_budget_mib: DEFAULT_FRAME_BUDGET_MIB,
         }
     }
+}
+
+/// Default cap on open client connections.
+pub const DEFAULT_MAX_CONNECTIONS: usize = 256;
+
+/// Most concurrent streams (calls) on one HTTP/2 connection.
+pub const MAX_STREAMS_PER_CONNECTION: u32 = 32;
+
+/// HTTP/2 pings every this long; a client that does not answer one within
+/// [`KEEPALIVE_TIMEOUT`] is disconnected.
+pub const KEEPALIVE_INTERVAL: Duration = Duration::from_secs(30);
+
+/// See [`KEEPALIVE_INTERVAL`].
+pub const KEEPALIVE_TIMEOUT: Duration = Duration::from_secs(20);
+
+/// A connection from which no byte has come for this long is closed: a
+/// live client answers the pings of [`KEEPALIVE_INTERVAL`], so only one
+/// that never spoke HTTP/2, or went silent, reaches it.
+pub const CONNECTION_SILENCE: Duration = Duration::from_secs(75);
+
+/// Pause after an accept error that is the server's own (out of file
+/// descriptors, memory), instead of retrying at once.
+pub const ACCEPT_BACKOFF: Duration = Duration::from_millis(200);
+
+/// Checks a `--token`: non-empty printable ASCII without spaces (gRPC
+/// metadata carries nothing else, so any other token could never match).
+pub fn check_token(token: &str) -> Result<(), String> {
+    if token.is_empty() {
+        return Err("--token is empty: give a token, or leave the flag out".into());
+    }
+    if let Some(bad) = token.chars().find(|c| !c.is_ascii_graphic()) {
+        return Err(format!(
+            "--token holds {bad:?}: a token must be printable ASCII without spaces (gRPC metadata carries nothing else); e.g. make one with `openssl rand -hex 32`"
+        ));
+    }
+    Ok(())
 }
 
 /// Checks the bearer token of every simulator request.
@@ -56,13 +110,16 @@ impl tonic::service::Interceptor for TokenCheck {
         let Some(expected) = &self.expected else {
             return Ok(request);
         };
+        // The scheme is case-insensitive (RFC 9110 §11.1).
         let given = request
             .metadata()
             .get("authorization")
             .and_then(|v| v.to_str().ok())
-            .and_then(|v| v.strip_prefix("Bearer "));
+            .and_then(|v| v.trim().split_once(' '))
+            .filter(|(scheme, _)| scheme.eq_ignore_ascii_case("bearer"))
+            .map(|(_, token)| token.trim_start());
         match given {
-            Some(token) if constant_time_eq(token.as_bytes(), expected.as_bytes()) => Ok(request),
+            Some(token) if same_secret(token.as_bytes(), expected.as_bytes()) => Ok(request),
             Some(_) => Err(Status::unauthenticated(
                 "the bearer token is wrong: send the server's --token as `authorization: Bearer <token>`",
             )),
@@ -73,8 +130,163 @@ impl tonic::service::Interceptor for TokenCheck {
     }
 }
 
-fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+/// Whether `given` is the secret `expected`, in time that depends on the
+/// secret's length only: neither the bytes nor the length of a wrong guess
+/// show in how long the answer takes.
+fn same_secret(given: &[u8], expected: &[u8]) -> bool {
+    use subtle::ConstantTimeEq;
+    // As many byte comparisons as the secret has bytes, whatever is given.
+    let mut same = (given.len() as u64).ct_eq(&(expected.len() as u64));
+    for (i, e) in expected.iter().enumerate() {
+        same &= given.get(i).copied().unwrap_or(0).ct_eq(e);
+    }
+    same.into()
+}
+
+/// An accepted client connection: holds its place under the connection
+/// cap while it lives, and closes when no byte has come from the client
+/// for [`CONNECTION_SILENCE`].
+pub struct Conn {
+    tcp: TcpStream,
+    _slot: OwnedSemaphorePermit,
+    silence: Pin<Box<tokio::time::Sleep>>,
+}
+
+impl Conn {
+    fn new(tcp: TcpStream, slot: OwnedSemaphorePermit) -> Self {
+        // Dead peers are found by the kernel too, behind NATs that forget.
+        let keepalive = socket2::TcpKeepalive::new().with_time(Duration::from_secs(60));
+        let _ = socket2::SockRef::from(&tcp).set_tcp_keepalive(&keepalive);
+        // Nagle's algorithm with delayed ACKs costs 40 ms a call.
+        let _ = tcp.set_nodelay(true);
+        Conn {
+            tcp,
+            _slot: slot,
+            silence: Box::pin(tokio::time::sleep(CONNECTION_SILENCE)),
+        }
+    }
+}
+
+impl Connected for Conn {
+    type ConnectInfo = TcpConnectInfo;
+
+    fn connect_info(&self) -> TcpConnectInfo {
+        self.tcp.connect_info()
+    }
+}
+
+impl AsyncRead for Conn {
+    fn poll_read(
+        mut self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        buf: &mut ReadBuf<'_>,
+    ) -> Poll<io::Result<()>> {
+        let this = &mut *self;
+        let before = buf.filled().len();
+        match Pin::new(&mut this.tcp).poll_read(cx, buf) {
+            Poll::Ready(Ok(())) => {
+                if buf.filled().len() > before {
+                    let next = tokio::time::Instant::now() + CONNECTION_SILENCE;
+                    this.silence.as_mut().reset(next);
+                }
+                Poll::Ready(Ok(()))
+            }
+            Poll::Pending => match this.silence.as_mut().poll(cx) {
+                Poll::Ready(()) => Poll::Ready(Err(io::Error::new(
+                    io::ErrorKind::TimedOut,
+                    "the client sent nothing for too long",
+                ))),
+                Poll::Pending => Poll::Pending,
+            },
+            other => other,
+        }
+    }
+}
+
+impl AsyncWrite for Conn {
+    fn poll_write(
+        mut self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        buf: &[u8],
+    ) -> Poll<io::Result<usize>> {
+        Pin::new(&mut self.tcp).poll_write(cx, buf)
+    }
+
+    fn poll_write_vectored(
+        mut self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        bufs: &[io::IoSlice<'_>],
+    ) -> Poll<io::Result<usize>> {
+        Pin::new(&mut self.tcp).poll_write_vectored(cx, bufs)
+    }
+
+    fn is_write_vectored(&self) -> bool {
+        self.tcp.is_write_vectored()
+    }
+
+    fn poll_flush(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
+        Pin::new(&mut self.tcp).poll_flush(cx)
+    }
+
+    fn poll_shutdown(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
+        Pin::new(&mut self.tcp).poll_shutdown(cx)
+    }
+}
+
+/// Whether an accept error is the server's own condition (out of file
+/// descriptors or memory), which retrying at once cannot cure, rather than
+/// one connection's (reset before it was accepted).
+fn server_side(e: &io::Error) -> bool {
+    !matches!(
+        e.kind(),
+        io::ErrorKind::ConnectionAborted
+            | io::ErrorKind::ConnectionReset
+            | io::ErrorKind::ConnectionRefused
+            | io::ErrorKind::Interrupted
+            | io::ErrorKind::WouldBlock
+    )
+}
+
+/// Accepts connections while fewer than `max` are open, until `stop`
+/// fires (then the listening socket closes at once, so that new clients are
+/// refused instead of left waiting), handing them to `out`.
+async fn accept_loop(
+    listener: TcpListener,
+    max: usize,
+    out: tokio::sync::mpsc::Sender<io::Result<Conn>>,
+    stop: Arc<tokio::sync::Notify>,
+) {
+    let slots = Arc::new(Semaphore::new(max.max(1)));
+    let mut warned = false;
+    loop {
+        let accepted = tokio::select! {
+            () = stop.notified() => return,
+            slot = Arc::clone(&slots).acquire_owned() => match slot {
+                Ok(slot) => tokio::select! {
+                    () = stop.notified() => return,
+                    a = listener.accept() => a.map(|(tcp, _)| Conn::new(tcp, slot)),
+                },
+                Err(_) => return,
+            },
+        };
+        match accepted {
+            Ok(conn) => {
+                warned = false;
+                if out.send(Ok(conn)).await.is_err() {
+                    return;
+                }
+            }
+            Err(e) if server_side(&e) => {
+                if !warned {
+                    tracing::warn!(error = %e, backoff_ms = ACCEPT_BACKOFF.as_millis() as u64,
+                        "cannot accept connections; waiting before trying again");
+                    warned = true;
+                }
+                tokio::time::sleep(ACCEPT_BACKOFF).await;
+            }
+            Err(e) => tracing::debug!(error = %e, "a connection failed before it was accepted"),
+        }
+    }
 }
 
 /// Serves on `listener` until `shutdown` completes, then drains in-flight
@@ -84,6 +296,9 @@ pub async fn serve(
     config: ServerConfig,
     shutdown: impl Future<Output = ()> + Send,
 ) -> anyhow::Result<()> {
+    if let Some(t) = &config.token {
+        check_token(t).map_err(anyhow::Error::msg)?;
+    }
     let sessions = Arc::new(Sessions::new(config.max_sessions));
 
     // Idle sessions expire.
@@ -102,8 +317,9 @@ pub async fn serve(
         }
     });
 
-    let simulator = SimulatorServer::new(SimulatorService::new(Arc::clone(&sessions)))
-        .max_decoding_message_size(MAX_REQUEST_BYTES);
+    let service =
+        SimulatorService::with_frame_budget(Arc::clone(&sessions), config.frame_budget_mib);
+    let simulator = SimulatorServer::new(service).max_decoding_message_size(MAX_REQUEST_BYTES);
     let check = TokenCheck {
         expected: config.token.as_deref().map(Arc::from),
     };
@@ -120,24 +336,58 @@ pub async fn serve(
     let reflection_v1 = reflection().build_v1()?;
     let reflection_v1alpha = reflection().build_v1alpha()?;
 
-    let mut builder = Server::builder();
+    let mut builder = Server::builder()
+        .max_concurrent_streams(MAX_STREAMS_PER_CONNECTION)
+        .http2_keepalive_interval(Some(KEEPALIVE_INTERVAL))
+        .http2_keepalive_timeout(Some(KEEPALIVE_TIMEOUT));
     if let Some((cert, key)) = &config.tls {
         builder =
             builder.tls_config(ServerTlsConfig::new().identity(Identity::from_pem(cert, key)))?;
     }
-    // Nagle's algorithm with delayed ACKs costs 40 ms a call: set nodelay on
-    // the incoming stream itself (the builder's setting does not reach it).
-    let incoming = TcpIncoming::from(listener).with_nodelay(Some(true));
-    let result = builder
+    // Connections come from an accept loop of ours: capped, with nodelay
+    // and keepalive (the builder's settings do not reach an own stream).
+    let (tx, rx) = tokio::sync::mpsc::channel(1);
+    let stop = Arc::new(tokio::sync::Notify::new());
+    let acceptor = tokio::spawn(accept_loop(
+        listener,
+        config.max_connections,
+        tx,
+        Arc::clone(&stop),
+    ));
+    let incoming = tokio_stream::wrappers::ReceiverStream::new(rx);
+    let (fired_tx, fired_rx) = tokio::sync::oneshot::channel::<()>();
+    let signal = async move {
+        shutdown.await;
+        stop.notify_one();
+        let _ = fired_tx.send(());
+    };
+    let serving = builder
         .add_service(InterceptedService::new(simulator, check))
         .add_service(health_service)
         .add_service(reflection_v1)
         .add_service(reflection_v1alpha)
-        .serve_with_incoming_shutdown(incoming, shutdown)
-        .await;
+        .serve_with_incoming_shutdown(incoming, signal);
+    // Graceful shutdown waits for open requests and connections, but not
+    // for ever: a silent connection would hold it open.
+    let grace = config.shutdown_timeout;
+    let deadline = async move {
+        if fired_rx.await.is_ok() {
+            tokio::time::sleep(grace).await;
+        } else {
+            std::future::pending::<()>().await;
+        }
+    };
+    let result = tokio::select! {
+        r = serving => r.map_err(anyhow::Error::from),
+        () = deadline => {
+            tracing::warn!(after_s = grace.as_secs_f64(),
+                "shutdown: requests or connections still open after the deadline; closing them");
+            Ok(())
+        }
+    };
     reaper.abort();
-    result?;
-    Ok(())
+    acceptor.abort();
+    result
 }
 
 /// Checks a server address as the command lines take it (`--server`): an
@@ -172,6 +422,45 @@ pub fn check_ca_cert(url: &str, has_ca_cert: bool, option: &str) -> Result<(), S
         )),
         _ => Ok(()),
     }
+}
+
+/// What to do about a TLS failure found in the error chain of `err` (a
+/// failed call's status, a failed connection), or `None` when it is not
+/// one: the server's certificate refused, or the handshake failed.
+/// `ca_option` names the client's setting (`--ca-cert`, `ca_cert`).
+pub fn tls_failure(err: &(dyn std::error::Error + 'static), ca_option: &str) -> Option<String> {
+    let (mut chain, mut root) = (String::new(), String::new());
+    let mut e: Option<&(dyn std::error::Error + 'static)> = Some(err);
+    while let Some(x) = e {
+        root = x.to_string();
+        chain.push_str(&format!("{x} | {x:?} | "));
+        e = x.source();
+    }
+    let advice = if chain.contains("CaUsedAsEndEntity") {
+        format!(
+            "the server's certificate is a CA certificate (basicConstraints CA:TRUE) used as the server's own, which TLS refuses. Make a leaf certificate: `openssl req -x509 -newkey rsa:2048 -nodes -days 365 -keyout server-key.pem -out server.pem -subj /CN=localhost -addext subjectAltName=DNS:localhost,IP:127.0.0.1 -addext basicConstraints=critical,CA:FALSE` (give server.pem as {ca_option}), or sign one with a CA and give the CA's certificate as {ca_option}"
+        )
+    } else if chain.contains("UnknownIssuer") {
+        format!(
+            "the server's certificate is not signed by the certificate given as {ca_option}: give the CA that signed it (or, for a self-signed one, the server's own certificate)"
+        )
+    } else if chain.contains("NotValidForName") {
+        "the server's certificate is not for the host name in the URL: connect by a name or address in its subjectAltName".to_string()
+    } else if chain.contains("Expired") || chain.contains("NotValidYet") {
+        "the server's certificate is expired or not yet valid: renew it, or check the clocks"
+            .to_string()
+    } else if chain.contains("invalid peer certificate")
+        || chain.contains("InvalidCertificate")
+        || chain.contains("received fatal alert")
+        || chain.contains("HandshakeFailure")
+    {
+        format!(
+            "the TLS handshake failed: check that the server's certificate and key match and that {ca_option} is the CA that signed it"
+        )
+    } else {
+        return None;
+    };
+    Some(format!("{advice} ({root})"))
 }
 
 /// Whether logs on stderr should be coloured: only on a terminal, and not

@@ -2,8 +2,15 @@
 //! types and back, runs every world on its session's thread (so one slow
 //! session never stalls the executor or another session), and maps every
 //! domain error to one status code with a message that names the remedy.
+//! Steps and Resets numbered by a request id are answered once: a retry
+//! gets the kept response; CreateSession by its request id likewise. The
+//! bytes of the frames that requests draw, and that kept responses hold,
+//! come from one server-wide budget.
 
+use std::any::Any;
 use std::sync::Arc;
+
+use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
 use affordance_proto::v1;
 use affordance_proto::v1::simulator_server::Simulator;
@@ -13,7 +20,8 @@ use crate::behavior::{ACTIONS, BEHAVIORS, Behavior, BehaviorKind};
 use crate::catalogue::{CATALOGUE, ObjectKind, UnknownObject};
 use crate::observation::{CAMERA_POSITION, LAYOUT, Observation, flat_bounds};
 use crate::render::{
-    Camera, CameraView, DEFAULT_HEIGHT, DEFAULT_WIDTH, Image, RenderError, render_with,
+    Camera, CameraView, DEFAULT_HEIGHT, DEFAULT_WIDTH, Image, RenderError, frame_capacity,
+    render_with,
 };
 use crate::robot::{BODY_FRAMES, MARKERS, TACTILE_SENSORS};
 use crate::scene::DT;
@@ -44,6 +52,23 @@ pub enum Fault {
     /// An image format that is not in the enum.
     #[error("image format {0} is not valid: use PNG (1) or RGB (2)")]
     Format(i32),
+    /// The server's frame budget is in use.
+    #[error(
+        "the frames asked for need {need_mib:.1} MiB and the server's frame budget ({budget_mib} MiB, shared by every request and kept response) has {free_mib:.1} MiB free: retry later, ask for fewer or smaller frames, or start the server with a larger --frame-budget-mib"
+    )]
+    FrameBudget {
+        /// MiB the request needs at most.
+        need_mib: f64,
+        /// MiB free now.
+        free_mib: f64,
+        /// The whole budget, MiB.
+        budget_mib: usize,
+    },
+    /// A retry whose request id belongs to another kind of request.
+    #[error(
+        "request_id {0} was that of the session's previous request of another kind (a Step and a Reset may not share an id): number every Step and Reset of a session anew"
+    )]
+    ReusedId(u64),
     /// A bug on the server's side.
     #[error("internal error: {0}")]
     Internal(String),
@@ -54,9 +79,13 @@ impl From<Fault> for Status {
         let message = f.to_string();
         match f {
             Fault::World(WorldError::Diverged) => Status::failed_precondition(message),
-            Fault::World(_) | Fault::Object(_) | Fault::NoAction | Fault::Kind(_) => {
-                Status::invalid_argument(message)
-            }
+            Fault::World(_)
+            | Fault::Object(_)
+            | Fault::NoAction
+            | Fault::Kind(_)
+            | Fault::ReusedId(_) => Status::invalid_argument(message),
+            Fault::Session(SessionError::Busy(_)) => Status::aborted(message),
+            Fault::FrameBudget { .. } => Status::resource_exhausted(message),
             Fault::Session(SessionError::NotFound(_)) => Status::not_found(message),
             Fault::Session(SessionError::Full(_)) => Status::resource_exhausted(message),
             Fault::Session(SessionError::Broken(_)) => Status::failed_precondition(message),
@@ -71,15 +100,93 @@ impl From<Fault> for Status {
 pub struct SimulatorService {
     sessions: Arc<Sessions>,
     spec: v1::Spec,
+    frames: FrameBudget,
 }
 
+/// Default server-wide budget for the bytes of frames (MiB).
+pub const DEFAULT_FRAME_BUDGET_MIB: usize = 256;
+
 impl SimulatorService {
-    /// A service over `sessions`.
+    /// A service over `sessions` with the default frame budget.
     pub fn new(sessions: Arc<Sessions>) -> Self {
+        Self::with_frame_budget(sessions, DEFAULT_FRAME_BUDGET_MIB)
+    }
+
+    /// A service over `sessions` whose requests may hold at most
+    /// `budget_mib` MiB of frames at once (drawn, or kept for a retry).
+    pub fn with_frame_budget(sessions: Arc<Sessions>, budget_mib: usize) -> Self {
         SimulatorService {
             sessions,
             spec: spec(),
+            frames: FrameBudget::new(budget_mib),
         }
+    }
+}
+
+/// The bytes of frames the server may hold at once, as permits of one byte.
+#[derive(Clone)]
+pub struct FrameBudget {
+    bytes: Arc<Semaphore>,
+    mib: usize,
+}
+
+impl FrameBudget {
+    /// A budget of `mib` MiB (at least 1, at most 4095).
+    pub fn new(mib: usize) -> Self {
+        let mib = mib.clamp(1, 4095);
+        FrameBudget {
+            bytes: Arc::new(Semaphore::new(mib << 20)),
+            mib,
+        }
+    }
+
+    /// Takes `bytes` from the budget at once, or says how much is free.
+    pub fn take(&self, bytes: usize) -> Result<OwnedSemaphorePermit, Fault> {
+        let mib = |b: usize| b as f64 / f64::from(1u32 << 20);
+        u32::try_from(bytes)
+            .ok()
+            .and_then(|n| Arc::clone(&self.bytes).try_acquire_many_owned(n).ok())
+            .ok_or_else(|| Fault::FrameBudget {
+                need_mib: mib(bytes),
+                free_mib: mib(self.bytes.available_permits()),
+                budget_mib: self.mib,
+            })
+    }
+
+    /// Bytes free now.
+    pub fn available(&self) -> usize {
+        self.bytes.available_permits()
+    }
+}
+
+/// Keeps at most `bytes` of `permit` (what a response really holds).
+fn shrink(mut permit: OwnedSemaphorePermit, bytes: usize) -> OwnedSemaphorePermit {
+    let excess = permit.num_permits().saturating_sub(bytes);
+    if excess > 0 {
+        drop(permit.split(excess));
+    }
+    permit
+}
+
+/// A response kept for a retry of its request, with the frame bytes it
+/// holds.
+struct Kept<R> {
+    response: R,
+    _frames: Option<OwnedSemaphorePermit>,
+}
+
+/// The kept response of request `request_id`, if `last` holds one of type
+/// `R`; an error when it holds another kind's.
+fn kept<R: Clone + 'static>(
+    last: &Option<(u64, Box<dyn Any + Send>)>,
+    request_id: u64,
+) -> Result<Option<R>, Fault> {
+    match last {
+        Some((id, previous)) if request_id != 0 && *id == request_id => previous
+            .downcast_ref::<Kept<R>>()
+            .map(|k| Some(k.response.clone()))
+            .ok_or(Fault::ReusedId(request_id)),
+        _ => Ok(None),
     }
 }
 
@@ -175,9 +282,10 @@ fn proto_image(
     format: v1::ImageFormat,
 ) -> Result<v1::Image, RenderError> {
     let data = match format {
-        v1::ImageFormat::Rgb => image.rgb.clone(),
+        v1::ImageFormat::Rgb => image.rgb,
         _ => image.to_png()?,
-    };
+    }
+    .into();
     Ok(v1::Image {
         width: image.width,
         height: image.height,
@@ -227,17 +335,35 @@ impl Simulator for SimulatorService {
     ) -> Result<Response<v1::CreateSessionResponse>, Status> {
         let req = request.into_inner();
         let object: ObjectKind = req.object.parse().map_err(Fault::from)?;
-        self.sessions.check_capacity().map_err(Fault::from)?;
-        let place = placement(req.placement);
-        let world =
-            blocking(move || Ok(World::new(object, req.seed, req.sample_every, place)?)).await?;
-        let first = observation(&world.observe());
-        let session_id = self.sessions.insert(world).map_err(Fault::from)?;
-        tracing::debug!(%session_id, %object, seed = req.seed, "session created");
-        Ok(Response::new(v1::CreateSessionResponse {
-            session_id,
-            observation: Some(first),
-        }))
+        if req.request_id == 0 {
+            return Ok(Response::new(self.create(object, &req).await?));
+        }
+        // A retry waits for its first try, then finds the session it made.
+        let creation = self.sessions.creation(req.request_id);
+        let mut made = creation.lock().await;
+        if let Some(session_id) = made.clone()
+            && let Ok(session) = self.sessions.get(&session_id)
+        {
+            let obs = session
+                .run(&session_id, 0, |w| observation(&w.observe()))
+                .await
+                .map_err(Fault::from)?;
+            return Ok(Response::new(v1::CreateSessionResponse {
+                session_id,
+                observation: Some(obs),
+            }));
+        }
+        match self.create(object, &req).await {
+            Ok(r) => {
+                *made = Some(r.session_id.clone());
+                Ok(Response::new(r))
+            }
+            Err(f) => {
+                drop(made);
+                self.sessions.forget_creation(req.request_id);
+                Err(f.into())
+            }
+        }
     }
 
     async fn reset(
@@ -252,17 +378,35 @@ impl Simulator for SimulatorService {
         };
         let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
         let place = placement(req.placement);
-        let obs = session
-            .run(&req.session_id, move |world| -> Result<_, WorldError> {
-                world.reset(req.seed, object, place)?;
-                Ok(observation(&world.observe()))
-            })
+        let request_id = req.request_id;
+        let memo = session.last_step();
+        let response = session
+            .run(
+                &req.session_id,
+                request_id,
+                move |world| -> Result<_, Fault> {
+                    let mut last = memo.lock().unwrap_or_else(|p| p.into_inner());
+                    if let Some(r) = kept::<v1::ResetResponse>(&last, request_id)? {
+                        return Ok(r);
+                    }
+                    *last = None;
+                    world.reset(req.seed, object, place)?;
+                    let response = v1::ResetResponse {
+                        observation: Some(observation(&world.observe())),
+                    };
+                    if request_id != 0 {
+                        let k = Kept {
+                            response: response.clone(),
+                            _frames: None,
+                        };
+                        *last = Some((request_id, Box::new(k)));
+                    }
+                    Ok(response)
+                },
+            )
             .await
-            .map_err(Fault::from)?
-            .map_err(Fault::from)?;
-        Ok(Response::new(v1::ResetResponse {
-            observation: Some(obs),
-        }))
+            .map_err(Fault::from)??;
+        Ok(Response::new(response))
     }
 
     async fn step(
@@ -279,26 +423,37 @@ impl Simulator for SimulatorService {
         };
         let request_id = req.request_id;
         let memo = session.last_step();
+        let budget = self.frames.clone();
         let response = session
-            .run(&req.session_id, move |world| -> Result<_, Fault> {
-                // On the world's thread, after any Step queued before it:
-                // a retry of the previous Step gets its response again, even
-                // when the first try is the one still running.
-                let mut last = memo.lock().unwrap_or_else(|p| p.into_inner());
-                if request_id != 0
-                    && let Some((id, previous)) = last.as_ref()
-                    && *id == request_id
-                    && let Some(r) = previous.downcast_ref::<v1::StepResponse>()
-                {
-                    return Ok(r.clone());
-                }
-                *last = None;
-                let response = run_step(world, behavior, include, frames)?;
-                if request_id != 0 {
-                    *last = Some((request_id, Box::new(response.clone())));
-                }
-                Ok(response)
-            })
+            .run(
+                &req.session_id,
+                request_id,
+                move |world| -> Result<_, Fault> {
+                    // On the world's thread, after the first try of a retry: a
+                    // retry of the previous request gets its response again.
+                    let mut last = memo.lock().unwrap_or_else(|p| p.into_inner());
+                    if let Some(r) = kept::<v1::StepResponse>(&last, request_id)? {
+                        return Ok(r);
+                    }
+                    // The kept response gives its frames back before new ones
+                    // are drawn.
+                    *last = None;
+                    let permit = match &frames {
+                        Some(((camera, _), _)) => Some(budget.take(frame_bytes(camera))?),
+                        None => None,
+                    };
+                    let response = run_step(world, behavior, include, frames)?;
+                    if request_id != 0 {
+                        let held = response.frames.iter().map(|f| f.data.len()).sum();
+                        let k = Kept {
+                            response: response.clone(),
+                            _frames: permit.map(|p| shrink(p, held)),
+                        };
+                        *last = Some((request_id, Box::new(k)));
+                    }
+                    Ok(response)
+                },
+            )
             .await
             .map_err(Fault::from)??;
         Ok(Response::new(response))
@@ -311,13 +466,18 @@ impl Simulator for SimulatorService {
         let req = request.into_inner();
         let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
         let (camera, format) = render_settings(req.settings)?;
+        let budget = self.frames.clone();
         let image = session
-            .run(&req.session_id, move |world| {
-                proto_image(world.sim_time(), render_with(world, &camera), format)
+            .run(&req.session_id, 0, move |world| -> Result<_, Fault> {
+                let _frame = budget.take(camera.width() as usize * camera.height() as usize * 3)?;
+                Ok(proto_image(
+                    world.sim_time(),
+                    render_with(world, &camera),
+                    format,
+                )?)
             })
             .await
-            .map_err(Fault::from)?
-            .map_err(Fault::from)?;
+            .map_err(Fault::from)??;
         Ok(Response::new(v1::RenderResponse { image: Some(image) }))
     }
 
@@ -329,6 +489,32 @@ impl Simulator for SimulatorService {
         self.sessions.remove(&id).map_err(Fault::from)?;
         tracing::debug!(session_id = %id, "session closed");
         Ok(Response::new(v1::CloseSessionResponse {}))
+    }
+}
+
+/// Raw bytes of the most frames one behavior may draw with `camera`.
+fn frame_bytes(camera: &Camera) -> usize {
+    frame_capacity(camera) * camera.width() as usize * camera.height() as usize * 3
+}
+
+impl SimulatorService {
+    /// Makes a session for `object` as `req` asks.
+    async fn create(
+        &self,
+        object: ObjectKind,
+        req: &v1::CreateSessionRequest,
+    ) -> Result<v1::CreateSessionResponse, Fault> {
+        self.sessions.check_capacity()?;
+        let place = placement(req.placement);
+        let (seed, sample_every) = (req.seed, req.sample_every);
+        let world = blocking(move || Ok(World::new(object, seed, sample_every, place)?)).await?;
+        let first = observation(&world.observe());
+        let session_id = self.sessions.insert_for(world, req.request_id)?;
+        tracing::debug!(%session_id, %object, seed, "session created");
+        Ok(v1::CreateSessionResponse {
+            session_id,
+            observation: Some(first),
+        })
     }
 }
 

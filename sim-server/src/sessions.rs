@@ -1,7 +1,10 @@
 //! The sessions of a server: many independent worlds, each on a thread of
 //! its own (so its memory stays warm on one thread, and sessions run in
 //! parallel off the async executor), in a registry bounded in size, with
-//! idle sessions expiring. Knows nothing of the network.
+//! idle sessions expiring. A session runs one request at a time: a second
+//! one is refused at once ([`SessionError::Busy`]), except a retry of the
+//! running request by its id, which waits for it; a request whose caller
+//! has gone before it starts is not run. Knows nothing of the network.
 
 use std::any::Any;
 use std::collections::HashMap;
@@ -17,16 +20,21 @@ use crate::world::World;
 pub enum SessionError {
     /// No such session: never created, closed, or expired.
     #[error(
-        "session {0:?} does not exist (it was never created, was closed, or expired after being idle); create one with CreateSession"
+        "session {0} does not exist (it was never created, was closed, or expired after being idle); create one with CreateSession"
     )]
     NotFound(String),
+    /// The session is running another request.
+    #[error(
+        "session {0} is running another request, and a session runs one at a time: wait for its answer (a retry with the same request_id waits for it)"
+    )]
+    Busy(String),
     /// The server holds as many sessions as it may.
     #[error(
         "the server already holds its maximum of {0} sessions; close one with CloseSession or wait for idle ones to expire"
     )]
     Full(usize),
     /// A request crashed this session's world.
-    #[error("session {0:?} failed with an internal error; reset it to go on")]
+    #[error("session {0} failed with an internal error; reset it to go on")]
     Broken(String),
     /// The thread for a new session could not start.
     #[error(
@@ -44,6 +52,39 @@ pub struct Session {
     in_flight: AtomicUsize,
     last_used: Mutex<Instant>,
     last_step: Memo,
+    turn: Arc<Mutex<Turn>>,
+    /// The CreateSession request id that made it (0: none).
+    created_by: u64,
+}
+
+/// Retries of the running request that may wait behind it.
+pub const MAX_WAITING_RETRIES: usize = 2;
+
+/// Whose turn it is on a session's world.
+#[derive(Default)]
+struct Turn {
+    /// The request id of the request that holds the world (0: unnumbered).
+    running: Option<u64>,
+    /// Retries of it queued behind it.
+    waiting: usize,
+}
+
+/// A request's turn on the world: held by its job until the job is done
+/// (not by the caller, who may go away while the world is still busy).
+struct TurnGuard {
+    turn: Arc<Mutex<Turn>>,
+    owner: bool,
+}
+
+impl Drop for TurnGuard {
+    fn drop(&mut self) {
+        let mut t = self.turn.lock().unwrap_or_else(|p| p.into_inner());
+        if self.owner {
+            t.running = None;
+        } else {
+            t.waiting -= 1;
+        }
+    }
 }
 
 /// What the session's previous Step answered, under its request id, for a
@@ -51,7 +92,7 @@ pub struct Session {
 pub type Memo = Arc<Mutex<Option<(u64, Box<dyn Any + Send>)>>>;
 
 impl Session {
-    fn start(world: World, name: String) -> std::io::Result<Self> {
+    fn start(world: World, name: String, created_by: u64) -> std::io::Result<Self> {
         let (tx, rx) = mpsc::channel::<Job>();
         std::thread::Builder::new().name(name).spawn(move || {
             let mut world = world;
@@ -68,6 +109,33 @@ impl Session {
             in_flight: AtomicUsize::new(0),
             last_used: Mutex::new(Instant::now()),
             last_step: Memo::default(),
+            turn: Arc::default(),
+            created_by,
+        })
+    }
+
+    /// Takes the world for a request numbered `request_id` (0: none), or
+    /// refuses when another request holds it.
+    fn claim(&self, id: &str, request_id: u64) -> Result<TurnGuard, SessionError> {
+        let mut t = self.turn.lock().unwrap_or_else(|p| p.into_inner());
+        let owner = match t.running {
+            None => {
+                t.running = Some(request_id);
+                true
+            }
+            // A retry of the running request waits for it: the memo of
+            // its response then answers the retry.
+            Some(running)
+                if running == request_id && request_id != 0 && t.waiting < MAX_WAITING_RETRIES =>
+            {
+                t.waiting += 1;
+                false
+            }
+            Some(_) => return Err(SessionError::Busy(crate::text::excerpt(id))),
+        };
+        Ok(TurnGuard {
+            turn: Arc::clone(&self.turn),
+            owner,
         })
     }
 
@@ -78,19 +146,32 @@ impl Session {
     }
 
     /// Runs `f` on the session's world, on its thread, and waits for it
-    /// without blocking the executor. The session counts as in use until
-    /// this returns or its future is dropped (a cancelled call, a deadline,
-    /// a connection gone), so that idle expiry sees the truth.
+    /// without blocking the executor; `request_id` (0: none) numbers the
+    /// request, so that a retry of a running one waits for it instead of
+    /// being refused as [`SessionError::Busy`]. The session counts as in use
+    /// until this returns or its future is dropped (a cancelled call, a
+    /// deadline, a connection gone), so that idle expiry sees the truth; a
+    /// request whose caller has gone before its turn comes is not run, and
+    /// one that has started finishes, holding the world until it has.
     pub async fn run<T: Send + 'static>(
         &self,
         id: &str,
+        request_id: u64,
         f: impl FnOnce(&mut World) -> T + Send + 'static,
     ) -> Result<T, SessionError> {
         self.touch();
         let _in_use = InUse::new(self);
+        let turn = self.claim(id, request_id)?;
         let (tx, rx) = tokio::sync::oneshot::channel();
         let job: Job = Box::new(move |w| {
-            let _ = tx.send(f(w));
+            if tx.is_closed() {
+                return;
+            }
+            let out = f(w);
+            // Free the world before the answer goes out: the caller's next
+            // request may come the moment it has it.
+            drop(turn);
+            let _ = tx.send(out);
         });
         let sent = self
             .jobs
@@ -100,7 +181,7 @@ impl Session {
             .is_ok();
         // A job that panicked drops its sender: the world is broken.
         let result = if sent { rx.await.ok() } else { None };
-        result.ok_or_else(|| SessionError::Broken(id.to_string()))
+        result.ok_or_else(|| SessionError::Broken(crate::text::excerpt(id)))
     }
 
     fn touch(&self) {
@@ -135,7 +216,13 @@ pub struct Sessions {
     map: Mutex<HashMap<String, Arc<Session>>>,
     max: usize,
     counter: AtomicU64,
+    /// CreateSession request ids and the session each made (None while it
+    /// is being made): a retry of a CreateSession gets the same session.
+    creations: Mutex<HashMap<u64, Creation>>,
 }
+
+/// The session a CreateSession request made, once it has.
+pub type Creation = Arc<tokio::sync::Mutex<Option<String>>>;
 
 impl Sessions {
     /// A registry holding at most `max` sessions.
@@ -144,6 +231,28 @@ impl Sessions {
             map: Mutex::new(HashMap::new()),
             max,
             counter: AtomicU64::new(0),
+            creations: Mutex::default(),
+        }
+    }
+
+    fn creations(&self) -> MutexGuard<'_, HashMap<u64, Creation>> {
+        self.creations.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The slot of CreateSession request `request_id` (non-zero): lock it
+    /// while making the session, so that a retry waits and then finds it.
+    pub fn creation(&self, request_id: u64) -> Creation {
+        Arc::clone(self.creations().entry(request_id).or_default())
+    }
+
+    /// Forgets a CreateSession request id whose session was not made.
+    pub fn forget_creation(&self, request_id: u64) {
+        self.creations().remove(&request_id);
+    }
+
+    fn forget_session(&self, s: &Session) {
+        if s.created_by != 0 {
+            self.forget_creation(s.created_by);
         }
     }
 
@@ -162,13 +271,18 @@ impl Sessions {
 
     /// Adds a world; returns its session id.
     pub fn insert(&self, world: World) -> Result<String, SessionError> {
+        self.insert_for(world, 0)
+    }
+
+    /// Adds a world made by CreateSession request `request_id` (0: none).
+    pub fn insert_for(&self, world: World, request_id: u64) -> Result<String, SessionError> {
         let mut map = self.map();
         if map.len() >= self.max {
             return Err(SessionError::Full(self.max));
         }
         let n = self.counter.fetch_add(1, Ordering::Relaxed);
         let id = format!("s{n}-{}", random_hex()?);
-        let session = Session::start(world, format!("world-{n}"))
+        let session = Session::start(world, format!("world-{n}"), request_id)
             .map_err(|e| SessionError::Thread(e.to_string()))?;
         map.insert(id.clone(), Arc::new(session));
         Ok(id)
@@ -179,25 +293,37 @@ impl Sessions {
         self.map()
             .get(id)
             .cloned()
-            .ok_or_else(|| SessionError::NotFound(id.to_string()))
+            .ok_or_else(|| SessionError::NotFound(crate::text::excerpt(id)))
     }
 
     /// Removes a session at once.
     pub fn remove(&self, id: &str) -> Result<(), SessionError> {
-        self.map()
-            .remove(id)
-            .map(|_| ())
-            .ok_or_else(|| SessionError::NotFound(id.to_string()))
+        let removed = self.map().remove(id);
+        match removed {
+            Some(s) => {
+                self.forget_session(&s);
+                Ok(())
+            }
+            None => Err(SessionError::NotFound(crate::text::excerpt(id))),
+        }
     }
 
     /// Removes the sessions idle for longer than `timeout` that no request
     /// is using; returns how many.
     pub fn expire(&self, timeout: Duration) -> usize {
         let now = Instant::now();
-        let mut map = self.map();
-        let before = map.len();
-        map.retain(|_, s| s.idle_for(now) <= timeout || s.in_flight.load(Ordering::SeqCst) > 0);
-        before - map.len()
+        let mut gone = Vec::new();
+        self.map().retain(|_, s| {
+            let keep = s.idle_for(now) <= timeout || s.in_flight.load(Ordering::SeqCst) > 0;
+            if !keep {
+                gone.push(Arc::clone(s));
+            }
+            keep
+        });
+        for s in &gone {
+            self.forget_session(s);
+        }
+        gone.len()
     }
 
     /// Number of sessions.
@@ -238,7 +364,7 @@ mod tests {
         assert_ne!(a, b);
         assert_eq!(s.insert(world()).unwrap_err(), SessionError::Full(2));
         s.remove(&a).unwrap();
-        assert_eq!(s.remove(&a).unwrap_err(), SessionError::NotFound(a.clone()));
+        assert_eq!(s.remove(&a).unwrap_err(), SessionError::NotFound(crate::text::excerpt(&a)));
         assert!(s.get(&b).is_ok());
         std::thread::sleep(Duration::from_millis(20));
         assert_eq!(s.expire(Duration::from_millis(5)), 1);
@@ -256,18 +382,18 @@ mod tests {
         let sa = s.get(&a).unwrap();
         let sb = s.get(&b).unwrap();
         rt.block_on(async {
-            let r: Result<(), _> = sa.run(&a, |_| panic!("a bug")).await;
-            assert_eq!(r.unwrap_err(), SessionError::Broken(a.clone()));
-            assert!(sa.run(&a, |w| w.diverged()).await.unwrap());
+            let r: Result<(), _> = sa.run(&a, 0, |_| panic!("a bug")).await;
+            assert_eq!(r.unwrap_err(), SessionError::Broken(crate::text::excerpt(&a)));
+            assert!(sa.run(&a, 0, |w| w.diverged()).await.unwrap());
             assert!(
-                !sb.run(&b, |w| w.diverged()).await.unwrap(),
+                !sb.run(&b, 0, |w| w.diverged()).await.unwrap(),
                 "the other session was disturbed"
             );
-            sa.run(&a, |w| w.reset(None, None, None))
+            sa.run(&a, 0, |w| w.reset(None, None, None))
                 .await
                 .unwrap()
                 .unwrap();
-            assert!(!sa.run(&a, |w| w.diverged()).await.unwrap());
+            assert!(!sa.run(&a, 0, |w| w.diverged()).await.unwrap());
         });
     }
 
@@ -298,7 +424,7 @@ mod tests {
         rt.block_on(async {
             // The caller stops waiting (a cancel, a deadline, a dropped
             // connection) while the world is still busy.
-            let slow = sa.run(&a, |_| std::thread::sleep(Duration::from_millis(200)));
+            let slow = sa.run(&a, 0, |_| std::thread::sleep(Duration::from_millis(200)));
             let gave_up = tokio::time::timeout(Duration::from_millis(20), slow).await;
             assert!(gave_up.is_err());
         });
@@ -306,5 +432,84 @@ mod tests {
         drop(sa);
         std::thread::sleep(Duration::from_millis(250));
         assert_eq!(s.expire(Duration::from_millis(10)), 1, "the session leaked");
+    }
+
+    #[test]
+    fn a_session_runs_one_request_at_a_time_and_a_retry_waits_for_its_first_try() {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_time()
+            .build()
+            .unwrap();
+        let s = Sessions::new(2);
+        let a = s.insert(world()).unwrap();
+        let sa = s.get(&a).unwrap();
+        let runs = Arc::new(AtomicUsize::new(0));
+        rt.block_on(async {
+            let counted = Arc::clone(&runs);
+            let first = sa.run(&a, 7, move |_| {
+                std::thread::sleep(Duration::from_millis(150));
+                counted.fetch_add(1, Ordering::SeqCst);
+            });
+            let others = async {
+                tokio::time::sleep(Duration::from_millis(30)).await;
+                // Another request, numbered or not, is refused at once.
+                for id in [0, 8] {
+                    let r = sa.run(&a, id, |_| ()).await;
+                    assert!(matches!(r, Err(SessionError::Busy(_))), "{r:?}");
+                }
+                // A retry of the running one waits behind it and runs after.
+                sa.run(&a, 7, |_| ()).await
+            };
+            let (done, retried) = tokio::join!(first, others);
+            done.unwrap();
+            retried.unwrap();
+            // The world is free again.
+            sa.run(&a, 0, |_| ()).await.unwrap();
+        });
+        assert_eq!(runs.load(Ordering::SeqCst), 1);
+        assert_eq!(sa.in_flight.load(Ordering::SeqCst), 0);
+    }
+
+    #[test]
+    fn a_request_whose_caller_has_gone_before_its_turn_is_not_run() {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_time()
+            .build()
+            .unwrap();
+        let s = Sessions::new(2);
+        let a = s.insert(world()).unwrap();
+        let sa = s.get(&a).unwrap();
+        let ran = Arc::new(AtomicUsize::new(0));
+        rt.block_on(async {
+            let slow = sa.run(&a, 5, |_| std::thread::sleep(Duration::from_millis(150)));
+            let retry = {
+                let ran = Arc::clone(&ran);
+                sa.run(&a, 5, move |_| {
+                    ran.fetch_add(1, Ordering::SeqCst);
+                })
+            };
+            // Both callers give up; the first try goes on, the retry queued
+            // behind it never starts.
+            let _ = tokio::time::timeout(Duration::from_millis(20), async {
+                tokio::join!(slow, retry)
+            })
+            .await;
+            tokio::time::sleep(Duration::from_millis(250)).await;
+            sa.run(&a, 0, |_| ()).await.unwrap();
+        });
+        assert_eq!(ran.load(Ordering::SeqCst), 0);
+    }
+
+    #[test]
+    fn a_retried_create_session_finds_the_session_its_first_try_made() {
+        let s = Sessions::new(4);
+        let slot = s.creation(42);
+        let id = s.insert_for(world(), 42).unwrap();
+        *slot.try_lock().unwrap() = Some(id.clone());
+        let again = s.creation(42);
+        assert_eq!(again.try_lock().unwrap().as_deref(), Some(id.as_str()));
+        // Closing the session forgets its request id.
+        s.remove(&id).unwrap();
+        assert!(s.creation(42).try_lock().unwrap().is_none());
     }
 }

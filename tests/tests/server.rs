@@ -162,6 +162,7 @@ async fn sessions_for_every_object_by_seed_and_by_placement() {
                     y: 0.05,
                     yaw: 0.4,
                 }),
+                request_id: 0,
             })
             .await
             .unwrap()
@@ -278,6 +279,7 @@ async fn bad_requests_get_their_status_codes() {
             seed: 1,
             sample_every,
             placement,
+            request_id: 0,
         }
     };
     let bad_creates = [
@@ -558,6 +560,7 @@ async fn reset_places_again_keeps_or_changes_the_object_and_replays_a_seed() {
         seed,
         object: object.into(),
         placement: None,
+        request_id: 0,
     };
     // The same seed gives the same placement and posture again.
     let again = c

@@ -25,6 +25,7 @@ from .errors import (
     InvalidArgumentError,
     ServerBusyError,
     ServerConnectionError,
+    CertificateError,
     SessionNotFoundError,
     SimulationError,
 )
@@ -39,6 +40,7 @@ __all__ = [
     "OBJECTS",
     "ServerBusyError",
     "ServerConnectionError",
+    "CertificateError",
     "SessionNotFoundError",
     "SimulationError",
 ]

@@ -11,6 +11,7 @@ from __future__ import annotations
 __all__ = [
     "BindingAffordancesError",
     "ServerConnectionError",
+    "CertificateError",
     "AuthenticationError",
     "InvalidArgumentError",
     "SessionNotFoundError",
@@ -25,6 +26,12 @@ class BindingAffordancesError(Exception):
 
 class ServerConnectionError(BindingAffordancesError, ConnectionError):
     """The simulation server cannot be reached (wrong address, not running, network down)."""
+
+
+class CertificateError(ServerConnectionError):
+    """TLS failed: the server's certificate was refused (not signed by ``ca_cert``, a CA
+    certificate used as the server's own, not for the host name) or the handshake failed.
+    Retrying does not help; the message says what to change."""
 
 
 class AuthenticationError(BindingAffordancesError, PermissionError):
