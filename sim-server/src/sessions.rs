@@ -364,7 +364,10 @@ mod tests {
         assert_ne!(a, b);
         assert_eq!(s.insert(world()).unwrap_err(), SessionError::Full(2));
         s.remove(&a).unwrap();
-        assert_eq!(s.remove(&a).unwrap_err(), SessionError::NotFound(crate::text::excerpt(&a)));
+        assert_eq!(
+            s.remove(&a).unwrap_err(),
+            SessionError::NotFound(crate::text::excerpt(&a))
+        );
         assert!(s.get(&b).is_ok());
         std::thread::sleep(Duration::from_millis(20));
         assert_eq!(s.expire(Duration::from_millis(5)), 1);
@@ -383,7 +386,10 @@ mod tests {
         let sb = s.get(&b).unwrap();
         rt.block_on(async {
             let r: Result<(), _> = sa.run(&a, 0, |_| panic!("a bug")).await;
-            assert_eq!(r.unwrap_err(), SessionError::Broken(crate::text::excerpt(&a)));
+            assert_eq!(
+                r.unwrap_err(),
+                SessionError::Broken(crate::text::excerpt(&a))
+            );
             assert!(sa.run(&a, 0, |w| w.diverged()).await.unwrap());
             assert!(
                 !sb.run(&b, 0, |w| w.diverged()).await.unwrap(),

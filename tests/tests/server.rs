@@ -5,13 +5,12 @@
 //! that concurrent sessions give what the same sessions give one by one;
 //! Render and the frames of a Step.
 
-use std::net::SocketAddr;
 use std::time::Duration;
 
 use affordance_proto::v1::simulator_client::SimulatorClient;
 use affordance_proto::v1::{self, step_request::Action};
-use sim_server::server::{ServerConfig, serve};
-use tokio::sync::oneshot;
+use e2e_tests::{TestServer, create};
+use sim_server::server::ServerConfig;
 use tonic::transport::Channel;
 use tonic::{Code, Request};
 
@@ -24,67 +23,6 @@ const OBJECTS: [(&str, u32); 7] = [
     ("h-frame", 24),
     ("pi-frame", 24),
 ];
-
-/// A server on an ephemeral loopback port; stops when dropped.
-struct TestServer {
-    addr: SocketAddr,
-    stop: Option<oneshot::Sender<()>>,
-    task: Option<tokio::task::JoinHandle<()>>,
-}
-
-impl TestServer {
-    async fn start(config: ServerConfig) -> Self {
-        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let addr = listener.local_addr().unwrap();
-        let (stop, stopped) = oneshot::channel::<()>();
-        let task = tokio::spawn(async move {
-            serve(listener, config, async {
-                let _ = stopped.await;
-            })
-            .await
-            .unwrap();
-        });
-        TestServer {
-            addr,
-            stop: Some(stop),
-            task: Some(task),
-        }
-    }
-
-    async fn client(&self) -> SimulatorClient<Channel> {
-        SimulatorClient::connect(format!("http://{}", self.addr))
-            .await
-            .unwrap()
-    }
-
-    async fn shutdown(mut self) {
-        let _ = self.stop.take().unwrap().send(());
-        self.task.take().unwrap().await.unwrap();
-    }
-}
-
-impl Drop for TestServer {
-    fn drop(&mut self) {
-        if let Some(stop) = self.stop.take() {
-            let _ = stop.send(());
-        }
-    }
-}
-
-async fn create(
-    c: &mut SimulatorClient<Channel>,
-    object: &str,
-    seed: u64,
-) -> v1::CreateSessionResponse {
-    c.create_session(v1::CreateSessionRequest {
-        object: object.into(),
-        seed,
-        ..Default::default()
-    })
-    .await
-    .unwrap()
-    .into_inner()
-}
 
 fn discrete(session_id: &str, index: u32, include_trajectory: bool) -> v1::StepRequest {
     v1::StepRequest {

@@ -1,0 +1,428 @@
+//! Reliability end to end: retries that do no work twice (a response lost
+//! on a cut connection, for Step, Reset and CreateSession, through the
+//! babbler's own client), one request at a time per session, sessions
+//! released however a request ends, the server-wide frame budget, short
+//! error messages for long input, the token's rules, the connection cap
+//! and the shutdown deadline.
+
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use affordance_proto::v1::{self, step_request::Action};
+use babbler::client::{Connection, GrpcEnv};
+use babbler::learner::{Env, EnvError};
+use e2e_tests::{Proxy, TestServer, create};
+use sim_server::ACTIONS;
+use sim_server::server::ServerConfig;
+use tonic::{Code, Request};
+
+fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap()
+}
+
+fn step(session_id: &str, index: u32, request_id: u64) -> v1::StepRequest {
+    v1::StepRequest {
+        session_id: session_id.into(),
+        action: Some(Action::Discrete(index)),
+        request_id,
+        ..Default::default()
+    }
+}
+
+/// A Step that draws a frame at every sample: slow enough (a few hundred
+/// milliseconds) to be caught while it runs.
+fn slow_step(session_id: &str, request_id: u64) -> v1::StepRequest {
+    let mut r = step(session_id, 8, request_id);
+    r.frames = Some(v1::FrameRequest {
+        every: 1,
+        settings: Some(v1::RenderSettings {
+            width: 160,
+            height: 120,
+            ..Default::default()
+        }),
+    });
+    r
+}
+
+/// The sim_time and observation after each behavior of `actions`, run by
+/// the babbler's client on `url`; before action `lose` (an index into
+/// `actions`) the proxy loses the next response. Also what the client told.
+fn run_env(
+    url: &str,
+    actions: &[usize],
+    lose: Option<(&Proxy, usize)>,
+) -> (Vec<(f64, Vec<f32>)>, Vec<String>) {
+    let told = Arc::new(Mutex::new(Vec::new()));
+    let t = Arc::clone(&told);
+    let conn = Connection {
+        url: url.to_string(),
+        token: None,
+        ca_cert: None,
+    };
+    let notify = Box::new(move |m: &str| t.lock().unwrap().push(m.to_string()));
+    let mut env = GrpcEnv::new(&conn, "stick", 3, 0, notify).unwrap();
+    let mut out = Vec::new();
+    for (i, &a) in actions.iter().enumerate() {
+        if let Some((proxy, at)) = lose
+            && at == i
+        {
+            proxy.lose_next_response();
+        }
+        if a == usize::MAX {
+            env.new_placement().unwrap();
+            out.push((env.sim_time(), Vec::new()));
+            continue;
+        }
+        let r = env.step_raw(ACTIONS[a]).unwrap();
+        let o = r.observation.unwrap();
+        out.push((env.sim_time(), o.values));
+    }
+    drop(env);
+    let told = told.lock().unwrap().clone();
+    (out, told)
+}
+
+#[test]
+fn a_lost_response_is_retried_without_doing_the_work_twice() {
+    let rt = runtime();
+    let server = rt.block_on(TestServer::start(ServerConfig::default()));
+    let proxy = rt.block_on(Proxy::start(server.addr));
+    // h0, touch-object(0), close-gripper, lift-arm, a new placement, h0,
+    // touch-object(0): usize::MAX stands for the new placement (a Reset).
+    let actions = [0, 8, 13, 10, usize::MAX, 0, 8];
+    let (twin, _) = run_env(&server.url(), &actions, None);
+    for lose in [2, 4] {
+        let (cut, told) = run_env(&proxy.url(), &actions, Some((&proxy, lose)));
+        assert_eq!(proxy.cuts(), if lose == 2 { 1 } else { 2 });
+        assert!(
+            told.iter().any(|m| m.contains("retry 1/10")),
+            "the client did not retry: {told:?}"
+        );
+        for (i, (a, b)) in twin.iter().zip(&cut).enumerate() {
+            assert_eq!(a.0, b.0, "sim_time after action {i} (lost at {lose})");
+            assert_eq!(a.1, b.1, "observation after action {i} (lost at {lose})");
+        }
+    }
+}
+
+#[test]
+fn a_retried_create_session_leaves_no_session_behind() {
+    let rt = runtime();
+    rt.block_on(async {
+        // With room for one session, a second one made by the retry would
+        // be refused.
+        let server = TestServer::start(ServerConfig {
+            max_sessions: 1,
+            ..Default::default()
+        })
+        .await;
+        let proxy = Proxy::start(server.addr).await;
+        let channel = tonic::transport::Endpoint::from_shared(proxy.url())
+            .unwrap()
+            .connect_lazy();
+        let mut c = v1::simulator_client::SimulatorClient::new(channel);
+        c.get_spec(v1::GetSpecRequest {}).await.unwrap();
+        let req = v1::CreateSessionRequest {
+            object: "mallet".into(),
+            seed: 5,
+            request_id: 0x5eed_0f_c0ffee,
+            ..Default::default()
+        };
+        proxy.lose_next_response();
+        let lost = c.create_session(req.clone()).await.unwrap_err();
+        assert_eq!(proxy.cuts(), 1, "{lost}");
+        let mut first = None;
+        for _ in 0..50 {
+            match c.create_session(req.clone()).await {
+                Ok(r) => {
+                    first = Some(r.into_inner());
+                    break;
+                }
+                Err(s) if s.code() == Code::Unavailable => {
+                    tokio::time::sleep(Duration::from_millis(20)).await
+                }
+                Err(s) => panic!("{s}"),
+            }
+        }
+        let first = first.expect("the retry never got through");
+        // Asked again: the same session, not a new one.
+        let again = c.create_session(req).await.unwrap().into_inner();
+        assert_eq!(again.session_id, first.session_id);
+        assert_eq!(again.observation, first.observation);
+        c.step(step(&first.session_id, 0, 0)).await.unwrap();
+        server.shutdown().await;
+    });
+}
+
+#[test]
+fn a_session_runs_one_request_at_a_time() {
+    let rt = runtime();
+    rt.block_on(async {
+        let server = TestServer::start(ServerConfig::default()).await;
+        let mut c = server.client().await;
+        let id = create(&mut c, "stick", 2).await.session_id;
+        let mut first = c.clone();
+        let slow = slow_step(&id, 9);
+        let running = tokio::spawn(async move { first.step(slow).await });
+        tokio::time::sleep(Duration::from_millis(40)).await;
+        // Another request is refused at once, not queued.
+        let t = Instant::now();
+        let busy = c.step(step(&id, 13, 10)).await.unwrap_err();
+        assert_eq!(busy.code(), Code::Aborted, "{busy}");
+        assert!(busy.message().contains("one at a time"), "{busy}");
+        assert!(
+            t.elapsed() < Duration::from_millis(100),
+            "{:?}",
+            t.elapsed()
+        );
+        let busy = c.step(step(&id, 13, 0)).await.unwrap_err();
+        assert_eq!(busy.code(), Code::Aborted, "{busy}");
+        // A retry of the running Step waits for it and gets its response.
+        let retried = c.step(slow_step(&id, 9)).await.unwrap().into_inner();
+        let done = running.await.unwrap().unwrap().into_inner();
+        assert_eq!(retried.observation, done.observation);
+        assert_eq!(retried.frames.len(), done.frames.len());
+        // Then the world is free again.
+        c.step(step(&id, 13, 11)).await.unwrap();
+        server.shutdown().await;
+    });
+}
+
+#[test]
+fn a_session_is_released_however_a_request_ends() {
+    let rt = runtime();
+    rt.block_on(async {
+        let server = TestServer::start(ServerConfig {
+            idle_timeout: Duration::from_millis(600),
+            max_sessions: 3,
+            ..Default::default()
+        })
+        .await;
+        let proxy = Proxy::start(server.addr).await;
+        let mut c = server.client().await;
+        let mut ids = Vec::new();
+        // A deadline.
+        let a = create(&mut c, "stick", 1).await.session_id;
+        let mut hasty = Request::new(slow_step(&a, 1));
+        hasty.set_timeout(Duration::from_millis(20));
+        let e = c.step(hasty).await.unwrap_err();
+        assert!(
+            matches!(e.code(), Code::DeadlineExceeded | Code::Cancelled),
+            "{e}"
+        );
+        ids.push(a);
+        // A cancel: the caller drops the call.
+        let b = create(&mut c, "stick", 1).await.session_id;
+        let mut cc = c.clone();
+        let req = slow_step(&b, 1);
+        let call = tokio::spawn(async move { cc.step(req).await });
+        tokio::time::sleep(Duration::from_millis(20)).await;
+        call.abort();
+        ids.push(b);
+        // A connection cut under the call.
+        let channel = tonic::transport::Endpoint::from_shared(proxy.url())
+            .unwrap()
+            .connect_lazy();
+        let mut cut = v1::simulator_client::SimulatorClient::new(channel);
+        let d = create(&mut cut, "stick", 1).await.session_id;
+        proxy.lose_next_response();
+        assert!(cut.step(slow_step(&d, 1)).await.is_err());
+        ids.push(d);
+        // Every one expires once idle; the server has room again.
+        tokio::time::sleep(Duration::from_millis(2000)).await;
+        for id in &ids {
+            let e = c.step(step(id, 0, 0)).await.unwrap_err();
+            assert_eq!(e.code(), Code::NotFound, "{id} leaked: {e}");
+        }
+        for seed in 0..3 {
+            create(&mut c, "stick", seed).await;
+        }
+        server.shutdown().await;
+    });
+}
+
+#[test]
+fn frames_past_the_servers_budget_are_refused_and_given_back() {
+    let rt = runtime();
+    rt.block_on(async {
+        let server = TestServer::start(ServerConfig {
+            frame_budget_mib: 8,
+            ..Default::default()
+        })
+        .await;
+        let mut c = server.client().await;
+        let id = create(&mut c, "stick", 1).await.session_id;
+        // 240 frames of 160 × 120 at most: 13.2 MiB raw, past 8 MiB.
+        let e = c.step(slow_step(&id, 1)).await.unwrap_err();
+        assert_eq!(e.code(), Code::ResourceExhausted, "{e}");
+        assert!(e.message().contains("frame budget"), "{e}");
+        assert!(e.message().contains("--frame-budget-mib"), "{e}");
+        // Small frames fit; kept for a retry, they hold only what they are.
+        let mut small = slow_step(&id, 2);
+        small.frames.as_mut().unwrap().settings = Some(v1::RenderSettings {
+            width: 64,
+            height: 48,
+            ..Default::default()
+        });
+        let r = c.step(small.clone()).await.unwrap().into_inner();
+        assert!(r.frames.len() > 10);
+        // Many sessions each keeping such a response stay within budget.
+        for seed in 0..4 {
+            let s = create(&mut c, "stick", seed).await.session_id;
+            let mut req = small.clone();
+            req.session_id = s;
+            c.step(req).await.unwrap();
+        }
+        server.shutdown().await;
+    });
+}
+
+#[test]
+fn long_input_comes_back_cut_short_under_its_own_status() {
+    let rt = runtime();
+    rt.block_on(async {
+        let server = TestServer::start(ServerConfig::default()).await;
+        let mut c = server.client().await;
+        let long = "x".repeat(60_000);
+        let e = c.step(step(&long, 0, 0)).await.unwrap_err();
+        assert_eq!(e.code(), Code::NotFound, "{}", e.message().len());
+        assert!(e.message().len() < 400, "{}", e.message().len());
+        let e = c
+            .create_session(v1::CreateSessionRequest {
+                object: long.clone(),
+                ..Default::default()
+            })
+            .await
+            .unwrap_err();
+        assert_eq!(e.code(), Code::InvalidArgument);
+        assert!(e.message().len() < 400, "{}", e.message().len());
+        assert!(e.message().contains("60000 bytes"), "{}", e.message());
+        server.shutdown().await;
+    });
+}
+
+#[test]
+fn the_bearer_scheme_is_read_in_any_case_and_only_the_token_matches() {
+    let rt = runtime();
+    rt.block_on(async {
+        let server = TestServer::start(ServerConfig {
+            token: Some("s3cret-token".into()),
+            ..Default::default()
+        })
+        .await;
+        let mut c = server.client().await;
+        let with = |auth: &str| {
+            let mut r = Request::new(v1::CreateSessionRequest {
+                object: "stick".into(),
+                ..Default::default()
+            });
+            r.metadata_mut()
+                .insert("authorization", auth.parse().unwrap());
+            r
+        };
+        for good in [
+            "Bearer s3cret-token",
+            "bearer s3cret-token",
+            "BEARER s3cret-token",
+        ] {
+            c.create_session(with(good)).await.unwrap();
+        }
+        for bad in [
+            "Bearer s3cret-toke",
+            "Bearer s3cret-tokenx",
+            "Bearer ",
+            "Basic s3cret-token",
+            "s3cret-token",
+        ] {
+            let e = c.create_session(with(bad)).await.unwrap_err();
+            assert_eq!(e.code(), Code::Unauthenticated, "{bad:?}");
+        }
+        server.shutdown().await;
+    });
+}
+
+#[test]
+fn connections_past_the_cap_wait_until_one_closes() {
+    let rt = runtime();
+    rt.block_on(async {
+        let server = TestServer::start(ServerConfig {
+            max_connections: 2,
+            ..Default::default()
+        })
+        .await;
+        let held: Vec<_> = futures_connect(server.addr, 2).await;
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        let endpoint = tonic::transport::Endpoint::from_shared(server.url())
+            .unwrap()
+            .timeout(Duration::from_millis(300));
+        let mut c = v1::simulator_client::SimulatorClient::new(endpoint.connect_lazy());
+        assert!(c.get_spec(v1::GetSpecRequest {}).await.is_err());
+        drop(held);
+        let mut ok = false;
+        for _ in 0..20 {
+            if c.get_spec(v1::GetSpecRequest {}).await.is_ok() {
+                ok = true;
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+        assert!(ok, "a place did not come free when a connection closed");
+        server.shutdown().await;
+    });
+}
+
+async fn futures_connect(addr: std::net::SocketAddr, n: usize) -> Vec<tokio::net::TcpStream> {
+    let mut v = Vec::new();
+    for _ in 0..n {
+        v.push(tokio::net::TcpStream::connect(addr).await.unwrap());
+    }
+    v
+}
+
+#[test]
+fn shutdown_ends_by_its_deadline_despite_a_silent_connection() {
+    let rt = runtime();
+    rt.block_on(async {
+        let server = TestServer::start(ServerConfig {
+            shutdown_timeout: Duration::from_millis(500),
+            ..Default::default()
+        })
+        .await;
+        // A client that connects and never says a word.
+        let _silent = tokio::net::TcpStream::connect(server.addr).await.unwrap();
+        let mut c = server.client().await;
+        c.get_spec(v1::GetSpecRequest {}).await.unwrap();
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        let t = Instant::now();
+        tokio::time::timeout(Duration::from_secs(5), server.shutdown())
+            .await
+            .expect("shutdown hung");
+        assert!(t.elapsed() < Duration::from_secs(3), "{:?}", t.elapsed());
+    });
+}
+
+#[test]
+fn a_lost_session_is_told_apart_from_an_object_out_of_reach() {
+    let rt = runtime();
+    let server = rt.block_on(TestServer::start(ServerConfig {
+        idle_timeout: Duration::from_millis(300),
+        ..Default::default()
+    }));
+    let conn = Connection {
+        url: server.url(),
+        token: None,
+        ca_cert: None,
+    };
+    let mut env = GrpcEnv::new(&conn, "stick", 3, 0, Box::new(|_| {})).unwrap();
+    env.step_raw(ACTIONS[0]).unwrap();
+    std::thread::sleep(Duration::from_millis(1200));
+    // The session expired: the client says so, and has opened a new one.
+    let e = env.step_raw(ACTIONS[8]).unwrap_err();
+    assert!(matches!(e, EnvError::SessionLost(_)), "{e:?}");
+    let r = env.step_raw(ACTIONS[0]).unwrap();
+    assert!(!r.object_out_of_reach);
+}
