@@ -129,7 +129,7 @@ fn a_retried_create_session_leaves_no_session_behind() {
         let req = v1::CreateSessionRequest {
             object: "mallet".into(),
             seed: 5,
-            request_id: 0x5eed_0f_c0ffee,
+            request_id: 0x5eed_0fc0_ffee,
             ..Default::default()
         };
         proxy.lose_next_response();
