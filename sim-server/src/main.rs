@@ -207,16 +207,26 @@ async fn health(
     use tonic_health::pb::health_check_response::ServingStatus;
     use tonic_health::pb::{HealthCheckRequest, health_client::HealthClient};
     let check = async {
-        let channel = endpoint
-            .connect()
-            .await
-            .with_context(|| format!("cannot connect to {server}"))?;
+        let tls = |e: &(dyn std::error::Error + 'static)| {
+            sim_server::server::tls_failure(e, "--ca-cert")
+                .map(|advice| anyhow::anyhow!("TLS with {server} failed: {advice}"))
+        };
+        let channel = match endpoint.connect().await {
+            Ok(c) => c,
+            Err(e) => {
+                return Err(tls(&e).unwrap_or_else(|| {
+                    anyhow::Error::new(e).context(format!("cannot connect to {server}"))
+                }));
+            }
+        };
         let status = HealthClient::new(channel)
             .check(HealthCheckRequest {
                 service: String::new(),
             })
             .await
-            .context("the health check failed")?
+            .map_err(|s| {
+                tls(&s).unwrap_or_else(|| anyhow::Error::new(s).context("the health check failed"))
+            })?
             .into_inner()
             .status();
         anyhow::ensure!(

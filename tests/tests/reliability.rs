@@ -426,3 +426,47 @@ fn a_lost_session_is_told_apart_from_an_object_out_of_reach() {
     let r = env.step_raw(ACTIONS[0]).unwrap();
     assert!(!r.object_out_of_reach);
 }
+
+/// A self-signed certificate for localhost, marked a CA (`ca`) or a leaf.
+fn certificate(ca: bool) -> (Vec<u8>, Vec<u8>) {
+    let mut params = rcgen::CertificateParams::new(vec!["localhost".to_string()]).unwrap();
+    params.is_ca = if ca {
+        rcgen::IsCa::Ca(rcgen::BasicConstraints::Unconstrained)
+    } else {
+        rcgen::IsCa::ExplicitNoCa
+    };
+    let key = rcgen::KeyPair::generate().unwrap();
+    let cert = params.self_signed(&key).unwrap();
+    (cert.pem().into_bytes(), key.serialize_pem().into_bytes())
+}
+
+#[test]
+fn a_ca_certificate_used_as_the_servers_own_fails_at_once_with_what_to_do() {
+    let rt = runtime();
+    for ca in [false, true] {
+        let (cert, key) = certificate(ca);
+        let server = rt.block_on(TestServer::start(ServerConfig {
+            tls: Some((cert.clone(), key)),
+            ..Default::default()
+        }));
+        let conn = Connection {
+            url: format!("https://localhost:{}", server.addr.port()),
+            token: None,
+            ca_cert: Some(cert),
+        };
+        let t = Instant::now();
+        let result = GrpcEnv::new(&conn, "stick", 1, 0, Box::new(|_| {}));
+        match (ca, result) {
+            (false, Ok(mut env)) => {
+                env.step_raw(ACTIONS[0]).unwrap();
+            }
+            (true, Err(EnvError::Certificate(m))) => {
+                assert!(m.contains("CA:TRUE"), "{m}");
+                assert!(m.contains("basicConstraints=critical,CA:FALSE"), "{m}");
+                assert!(t.elapsed() < Duration::from_secs(5), "{:?}", t.elapsed());
+            }
+            (ca, r) => panic!("CA {ca}: {:?}", r.err()),
+        }
+        drop(server);
+    }
+}

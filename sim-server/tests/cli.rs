@@ -1,0 +1,161 @@
+//! The `sim-server` binary: flags refused with exit 2, shutdown by its
+//! deadline on SIGTERM with a silent connection open, accept errors that
+//! back off instead of spinning, and `health` against a certificate that
+//! TLS refuses.
+
+use std::io::{BufRead, BufReader};
+use std::net::TcpStream;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_sim-server");
+
+#[test]
+fn a_token_that_could_never_match_is_refused_at_start() {
+    for bad in ["héllo", "two words", ""] {
+        let out = Command::new(BIN)
+            .args(["--listen", "127.0.0.1:0", "--token", bad])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bad:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--token"), "{err}");
+    }
+}
+
+/// Starts the server with `args` under `sh -c` prefix `shell` (e.g. a
+/// ulimit); returns it and the address it listens on.
+fn start(shell: &str, args: &[&str]) -> (Child, String) {
+    let mut child = Command::new("sh")
+        .arg("-c")
+        .arg(format!("{shell} exec \"$0\" \"$@\""))
+        .arg(BIN)
+        .args(["--listen", "127.0.0.1:0"])
+        .args(args)
+        .env("NO_COLOR", "1")
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let addr = loop {
+        let line = lines.next().expect("the server stopped").unwrap();
+        if let Some(rest) = line.split("addr=").nth(1) {
+            break rest.split_whitespace().next().unwrap().to_string();
+        }
+    };
+    // Keep reading its log, so that it never blocks on a full pipe.
+    std::thread::spawn(move || for _ in lines {});
+    (child, addr)
+}
+
+fn signal(child: &Child, sig: &str) {
+    Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .unwrap();
+}
+
+#[test]
+fn sigterm_ends_the_server_by_its_deadline_with_a_silent_connection_open() {
+    let (mut child, addr) = start("", &["--shutdown-timeout", "1"]);
+    let _silent = TcpStream::connect(&addr).unwrap();
+    std::thread::sleep(Duration::from_millis(200));
+    let t = Instant::now();
+    signal(&child, "-TERM");
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            assert!(status.success(), "{status}");
+            break;
+        }
+        if t.elapsed() > Duration::from_secs(10) {
+            let _ = child.kill();
+            panic!("still running 10 s after SIGTERM");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(t.elapsed() < Duration::from_secs(5), "{:?}", t.elapsed());
+}
+
+/// CPU seconds (user and system) the process has used.
+fn cpu_seconds(pid: u32) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    // Fields after the command name, which is in parentheses.
+    let fields: Vec<&str> = stat
+        .rsplit_once(')')
+        .unwrap()
+        .1
+        .split_whitespace()
+        .collect();
+    let ticks: f64 = fields[11].parse::<f64>().unwrap() + fields[12].parse::<f64>().unwrap();
+    ticks / 100.0
+}
+
+#[test]
+#[cfg(target_os = "linux")]
+fn out_of_file_descriptors_the_server_waits_instead_of_spinning() {
+    let (mut child, addr) = start("ulimit -n 48;", &[]);
+    // More idle connections than the server has descriptors for.
+    let held: Vec<TcpStream> = (0..80)
+        .filter_map(|_| TcpStream::connect(&addr).ok())
+        .collect();
+    std::thread::sleep(Duration::from_millis(500));
+    let before = cpu_seconds(child.id());
+    std::thread::sleep(Duration::from_secs(2));
+    let used = cpu_seconds(child.id()) - before;
+    drop(held);
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(
+        used < 0.5,
+        "the server used {used:.2} s of CPU in 2 s while out of descriptors"
+    );
+}
+
+#[test]
+fn health_says_at_once_what_to_do_about_a_ca_certificate_used_as_the_servers_own() {
+    let dir = std::env::temp_dir().join(format!("sim-server-tls-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for ca in [false, true] {
+        let mut params = rcgen::CertificateParams::new(vec!["localhost".to_string()]).unwrap();
+        params.is_ca = if ca {
+            rcgen::IsCa::Ca(rcgen::BasicConstraints::Unconstrained)
+        } else {
+            rcgen::IsCa::ExplicitNoCa
+        };
+        let key = rcgen::KeyPair::generate().unwrap();
+        let cert = params.self_signed(&key).unwrap();
+        let (cert_path, key_path) = (
+            dir.join(format!("{ca}.pem")),
+            dir.join(format!("{ca}-key.pem")),
+        );
+        std::fs::write(&cert_path, cert.pem()).unwrap();
+        std::fs::write(&key_path, key.serialize_pem()).unwrap();
+        let (mut child, addr) = start(
+            "",
+            &[
+                "--tls-cert",
+                cert_path.to_str().unwrap(),
+                "--tls-key",
+                key_path.to_str().unwrap(),
+            ],
+        );
+        let port = addr.rsplit(':').next().unwrap();
+        let t = Instant::now();
+        let out = Command::new(BIN)
+            .args(["health", "--server", &format!("https://localhost:{port}")])
+            .args(["--ca-cert", cert_path.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let _ = child.kill();
+        let _ = child.wait();
+        let err = String::from_utf8_lossy(&out.stderr);
+        if ca {
+            assert_eq!(out.status.code(), Some(1), "{err}");
+            assert!(err.contains("CA:TRUE") && err.contains("CA:FALSE"), "{err}");
+            assert!(t.elapsed() < Duration::from_secs(3), "{:?}", t.elapsed());
+        } else {
+            assert!(out.status.success(), "{err}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
