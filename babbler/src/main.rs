@@ -334,11 +334,30 @@ fn object_seed(seed: u64, object: ObjectKind) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Writes `text` to `path` atomically (a temporary file, then a rename).
+/// Writes `text` to `path` atomically and durably: a temporary file of a
+/// unique name beside it, flushed to disk, renamed over `path`, and the
+/// folder flushed, so that a kill or a power cut leaves the old file or the
+/// new one, whole.
 fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    use std::io::Write;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let context = || format!("writing {}", path.display());
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".partial-")
+        .tempfile_in(dir)
+        .with_context(context)?;
+    tmp.write_all(text.as_bytes()).with_context(context)?;
+    tmp.as_file().sync_all().with_context(context)?;
+    tmp.persist(path)
+        .map_err(|e| e.error)
+        .with_context(context)?;
+    #[cfg(unix)]
+    std::fs::File::open(dir)
+        .and_then(|d| d.sync_all())
+        .with_context(context)?;
     Ok(())
 }
 

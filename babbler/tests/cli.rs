@@ -494,3 +494,73 @@ fn run_video_writes_a_gif_with_frames_from_inside_every_behavior() {
         .unwrap();
     assert_eq!(status.code(), Some(2));
 }
+
+/// Every sequence of a table, entries and candidates.
+fn all_sequences(table: &serde_json::Value) -> Vec<String> {
+    let mut v = sequences(table);
+    v.extend(list(table, "candidates"));
+    v
+}
+
+#[test]
+fn killed_at_any_moment_a_run_leaves_whole_tables_and_resumes_without_loss() {
+    let out = temp_dir("kills");
+    let json = out.join("stick.json");
+    let learn = || {
+        let mut c = babbler();
+        c.args([
+            "learn",
+            "--object",
+            "stick",
+            "--sim-minutes",
+            "8",
+            "--seed",
+            "4",
+            "--retests",
+            "1",
+            "--resume",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+        c
+    };
+    // Kills at moments spread over the run (a fixed pseudo-random series,
+    // so a failure can be repeated).
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut seen: Vec<String> = Vec::new();
+    let mut kills = 0;
+    for _ in 0..16 {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let wait = Duration::from_millis(150 + state % 900);
+        let mut child = learn().spawn().unwrap();
+        std::thread::sleep(wait);
+        if child.try_wait().unwrap().is_some() {
+            break; // It finished first.
+        }
+        child.kill().unwrap();
+        child.wait().unwrap();
+        kills += 1;
+        if let Ok(text) = std::fs::read_to_string(&json) {
+            let table: serde_json::Value = serde_json::from_str(&text)
+                .unwrap_or_else(|e| panic!("kill {kills} left a table that does not parse: {e}"));
+            let now = all_sequences(&table);
+            for s in &seen {
+                assert!(now.contains(s), "kill {kills}: {s:?} was lost");
+            }
+            seen = now;
+        }
+    }
+    assert!(kills >= 8, "only {kills} kills landed");
+    assert!(!seen.is_empty(), "no checkpoint held a candidate");
+    assert!(learn().status().unwrap().success());
+    let done = read_json(&json);
+    assert_eq!(done["complete"], true);
+    let last = all_sequences(&done);
+    for s in &seen {
+        assert!(last.contains(s), "the finished run lost {s:?}");
+    }
+}
