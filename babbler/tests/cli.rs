@@ -372,26 +372,54 @@ fn verify_reports_which_sequences_still_bind() {
     assert_eq!(output.status.code(), Some(2));
 }
 
+/// Not a test on its own: with `BABBLER_TEST_SERVE=<port>` in its
+/// environment, this test binary becomes a server on that port until it is
+/// killed (so that a test can kill a server process with SIGKILL).
 #[test]
-fn a_server_that_goes_away_and_comes_back_is_retried() {
+fn serve_when_asked() {
     use sim_server::server::{ServerConfig, serve};
-    // Each server on a runtime of its own: dropping the runtime kills the
-    // server and its connections at once, as a crash would.
-    let start = |port: u16| {
-        let rt = tokio::runtime::Runtime::new().unwrap();
-        let listener = rt
-            .block_on(tokio::net::TcpListener::bind(("127.0.0.1", port)))
-            .unwrap();
-        let port = listener.local_addr().unwrap().port();
-        rt.spawn(serve(
-            listener,
-            ServerConfig::default(),
-            std::future::pending(),
-        ));
-        (port, rt)
+    let Ok(port) = std::env::var("BABBLER_TEST_SERVE") else {
+        return;
     };
-    let (port, first) = start(0);
-    let out = temp_dir("retry");
+    let port: u16 = port.parse().unwrap();
+    let rt = tokio::runtime::Runtime::new().unwrap();
+    rt.block_on(async {
+        let listener = tokio::net::TcpListener::bind(("127.0.0.1", port))
+            .await
+            .unwrap();
+        serve(listener, ServerConfig::default(), std::future::pending())
+            .await
+            .unwrap();
+    });
+}
+
+/// A server process on `port` (see [`serve_when_asked`]), once it accepts.
+fn server_process(port: u16) -> std::process::Child {
+    let child = Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "serve_when_asked", "--nocapture"])
+        .env("BABBLER_TEST_SERVE", port.to_string())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(started.elapsed() < Duration::from_secs(20), "no server");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child
+}
+
+#[test]
+fn a_server_killed_mid_run_and_restarted_costs_the_run_no_entry() {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let mut server = server_process(port);
+    let out = temp_dir("sigkill");
+    let json = out.join("stick.json");
     let child = babbler()
         .args(["--server", &format!("http://127.0.0.1:{port}")])
         .args([
@@ -400,8 +428,10 @@ fn a_server_that_goes_away_and_comes_back_is_retried() {
             "stick",
             "--sim-minutes",
             "10",
+            "--seed",
+            "4",
             "--retests",
-            "0",
+            "1",
         ])
         .arg("--out")
         .arg(&out)
@@ -409,21 +439,40 @@ fn a_server_that_goes_away_and_comes_back_is_retried() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
+    // Kill the server once a checkpoint holds a candidate.
+    let started = Instant::now();
+    let before = loop {
+        assert!(started.elapsed() < Duration::from_secs(120), "no candidate");
+        if let Ok(text) = std::fs::read_to_string(&json)
+            && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
+            && !v["candidates"].as_array().unwrap().is_empty()
+        {
+            break v;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    server.kill().unwrap(); // SIGKILL
+    server.wait().unwrap();
     std::thread::sleep(Duration::from_millis(1500));
-    first.shutdown_background();
-    std::thread::sleep(Duration::from_millis(1500));
-    let (_, _second) = start(port);
+    let mut again = server_process(port);
     let output = child.wait_with_output().unwrap();
+    let _ = again.kill();
+    let _ = again.wait();
     let err = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "{err}");
     assert!(
         err.contains("unavailable") && err.contains("retry"),
         "{err}"
     );
-    assert!(err.contains("opening a new one"), "{err}");
-    let table = read_json(&out.join("stick.json"));
+    assert!(err.contains("opening a new session"), "{err}");
+    let table = read_json(&json);
     assert_eq!(table["complete"], true);
+    assert!(table["sessions_lost"].as_u64().unwrap() >= 1, "{table}");
     assert!(table["sim_seconds"].as_f64().unwrap() >= 600.0);
+    let after = all_sequences(&table);
+    for s in all_sequences(&before) {
+        assert!(after.contains(&s), "the restart lost {s:?}");
+    }
 }
 
 #[test]
