@@ -504,6 +504,54 @@ mod tests {
     }
 
     #[test]
+    fn tokens_are_printable_ascii_and_compared_whole() {
+        assert!(check_token("abc-123_XYZ.~").is_ok());
+        for bad in ["", "héllo", "two words", "tab\there", "nul\0"] {
+            assert!(check_token(bad).is_err(), "{bad:?}");
+        }
+        assert!(same_secret(b"s3cret", b"s3cret"));
+        for wrong in [&b""[..], b"s3cre", b"s3cret!", b"S3cret", b"x3cret"] {
+            assert!(!same_secret(wrong, b"s3cret"), "{wrong:?}");
+        }
+    }
+
+    #[derive(Debug)]
+    struct Chain(&'static str, Option<Box<Chain>>);
+
+    impl std::fmt::Display for Chain {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str(self.0)
+        }
+    }
+
+    impl std::error::Error for Chain {
+        fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+            self.1.as_deref().map(|c| c as _)
+        }
+    }
+
+    #[test]
+    fn tls_failures_are_found_anywhere_in_an_error_chain_and_named() {
+        let wrapped =
+            |root: &'static str| Chain("transport error", Some(Box::new(Chain(root, None))));
+        let ca = wrapped("invalid peer certificate: Other(OtherError(CaUsedAsEndEntity))");
+        let m = tls_failure(&ca, "--ca-cert").unwrap();
+        assert!(
+            m.contains("CA:TRUE") && m.contains("CA:FALSE") && m.contains("--ca-cert"),
+            "{m}"
+        );
+        let m = tls_failure(
+            &wrapped("invalid peer certificate: UnknownIssuer"),
+            "ca_cert",
+        )
+        .unwrap();
+        assert!(m.contains("not signed by") && m.contains("ca_cert"), "{m}");
+        let m = tls_failure(&wrapped("invalid peer certificate: NotValidForName"), "x").unwrap();
+        assert!(m.contains("host name"), "{m}");
+        assert!(tls_failure(&wrapped("tcp connect error: Connection refused"), "x").is_none());
+    }
+
+    #[test]
     fn a_ca_certificate_goes_with_tls_and_only_with_it() {
         assert_eq!(check_ca_cert("https://h:1", true, "--ca-cert"), Ok(()));
         assert_eq!(check_ca_cert("http://h:1", false, "--ca-cert"), Ok(()));
