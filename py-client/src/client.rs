@@ -62,10 +62,12 @@ fn embedded_server(rt: &Runtime) -> Result<(String, Embedded), Failure> {
         .local_addr()
         .map_err(|e| Failure::new(Cause::Connection, e.to_string()))?;
     let (stop, stopped) = oneshot::channel::<()>();
-    // Only this process talks to it, and a notebook may sit idle for hours:
-    // its sessions never expire.
+    // Only this process talks to it, and a notebook may sit idle for hours
+    // (the runtime, and so the client's answers to pings, with it): its
+    // sessions never expire and its connection is never closed for silence.
     let config = sim_server::server::ServerConfig {
         idle_timeout: Duration::MAX,
+        connection_silence: Duration::MAX,
         ..Default::default()
     };
     let task = rt.spawn(async move {

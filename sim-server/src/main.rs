@@ -131,6 +131,7 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
         max_connections: cli.max_connections as usize,
         shutdown_timeout: Duration::from_secs(cli.shutdown_timeout),
         frame_budget_mib: cli.frame_budget_mib as usize,
+        ..Default::default()
     };
     let listener = tokio::net::TcpListener::bind(cli.listen)
         .await

@@ -47,6 +47,8 @@ pub struct ServerConfig {
     pub shutdown_timeout: Duration,
     /// MiB of frames that requests may hold at once, server-wide.
     pub frame_budget_mib: usize,
+    /// A connection from which no byte has come for this long is closed.
+    pub connection_silence: Duration,
 }
 
 impl Default for ServerConfig {
@@ -59,6 +61,7 @@ impl Default for ServerConfig {
             max_connections: DEFAULT_MAX_CONNECTIONS,
             shutdown_timeout: Duration::from_secs(10),
             frame_budget_mib: DEFAULT_FRAME_BUDGET_MIB,
+            connection_silence: CONNECTION_SILENCE,
         }
     }
 }
@@ -76,9 +79,9 @@ pub const KEEPALIVE_INTERVAL: Duration = Duration::from_secs(30);
 /// See [`KEEPALIVE_INTERVAL`].
 pub const KEEPALIVE_TIMEOUT: Duration = Duration::from_secs(20);
 
-/// A connection from which no byte has come for this long is closed: a
-/// live client answers the pings of [`KEEPALIVE_INTERVAL`], so only one
-/// that never spoke HTTP/2, or went silent, reaches it.
+/// By default, a connection from which no byte has come for this long is
+/// closed: a live client answers the pings of [`KEEPALIVE_INTERVAL`], so
+/// only one that never spoke HTTP/2, or went silent, reaches it.
 pub const CONNECTION_SILENCE: Duration = Duration::from_secs(75);
 
 /// Pause after an accept error that is the server's own (out of file
@@ -145,15 +148,16 @@ fn same_secret(given: &[u8], expected: &[u8]) -> bool {
 
 /// An accepted client connection: holds its place under the connection
 /// cap while it lives, and closes when no byte has come from the client
-/// for [`CONNECTION_SILENCE`].
+/// for its silence timeout.
 pub struct Conn {
     tcp: TcpStream,
     _slot: OwnedSemaphorePermit,
     silence: Pin<Box<tokio::time::Sleep>>,
+    quiet: Duration,
 }
 
 impl Conn {
-    fn new(tcp: TcpStream, slot: OwnedSemaphorePermit) -> Self {
+    fn new(tcp: TcpStream, slot: OwnedSemaphorePermit, quiet: Duration) -> Self {
         // Dead peers are found by the kernel too, behind NATs that forget.
         let keepalive = socket2::TcpKeepalive::new().with_time(Duration::from_secs(60));
         let _ = socket2::SockRef::from(&tcp).set_tcp_keepalive(&keepalive);
@@ -162,7 +166,8 @@ impl Conn {
         Conn {
             tcp,
             _slot: slot,
-            silence: Box::pin(tokio::time::sleep(CONNECTION_SILENCE)),
+            silence: Box::pin(tokio::time::sleep(quiet)),
+            quiet,
         }
     }
 }
@@ -186,7 +191,11 @@ impl AsyncRead for Conn {
         match Pin::new(&mut this.tcp).poll_read(cx, buf) {
             Poll::Ready(Ok(())) => {
                 if buf.filled().len() > before {
-                    let next = tokio::time::Instant::now() + CONNECTION_SILENCE;
+                    let now = tokio::time::Instant::now();
+                    // A silence timeout of Duration::MAX: a year is for ever.
+                    let next = now
+                        .checked_add(this.quiet)
+                        .unwrap_or(now + Duration::from_secs(365 * 86_400));
                     this.silence.as_mut().reset(next);
                 }
                 Poll::Ready(Ok(()))
@@ -253,6 +262,7 @@ fn server_side(e: &io::Error) -> bool {
 async fn accept_loop(
     listener: TcpListener,
     max: usize,
+    quiet: Duration,
     out: tokio::sync::mpsc::Sender<io::Result<Conn>>,
     stop: Arc<tokio::sync::Notify>,
 ) {
@@ -264,7 +274,7 @@ async fn accept_loop(
             slot = Arc::clone(&slots).acquire_owned() => match slot {
                 Ok(slot) => tokio::select! {
                     () = stop.notified() => return,
-                    a = listener.accept() => a.map(|(tcp, _)| Conn::new(tcp, slot)),
+                    a = listener.accept() => a.map(|(tcp, _)| Conn::new(tcp, slot, quiet)),
                 },
                 Err(_) => return,
             },
@@ -351,6 +361,7 @@ pub async fn serve(
     let acceptor = tokio::spawn(accept_loop(
         listener,
         config.max_connections,
+        config.connection_silence,
         tx,
         Arc::clone(&stop),
     ));

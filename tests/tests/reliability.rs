@@ -470,3 +470,45 @@ fn a_ca_certificate_used_as_the_servers_own_fails_at_once_with_what_to_do() {
         drop(server);
     }
 }
+
+#[test]
+fn a_connection_that_says_nothing_is_closed() {
+    use tokio::io::AsyncReadExt;
+    let rt = runtime();
+    rt.block_on(async {
+        let server = TestServer::start(ServerConfig {
+            connection_silence: Duration::from_millis(300),
+            max_connections: 1,
+            ..Default::default()
+        })
+        .await;
+        let mut silent = tokio::net::TcpStream::connect(server.addr).await.unwrap();
+        let mut buf = [0u8; 64];
+        let t = Instant::now();
+        // The server closes it: the read ends (EOF or reset) instead of
+        // waiting for ever.
+        let closed = tokio::time::timeout(Duration::from_secs(5), async {
+            loop {
+                match silent.read(&mut buf).await {
+                    Ok(0) | Err(_) => break,
+                    Ok(_) => {}
+                }
+            }
+        })
+        .await;
+        assert!(closed.is_ok(), "a silent connection held its place");
+        assert!(
+            t.elapsed() >= Duration::from_millis(250),
+            "{:?}",
+            t.elapsed()
+        );
+        // Its place is free for a real client, which keeps its connection
+        // while it talks.
+        let mut c = server.client().await;
+        for _ in 0..3 {
+            c.get_spec(v1::GetSpecRequest {}).await.unwrap();
+            tokio::time::sleep(Duration::from_millis(200)).await;
+        }
+        server.shutdown().await;
+    });
+}
