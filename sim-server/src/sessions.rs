@@ -163,15 +163,19 @@ impl Session {
         let _in_use = InUse::new(self);
         let turn = self.claim(id, request_id)?;
         let (tx, rx) = tokio::sync::oneshot::channel();
+        let mut reply = Reply {
+            turn: Some(turn),
+            tx: Some(tx),
+        };
         let job: Job = Box::new(move |w| {
-            if tx.is_closed() {
+            if reply.tx.as_ref().is_none_or(|tx| tx.is_closed()) {
                 return;
             }
             let out = f(w);
-            // Free the world before the answer goes out: the caller's next
-            // request may come the moment it has it.
-            drop(turn);
-            let _ = tx.send(out);
+            reply.turn = None;
+            if let Some(tx) = reply.tx.take() {
+                let _ = tx.send(out);
+            }
         });
         let sent = self
             .jobs
@@ -190,6 +194,21 @@ impl Session {
 
     fn idle_for(&self, now: Instant) -> Duration {
         now.saturating_duration_since(*self.last_used.lock().unwrap_or_else(|p| p.into_inner()))
+    }
+}
+
+/// A job's turn and its answer's channel: the turn is given back before
+/// the answer goes out (or, when the job panics, before the caller learns
+/// of it), since the caller's next request may come the moment it knows.
+struct Reply<T> {
+    turn: Option<TurnGuard>,
+    tx: Option<tokio::sync::oneshot::Sender<T>>,
+}
+
+impl<T> Drop for Reply<T> {
+    fn drop(&mut self) {
+        self.turn = None;
+        self.tx = None;
     }
 }
 

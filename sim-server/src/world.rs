@@ -1189,8 +1189,14 @@ pub fn rest_pose(kind: ObjectKind, placement: Placement) -> Pose {
             tilt -= 0.0005;
         }
     }
-    let rotation =
-        Rotation::from_rotation_z(placement.yaw as f32) * Rotation::from_rotation_y(tilt);
+    // Any finite yaw is a turn: one past a full turn is brought within it
+    // first (as f32, a yaw past 3.4e38 would be infinite).
+    let yaw = if placement.yaw.abs() > std::f64::consts::TAU {
+        placement.yaw.rem_euclid(std::f64::consts::TAU)
+    } else {
+        placement.yaw
+    };
+    let rotation = Rotation::from_rotation_z(yaw as f32) * Rotation::from_rotation_y(tilt);
     Pose::from_parts(
         Vector::new(
             placement.x as f32,
@@ -1239,5 +1245,27 @@ mod tests {
             World::new(ObjectKind::Stick, 1, 5000, None),
             Err(WorldError::SampleEvery(5000))
         ));
+    }
+
+    #[test]
+    fn any_finite_yaw_is_a_turn_even_one_too_big_for_f32() {
+        let at = |yaw: f64| {
+            let w = World::new(
+                ObjectKind::Stick,
+                1,
+                0,
+                Some(Placement {
+                    x: 0.3,
+                    y: 0.0,
+                    yaw,
+                }),
+            )
+            .unwrap();
+            w.observe().flat()
+        };
+        let huge = at(1e300);
+        assert!(huge.iter().all(|v| v.is_finite()));
+        assert_eq!(huge, at(1e300_f64.rem_euclid(std::f64::consts::TAU)));
+        assert_eq!(at(0.5), at(0.5));
     }
 }
