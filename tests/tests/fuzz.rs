@@ -21,41 +21,23 @@
 //! FUZZ_CASES=5000 cargo test --release -p e2e-tests --test fuzz
 //! ```
 //!
-//! Known findings, excluded from the assertions where marked `FINDING`:
+//! What it found, and what became of it:
 //!
 //! 1. A request body that is not valid protobuf (bytes that do not parse,
 //!    or a string field that is not UTF-8) is answered INTERNAL
 //!    ("failed to decode Protobuf message: …"): tonic-prost's decoder maps
 //!    every `prost::DecodeError` to `Status::internal`
 //!    (`tonic_prost::codec::from_decode_error`), before the service sees
-//!    the request, so the service's own error mapping never applies.
-//! 2. A status message echoes the string it refuses in full, escaped as
-//!    Rust's `{:?}` writes it: a session id in NOT_FOUND
-//!    (`SessionError::NotFound`, `sim-server/src/sessions.rs`), an object
-//!    name in INVALID_ARGUMENT (`UnknownObject`,
-//!    `sim-server/src/catalogue.rs`), a camera name likewise
-//!    (`RenderError::UnknownView`, `sim-server/src/render.rs`). A string of
-//!    a few thousand characters gives a message past 4 kB; once the message
-//!    as sent (percent-encoded in the `grpc-message` trailer: three bytes
-//!    for each byte outside ASCII) passes the client's 16 KiB header list
-//!    limit (hyper's default), the client cannot read the answer at all and
-//!    reports INTERNAL "h2 protocol error: http2 error" instead of the
-//!    server's code (RESOURCE_EXHAUSTED with the same message past about
-//!    30 kB): 17 000 × "a" as an object, or 3 000 × "é" or × U+0001 as a
-//!    session id, do that. The connection mostly survives, but the next
-//!    request on it was CANCELLED once in 20 tries. When a request carried
-//!    a string of more than 300 characters, its answer is neither held to
-//!    the 4 kB bound nor refused for that INTERNAL, and after such an
-//!    answer the traffic goes on on a new connection.
-//! 3. A placement whose yaw is finite as a double but past f32's range
-//!    (|yaw| > 3.4e38, e.g. 1e300) passes `validate_placement` (it checks
-//!    `is_finite` on the f64, `sim-server/src/world.rs`), then `rest_pose`
-//!    casts it `as f32` to ±inf: CreateSession and Reset answer OK with 24
-//!    NaN corner values in the observation, the world is diverged from the
-//!    start, and every Step gets FAILED_PRECONDITION ("diverged; reset it")
-//!    until a Reset with a sane placement. INVALID_ARGUMENT at the
-//!    CreateSession or Reset would be right. Observations are not checked
-//!    for finiteness after such a request.
+//!    the request, so the service's own error mapping never applies. Still
+//!    so; allowed below where marked `FINDING`.
+//! 2. A status message echoed the string it refused in full (a session
+//!    id, an object or camera name): past the client's 16 KiB header
+//!    limit the client could not read the answer at all. Fixed: echoes are
+//!    cut to a short prefix (`sim_server::text::excerpt`), and every
+//!    message is held to 4 kB below, long input included.
+//! 3. A yaw finite as a double but past f32's range (1e300) made the
+//!    world's corners NaN. Fixed: a yaw past a full turn is brought within
+//!    one first; every OK observation is checked to be finite below.
 //!
 //! A failure prints its smallest case; nothing is written beside the
 //! sources.
@@ -450,40 +432,12 @@ fn clean() -> impl Strategy<Value = Clean> {
 
 // ------------------------------------------------------------------- checks
 
-/// Whether a request carried a string of more than 300 characters (see
-/// finding 2).
-fn has_long_text(op: &Op, id: &str) -> bool {
-    let long = |s: &str| s.chars().count() > 300;
-    long(id)
-        || match op {
-            Op::Create(r) => long(&r.object),
-            Op::Reset(_, r) => long(&r.object),
-            Op::Step(_, r) => r
-                .frames
-                .as_ref()
-                .and_then(|f| f.settings.as_ref())
-                .is_some_and(|s| long(&s.camera)),
-            Op::Render(_, r) => r.settings.as_ref().is_some_and(|s| long(&s.camera)),
-            _ => false,
-        }
-}
-
-/// Checks an observation of an OK answer: 149 values, all finite, unless
-/// the request placed the object with a yaw past f32's range (finding 3).
+/// Checks an observation of an OK answer: 149 values, all finite.
 fn check_observation(op: &Op, o: Option<v1::Observation>) {
     let o = o.expect("an observation");
     assert_eq!(o.values.len(), 149);
-    let placement = match op {
-        Op::Create(r) => r.placement,
-        Op::Reset(_, r) => r.placement,
-        _ => None,
-    };
-    // FINDING 3 (see the file's doc): such a yaw is accepted and gives NaN.
-    let yaw_overflows = placement.is_some_and(|p| p.yaw.abs() > f64::from(f32::MAX));
-    if !yaw_overflows {
-        let bad = o.values.iter().filter(|v| !v.is_finite()).count();
-        assert_eq!(bad, 0, "{bad} values not finite after {op:?}");
-    }
+    let bad = o.values.iter().filter(|v| !v.is_finite()).count();
+    assert_eq!(bad, 0, "{bad} values not finite after {op:?}");
 }
 
 /// Checks one answer of the arbitrary traffic; returns its message when OK.
@@ -511,12 +465,9 @@ fn judge<T>(
     let undecodable = matches!(op, Op::Raw(..))
         && code == Code::Internal
         && message.starts_with("failed to decode Protobuf message");
-    // FINDING 2 (see the file's doc): an echo past the client's header
-    // limit reaches the client as INTERNAL (or RESOURCE_EXHAUSTED) "h2
-    // protocol error", and may cancel the connection's next request.
-    *unreadable = has_long_text(op, id) && message == "h2 protocol error: http2 error";
+    *unreadable = false;
     assert!(
-        ALLOWED.contains(&code) || undecodable || (*unreadable && code == Code::Internal),
+        ALLOWED.contains(&code) || undecodable,
         "{code:?} ({message:.600}) for {}",
         short_op()
     );
@@ -525,15 +476,13 @@ fn judge<T>(
         "{code:?} without a message for {}",
         short_op()
     );
-    // FINDING 2 (see the file's doc): refused strings are echoed in full.
-    if !has_long_text(op, id) {
-        assert!(
-            message.len() < 4096,
-            "{code:?} with a message of {} bytes for {}",
-            message.len(),
-            short_op()
-        );
-    }
+    assert!(
+        message.len() < 4096,
+        "{code:?} with a message of {} bytes for {} (id of {} bytes)",
+        message.len(),
+        short_op(),
+        id.len()
+    );
     None
 }
 
