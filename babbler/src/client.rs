@@ -55,7 +55,12 @@ impl Connection {
                 EnvError::InvalidArgument(format!("{:?} is not a valid server URL: {e}", self.url))
             })?
             .tcp_nodelay(true)
-            .connect_timeout(Duration::from_secs(5));
+            .connect_timeout(Duration::from_secs(5))
+            // A connection that went dead under a call (a peer gone without
+            // a word) is found by its unanswered pings, not waited on.
+            .http2_keep_alive_interval(Duration::from_secs(20))
+            .keep_alive_timeout(Duration::from_secs(10))
+            .keep_alive_while_idle(true);
         sim_server::server::check_ca_cert(&self.url, self.ca_cert.is_some(), "--ca-cert")
             .map_err(EnvError::InvalidArgument)?;
         if let Some(pem) = &self.ca_cert {

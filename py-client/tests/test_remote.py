@@ -96,11 +96,14 @@ class LossyProxy:
                 dst.sendall(data)
         except OSError:
             pass
+        # shutdown() wakes the other direction's blocked recv and sends the
+        # client its FIN; close() alone would leave it waiting.
         for s in (src, dst):
             try:
-                s.close()
+                s.shutdown(__import__("socket").SHUT_RDWR)
             except OSError:
                 pass
+            s.close()
 
     def close(self):
         self.listener.close()
