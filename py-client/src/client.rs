@@ -327,7 +327,13 @@ impl Client {
             spec,
             perception,
             rt,
-            steps: AtomicU64::new(0),
+            // From a random start: clients that share a session (by its
+            // id) do not number their requests alike.
+            steps: AtomicU64::new(
+                babbler::client::creation_id()
+                    .map_err(|e| Failure::new(Cause::Other, e.to_string()))?
+                    >> 1,
+            ),
         })
     }
 

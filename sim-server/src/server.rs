@@ -435,13 +435,15 @@ pub fn check_ca_cert(url: &str, has_ca_cert: bool, option: &str) -> Result<(), S
     }
 }
 
-/// What to do about a TLS failure found in the error chain of `err` (a
-/// failed call's status, a failed connection), or `None` when it is not
-/// one: the server's certificate refused, or the handshake failed.
+/// What to do about a TLS failure found in the causes of `err` (a failed
+/// call's status, a failed connection), or `None` when it is not one: the
+/// server's certificate refused, or the handshake failed.
 /// `ca_option` names the client's setting (`--ca-cert`, `ca_cert`).
 pub fn tls_failure(err: &(dyn std::error::Error + 'static), ca_option: &str) -> Option<String> {
+    // Only the causes: a status's own message is the server's, and may
+    // echo what the client sent ("session \"Expired\" does not exist").
     let (mut chain, mut root) = (String::new(), String::new());
-    let mut e: Option<&(dyn std::error::Error + 'static)> = Some(err);
+    let mut e: Option<&(dyn std::error::Error + 'static)> = err.source();
     while let Some(x) = e {
         root = x.to_string();
         chain.push_str(&format!("{x} | {x:?} | "));
@@ -545,6 +547,9 @@ mod tests {
     fn tls_failures_are_found_anywhere_in_an_error_chain_and_named() {
         let wrapped =
             |root: &'static str| Chain("transport error", Some(Box::new(Chain(root, None))));
+        // A message of the error itself is not a cause: a session named
+        // "Expired" is not a certificate problem.
+        assert!(tls_failure(&Chain("session \"Expired\" does not exist", None), "x").is_none());
         let ca = wrapped("invalid peer certificate: Other(OtherError(CaUsedAsEndEntity))");
         let m = tls_failure(&ca, "--ca-cert").unwrap();
         assert!(

@@ -64,9 +64,20 @@ pub enum Fault {
         /// The whole budget, MiB.
         budget_mib: usize,
     },
-    /// A retry whose request id belongs to another kind of request.
+    /// Frames that could never fit the server's budget.
     #[error(
-        "request_id {0} was that of the session's previous request of another kind (a Step and a Reset may not share an id): number every Step and Reset of a session anew"
+        "the frames asked for may need {need_mib:.1} MiB (their most: 240 frames, or 96 MiB) and the server's whole frame budget is {budget_mib} MiB: ask for smaller frames, or start the server with a larger --frame-budget-mib"
+    )]
+    FrameTooBig {
+        /// MiB the request needs at most.
+        need_mib: f64,
+        /// The whole budget, MiB.
+        budget_mib: usize,
+    },
+    /// A request id that was the session's previous request's, for another
+    /// request.
+    #[error(
+        "request_id {0} was that of the session's previous request, which was another request (a retry must repeat its request exactly): number every Step and Reset of a session anew, from a random start when several clients share a session"
     )]
     ReusedId(u64),
     /// A bug on the server's side.
@@ -85,7 +96,9 @@ impl From<Fault> for Status {
             | Fault::Kind(_)
             | Fault::ReusedId(_) => Status::invalid_argument(message),
             Fault::Session(SessionError::Busy(_)) => Status::aborted(message),
-            Fault::FrameBudget { .. } => Status::resource_exhausted(message),
+            Fault::FrameBudget { .. } | Fault::FrameTooBig { .. } => {
+                Status::resource_exhausted(message)
+            }
             Fault::Session(SessionError::NotFound(_)) => Status::not_found(message),
             Fault::Session(SessionError::Full(_)) => Status::resource_exhausted(message),
             Fault::Session(SessionError::Broken(_)) => Status::failed_precondition(message),
@@ -143,6 +156,12 @@ impl FrameBudget {
     /// Takes `bytes` from the budget at once, or says how much is free.
     pub fn take(&self, bytes: usize) -> Result<OwnedSemaphorePermit, Fault> {
         let mib = |b: usize| b as f64 / f64::from(1u32 << 20);
+        if bytes > self.mib << 20 {
+            return Err(Fault::FrameTooBig {
+                need_mib: mib(bytes),
+                budget_mib: self.mib,
+            });
+        }
         u32::try_from(bytes)
             .ok()
             .and_then(|n| Arc::clone(&self.bytes).try_acquire_many_owned(n).ok())
@@ -168,22 +187,33 @@ fn shrink(mut permit: OwnedSemaphorePermit, bytes: usize) -> OwnedSemaphorePermi
     permit
 }
 
-/// A response kept for a retry of its request, with the frame bytes it
-/// holds.
+/// A response kept for a retry of its request, with the request's
+/// fingerprint and the frame bytes it holds.
 struct Kept<R> {
     response: R,
+    fingerprint: u64,
     _frames: Option<OwnedSemaphorePermit>,
 }
 
-/// The kept response of request `request_id`, if `last` holds one of type
-/// `R`; an error when it holds another kind's.
+/// A request's fingerprint: a retry is the same request, byte for byte.
+fn fingerprint(request: &impl prost::Message) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    request.encode_to_vec().hash(&mut h);
+    h.finish()
+}
+
+/// The kept response of request `request_id` with fingerprint `print`, if
+/// `last` holds it; an error when that id was another request's.
 fn kept<R: Clone + 'static>(
     last: &Option<(u64, Box<dyn Any + Send>)>,
     request_id: u64,
+    print: u64,
 ) -> Result<Option<R>, Fault> {
     match last {
         Some((id, previous)) if request_id != 0 && *id == request_id => previous
             .downcast_ref::<Kept<R>>()
+            .filter(|k| k.fingerprint == print)
             .map(|k| Some(k.response.clone()))
             .ok_or(Fault::ReusedId(request_id)),
         _ => Ok(None),
@@ -339,31 +369,41 @@ impl Simulator for SimulatorService {
             return Ok(Response::new(self.create(object, &req).await?));
         }
         // A retry waits for its first try, then finds the session it made.
-        let creation = self.sessions.creation(req.request_id);
-        let mut made = creation.lock().await;
-        if let Some(session_id) = made.clone()
-            && let Ok(session) = self.sessions.get(&session_id)
-        {
-            let obs = session
-                .run(&session_id, 0, |w| observation(&w.observe()))
-                .await
-                .map_err(Fault::from)?;
-            return Ok(Response::new(v1::CreateSessionResponse {
-                session_id,
-                observation: Some(obs),
-            }));
-        }
-        match self.create(object, &req).await {
-            Ok(r) => {
-                *made = Some(r.session_id.clone());
-                Ok(Response::new(r))
+        let print = fingerprint(&req);
+        let (mut made, mut pending) = loop {
+            let slot = self.sessions.creation(req.request_id);
+            let made = Arc::clone(&slot).lock_owned().await;
+            // The first try may have failed, or been given up, and let its
+            // slot go while this one waited: then take the slot anew.
+            if self.sessions.is_creation(req.request_id, &slot) {
+                let pending = Pending {
+                    sessions: Arc::clone(&self.sessions),
+                    request_id: req.request_id,
+                    slot,
+                    made: made.is_some(),
+                };
+                break (made, pending);
             }
-            Err(f) => {
-                drop(made);
-                self.sessions.forget_creation(req.request_id);
-                Err(f.into())
+        };
+        if let Some((session_id, first)) = made.clone() {
+            if first != print {
+                return Err(Fault::ReusedId(req.request_id).into());
+            }
+            if let Ok(session) = self.sessions.get(&session_id) {
+                let obs = session
+                    .run(&session_id, 0, |w| observation(&w.observe()))
+                    .await
+                    .map_err(Fault::from)?;
+                return Ok(Response::new(v1::CreateSessionResponse {
+                    session_id,
+                    observation: Some(obs),
+                }));
             }
         }
+        let r = self.create(object, &req).await?;
+        *made = Some((r.session_id.clone(), print));
+        pending.made = true;
+        Ok(Response::new(r))
     }
 
     async fn reset(
@@ -379,6 +419,7 @@ impl Simulator for SimulatorService {
         let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
         let place = placement(req.placement);
         let request_id = req.request_id;
+        let print = fingerprint(&req);
         let memo = session.last_step();
         let response = session
             .run(
@@ -386,7 +427,7 @@ impl Simulator for SimulatorService {
                 request_id,
                 move |world| -> Result<_, Fault> {
                     let mut last = memo.lock().unwrap_or_else(|p| p.into_inner());
-                    if let Some(r) = kept::<v1::ResetResponse>(&last, request_id)? {
+                    if let Some(r) = kept::<v1::ResetResponse>(&last, request_id, print)? {
                         return Ok(r);
                     }
                     *last = None;
@@ -397,6 +438,7 @@ impl Simulator for SimulatorService {
                     if request_id != 0 {
                         let k = Kept {
                             response: response.clone(),
+                            fingerprint: print,
                             _frames: None,
                         };
                         *last = Some((request_id, Box::new(k)));
@@ -414,6 +456,7 @@ impl Simulator for SimulatorService {
         request: Request<v1::StepRequest>,
     ) -> Result<Response<v1::StepResponse>, Status> {
         let req = request.into_inner();
+        let print = fingerprint(&req);
         let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
         let behavior = behavior_of(req.action)?;
         let include = req.include_trajectory;
@@ -432,7 +475,7 @@ impl Simulator for SimulatorService {
                     // On the world's thread, after the first try of a retry: a
                     // retry of the previous request gets its response again.
                     let mut last = memo.lock().unwrap_or_else(|p| p.into_inner());
-                    if let Some(r) = kept::<v1::StepResponse>(&last, request_id)? {
+                    if let Some(r) = kept::<v1::StepResponse>(&last, request_id, print)? {
                         return Ok(r);
                     }
                     // The kept response gives its frames back before new ones
@@ -447,6 +490,7 @@ impl Simulator for SimulatorService {
                         let held = response.frames.iter().map(|f| f.data.len()).sum();
                         let k = Kept {
                             response: response.clone(),
+                            fingerprint: print,
                             _frames: permit.map(|p| shrink(p, held)),
                         };
                         *last = Some((request_id, Box::new(k)));
@@ -489,6 +533,25 @@ impl Simulator for SimulatorService {
         self.sessions.remove(&id).map_err(Fault::from)?;
         tracing::debug!(session_id = %id, "session closed");
         Ok(Response::new(v1::CloseSessionResponse {}))
+    }
+}
+
+/// A CreateSession request id's slot while its session is being made: let
+/// go (the id forgotten) unless the session was made, however the request
+/// ends (an error, a caller that gave up).
+struct Pending {
+    sessions: Arc<Sessions>,
+    request_id: u64,
+    slot: crate::sessions::Creation,
+    made: bool,
+}
+
+impl Drop for Pending {
+    fn drop(&mut self) {
+        if !self.made {
+            self.sessions
+                .forget_creation_of(self.request_id, &self.slot);
+        }
     }
 }
 

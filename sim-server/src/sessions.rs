@@ -240,8 +240,9 @@ pub struct Sessions {
     creations: Mutex<HashMap<u64, Creation>>,
 }
 
-/// The session a CreateSession request made, once it has.
-pub type Creation = Arc<tokio::sync::Mutex<Option<String>>>;
+/// The session a CreateSession request made, once it has, with the
+/// request's fingerprint.
+pub type Creation = Arc<tokio::sync::Mutex<Option<(String, u64)>>>;
 
 impl Sessions {
     /// A registry holding at most `max` sessions.
@@ -267,6 +268,21 @@ impl Sessions {
     /// Forgets a CreateSession request id whose session was not made.
     pub fn forget_creation(&self, request_id: u64) {
         self.creations().remove(&request_id);
+    }
+
+    /// Whether `slot` is still request `request_id`'s.
+    pub fn is_creation(&self, request_id: u64, slot: &Creation) -> bool {
+        self.creations()
+            .get(&request_id)
+            .is_some_and(|s| Arc::ptr_eq(s, slot))
+    }
+
+    /// Forgets request `request_id` if `slot` is still its.
+    pub fn forget_creation_of(&self, request_id: u64, slot: &Creation) {
+        let mut c = self.creations();
+        if c.get(&request_id).is_some_and(|s| Arc::ptr_eq(s, slot)) {
+            c.remove(&request_id);
+        }
     }
 
     fn forget_session(&self, s: &Session) {
@@ -530,9 +546,10 @@ mod tests {
         let s = Sessions::new(4);
         let slot = s.creation(42);
         let id = s.insert_for(world(), 42).unwrap();
-        *slot.try_lock().unwrap() = Some(id.clone());
+        *slot.try_lock().unwrap() = Some((id.clone(), 7));
         let again = s.creation(42);
-        assert_eq!(again.try_lock().unwrap().as_deref(), Some(id.as_str()));
+        assert!(s.is_creation(42, &again));
+        assert_eq!(again.try_lock().unwrap().clone(), Some((id.clone(), 7)));
         // Closing the session forgets its request id.
         s.remove(&id).unwrap();
         assert!(s.creation(42).try_lock().unwrap().is_none());

@@ -512,3 +512,38 @@ fn a_connection_that_says_nothing_is_closed() {
         server.shutdown().await;
     });
 }
+
+#[test]
+fn a_request_id_answers_only_a_repeat_of_its_own_request() {
+    let rt = runtime();
+    rt.block_on(async {
+        let server = TestServer::start(ServerConfig::default()).await;
+        let mut c = server.client().await;
+        let id = create(&mut c, "stick", 2).await.session_id;
+        c.step(step(&id, 8, 5)).await.unwrap();
+        // Another behavior under the same id is not answered with the kept
+        // response, nor run: it is refused.
+        let e = c.step(step(&id, 13, 5)).await.unwrap_err();
+        assert_eq!(e.code(), Code::InvalidArgument, "{e}");
+        assert!(e.message().contains("request_id 5"), "{e}");
+        let reset = v1::ResetRequest {
+            session_id: id.clone(),
+            request_id: 5,
+            ..Default::default()
+        };
+        assert_eq!(
+            c.reset(reset).await.unwrap_err().code(),
+            Code::InvalidArgument
+        );
+        // A CreateSession id likewise.
+        let made = |object: &str| v1::CreateSessionRequest {
+            object: object.into(),
+            request_id: 77,
+            ..Default::default()
+        };
+        c.create_session(made("stick")).await.unwrap();
+        let e = c.create_session(made("mallet")).await.unwrap_err();
+        assert_eq!(e.code(), Code::InvalidArgument, "{e}");
+        server.shutdown().await;
+    });
+}
