@@ -1,11 +1,8 @@
-//! The simulated world of binding-affordances: a CRS A251-like arm on a
-//! table, one of the paper's seven objects, tactile sensors and an overhead
-//! camera, and the exploratory behaviors as motor schemas, on rapier3d.
-//!
-//! The world (`catalogue`, `behavior`, `robot`, `scene`, `world`,
-//! `observation`) knows nothing of the network; `sessions` holds many worlds,
-//! `service` translates gRPC to them, `server` serves it, and the
-//! `sim-server` binary wires that to its flags.
+//! The simulation server of binding-affordances: the world of the
+//! `affordance-world` crate (re-exported here under its module paths)
+//! served over gRPC. `sessions` holds many worlds, `service` translates
+//! gRPC to them, `server` serves it, and the `sim-server` binary wires that
+//! to its flags.
 //!
 //! ```
 //! use sim_server::{ObjectKind, World};
@@ -14,18 +11,14 @@
 //! assert!(result.trajectory.len() >= 2);
 //! ```
 
-pub mod behavior;
-pub mod catalogue;
-pub mod math;
-pub mod observation;
-pub mod render;
-pub mod robot;
-pub mod scene;
+// The world, from its own crate, under the paths it always had here.
+pub use affordance_world::{
+    behavior, catalogue, math, observation, render, robot, scene, text, world,
+};
+
 pub mod server;
 pub mod service;
 pub mod sessions;
-pub mod text;
-pub mod world;
 
 pub use behavior::{ACTIONS, Behavior, BehaviorError, BehaviorKind, parse_sequence};
 pub use catalogue::{CATALOGUE, ObjectKind};

@@ -1,0 +1,30 @@
+//! The simulated world of binding-affordances, as a pure library: a CRS
+//! A251-like arm on a table, one of the paper's seven objects, tactile
+//! sensors and an overhead camera, and the exploratory behaviors as motor
+//! schemas, on rapier3d. It knows nothing of the network: no tonic, no
+//! tokio. `sim-server` serves it over gRPC.
+//!
+//! ```
+//! use affordance_world::{ObjectKind, World};
+//! let mut world = World::new(ObjectKind::Stick, 7, 0, None).unwrap();
+//! let result = world.step_action(8).unwrap(); // touch-object(0)
+//! assert!(result.trajectory.len() >= 2);
+//! ```
+
+pub mod behavior;
+pub mod catalogue;
+pub mod math;
+pub mod observation;
+pub mod render;
+pub mod robot;
+pub mod scene;
+pub mod text;
+pub mod world;
+
+pub use behavior::{ACTIONS, Behavior, BehaviorError, BehaviorKind, parse_sequence};
+pub use catalogue::{CATALOGUE, ObjectKind};
+pub use observation::{FLAT_LEN, Observation};
+pub use render::{Camera, CameraView, Image, RenderError};
+pub use world::{
+    Outcome, Placement, Sample, StepResult, TrueState, World, WorldError, hand_frame_spread,
+};
