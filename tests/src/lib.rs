@@ -2,7 +2,7 @@
 //! This library holds what they share: a server in the test's process on
 //! an ephemeral loopback port, and a TCP proxy that can lose a response.
 //!
-//! The world's own physics tests live beside it, in `sim-server/tests/`.
+//! The world's own physics tests live beside it, in `world/tests/`.
 
 use std::net::SocketAddr;
 use std::sync::Arc;

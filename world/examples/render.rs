@@ -2,12 +2,12 @@
 //! `<prefix>-overhead.png` and `<prefix>-oblique.png`, after an optional
 //! behavior sequence, at 320×240 or the size given last (`640x480`).
 //!
-//! `cargo run --release -p sim-server --example render -- /tmp/render dumbbell 7 "touch-object(0) close-gripper lift-arm(+20)"`
+//! `cargo run --release -p affordance-world --example render -- /tmp/render dumbbell 7 "touch-object(0) close-gripper lift-arm(+20)"`
 
 use std::process::ExitCode;
 
-use sim_server::render::{DEFAULT_HEIGHT, DEFAULT_WIDTH};
-use sim_server::{CameraView, ObjectKind, World, parse_sequence};
+use affordance_world::render::{DEFAULT_HEIGHT, DEFAULT_WIDTH};
+use affordance_world::{CameraView, ObjectKind, World, parse_sequence};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();

@@ -3,11 +3,11 @@
 //! sequence, and the time to reset a world. Also prints, once, how well a
 //! held object stays in the hand under the chosen solver settings.
 //!
-//! `cargo bench -p sim-server`
+//! `cargo bench -p affordance-world --bench world`
 #![allow(missing_docs)] // criterion_group! generates an undocumented function.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use sim_server::{ObjectKind, World, hand_frame_spread, parse_sequence};
+use affordance_world::{ObjectKind, World, hand_frame_spread, parse_sequence};
 
 fn holding(object: ObjectKind) -> World {
     let mut w = World::new(object, 3, 0, None).unwrap();

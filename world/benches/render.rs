@@ -1,11 +1,11 @@
 //! Speed of the software renderer: one 320×240 frame of a world with the
 //! dumbbell from each camera, and the PNG encoding of one.
 //!
-//! `cargo bench -p sim-server --bench render`
+//! `cargo bench -p affordance-world --bench render`
 #![allow(missing_docs)] // criterion_group! generates an undocumented function.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use sim_server::{CameraView, ObjectKind, World};
+use affordance_world::{CameraView, ObjectKind, World};
 
 fn frames(c: &mut Criterion) {
     let world = World::new(ObjectKind::Dumbbell, 3, 0, None).unwrap();

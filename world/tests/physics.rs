@@ -5,8 +5,8 @@
 //! placement band, and judges the object's motion in the world and relative
 //! to the hand (I1 in the hand frame, from the simulator's own poses).
 
-use sim_server::world::{PLACEMENT_BEARING, PLACEMENT_DISTANCE};
-use sim_server::{
+use affordance_world::world::{PLACEMENT_BEARING, PLACEMENT_DISTANCE};
+use affordance_world::{
     ObjectKind, Outcome, Placement, StepResult, World, hand_frame_spread, parse_sequence,
 };
 
@@ -272,7 +272,7 @@ fn touch_object_stops_at_the_first_contact_without_pressing() {
 
 #[test]
 fn wrist_behaviors_before_touch_object_change_the_approach() {
-    use sim_server::robot::hand_pitch;
+    use affordance_world::robot::hand_pitch;
     let start = (3, None);
     let plain = run(ObjectKind::Stick, start, "touch-object(0)");
     let pitched = run(ObjectKind::Stick, start, "pitch-wrist(+20) touch-object(0)");
@@ -309,7 +309,7 @@ fn trajectories_start_before_the_first_step_and_end_with_the_final_state() {
     let t = &r.trajectory;
     assert_eq!(t[0].observation, before);
     assert_eq!(t.last().unwrap().observation, world.observe());
-    let dt = sim_server::scene::DT as f64;
+    let dt = affordance_world::scene::DT as f64;
     for pair in t.windows(2).take(t.len() - 2) {
         let gap = pair[1].observation.sim_time - pair[0].observation.sim_time;
         assert!((gap - 7.0 * dt).abs() < 1e-9, "gap {gap}");
@@ -320,7 +320,7 @@ fn trajectories_start_before_the_first_step_and_end_with_the_final_state() {
 
 #[test]
 fn observations_have_the_spec_layout_and_stay_in_bounds() {
-    let (low, high) = sim_server::observation::flat_bounds();
+    let (low, high) = affordance_world::observation::flat_bounds();
     for object in ObjectKind::ALL {
         let mut world = World::new(object, 5, 0, None).unwrap();
         assert!(!world.object_out_of_reach(), "{object} starts out of reach");
@@ -391,8 +391,8 @@ const GOLDEN_DIGEST: u64 = 0xe780_8cc9_06b1_9a93;
 fn a_parameter_out_of_range_is_refused_and_nothing_runs() {
     let mut world = World::new(ObjectKind::Stick, 1, 0, None).unwrap();
     let t = world.sim_time();
-    let bad = sim_server::Behavior {
-        kind: sim_server::BehaviorKind::RotateArm,
+    let bad = affordance_world::Behavior {
+        kind: affordance_world::BehaviorKind::RotateArm,
         parameter: 120.0,
     };
     let err = world.step(bad).unwrap_err();
@@ -477,11 +477,11 @@ fn assert_let_go(
     }
     assert_eq!(h0.outcome, Outcome::Completed, "{what}");
     let t = h0.last().truth;
-    let home = sim_server::robot::start_pose();
+    let home = affordance_world::robot::start_pose();
     for (q, h) in t.joints.iter().zip(home) {
         assert!((q - h).abs() < 0.02, "{what}: joints {:?}", t.joints);
     }
-    let half = sim_server::robot::START_OPENING / 2.0;
+    let half = affordance_world::robot::START_OPENING / 2.0;
     assert!(
         t.fingers.iter().all(|f| (f - half).abs() < 0.003),
         "{what}: fingers at {:?}",

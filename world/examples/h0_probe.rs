@@ -2,11 +2,11 @@
 //! and counts how h0 ended and whether it let go: the object free of the
 //! hand and back on the table at the end.
 //!
-//! `cargo run --release -p sim-server --example h0_probe -- 200`
+//! `cargo run --release -p affordance-world --example h0_probe -- 200`
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sim_server::{ObjectKind, Outcome, World};
+use affordance_world::{ObjectKind, Outcome, World};
 
 fn main() {
     let walks: u32 = std::env::args()

@@ -3,11 +3,11 @@
 //! went, the tactile forces, and the spread of the object's corners in the
 //! hand frame (the invariant I1, from the simulator's own poses).
 //!
-//! `cargo run --release -p sim-server --example sequence -- dumbbell 7 "touch-object(0) close-gripper lift-arm(+20)"`
+//! `cargo run --release -p affordance-world --example sequence -- dumbbell 7 "touch-object(0) close-gripper lift-arm(+20)"`
 
 use std::process::ExitCode;
 
-use sim_server::{ACTIONS, ObjectKind, World, hand_frame_spread, parse_sequence};
+use affordance_world::{ACTIONS, ObjectKind, World, hand_frame_spread, parse_sequence};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
