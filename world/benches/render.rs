@@ -4,8 +4,8 @@
 //! `cargo bench -p affordance-world --bench render`
 #![allow(missing_docs)] // criterion_group! generates an undocumented function.
 
-use criterion::{Criterion, criterion_group, criterion_main};
 use affordance_world::{CameraView, ObjectKind, World};
+use criterion::{Criterion, criterion_group, criterion_main};
 
 fn frames(c: &mut Criterion) {
     let world = World::new(ObjectKind::Dumbbell, 3, 0, None).unwrap();

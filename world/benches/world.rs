@@ -6,8 +6,8 @@
 //! `cargo bench -p affordance-world --bench world`
 #![allow(missing_docs)] // criterion_group! generates an undocumented function.
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use affordance_world::{ObjectKind, World, hand_frame_spread, parse_sequence};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 fn holding(object: ObjectKind) -> World {
     let mut w = World::new(object, 3, 0, None).unwrap();

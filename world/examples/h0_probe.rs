@@ -4,9 +4,9 @@
 //!
 //! `cargo run --release -p affordance-world --example h0_probe -- 200`
 
+use affordance_world::{ObjectKind, Outcome, World};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use affordance_world::{ObjectKind, Outcome, World};
 
 fn main() {
     let walks: u32 = std::env::args()
