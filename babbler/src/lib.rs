@@ -1,10 +1,11 @@
 //! The babbler: perception (body frames, invariants), the history and
 //! test-sequence learner of the paper, and the affordance table.
 //!
-//! `perception`, `learner` and `table` know nothing of the network; `client`
+//! `perception`, `learner`, `budget` and `table` know nothing of the network; `client`
 //! is the learner's environment over a `sim-server` session; `plots` draws
 //! what a run found, `video` writes GIFs of sequences.
 
+pub mod budget;
 pub mod client;
 pub mod findings;
 pub mod learner;

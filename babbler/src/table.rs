@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 use sim_server::{Behavior, behavior::format_sequence, parse_sequence};
 
-use crate::learner::{RetestReport, Spending};
+use crate::budget::{Counts, RetestReport, Spending};
 use crate::perception::Judgement;
 
 /// The default reliability threshold: an entry's re-tests must bind at
@@ -422,7 +422,7 @@ impl TableJson {
     pub fn new(
         object: &str,
         table: &Table,
-        counts: &crate::learner::Counts,
+        counts: &Counts,
         retesting: &RetestReport,
         complete: bool,
         provenance: Provenance,
@@ -460,7 +460,7 @@ impl TableJson {
 
     /// The table back from its JSON form (to resume or verify): entries and
     /// candidates together, in the order they were found.
-    pub fn table(&self) -> Result<(Table, crate::learner::Counts), String> {
+    pub fn table(&self) -> Result<(Table, Counts), String> {
         let frames: Vec<String> = self
             .entries
             .iter()
@@ -476,7 +476,7 @@ impl TableJson {
         table
             .entries
             .sort_by(|a, b| a.found_at.total_cmp(&b.found_at));
-        let counts = crate::learner::Counts {
+        let counts = Counts {
             used: self.sim_seconds,
             behaviors: self.behaviors_run,
             tests: self.tests_run,
@@ -840,7 +840,7 @@ mod tests {
         t.entries[0].reproduction = Some((3, 5));
         t.record(&seq("b7 b3(0) b0(+20)"), &judged(&[0.015, 0.015]), 2.5);
         t.entries[1].reproduction = Some((5, 5));
-        let counts = crate::learner::Counts {
+        let counts = Counts {
             used: 12.0,
             behaviors: 40,
             tests: 3,
@@ -882,7 +882,7 @@ mod tests {
     #[test]
     fn repeated_runs_count_each_sequence_once_per_run() {
         let p = provenance(5);
-        let counts = crate::learner::Counts::default();
+        let counts = Counts::default();
         let run = |seqs: &[&str], rate: u32| {
             let mut t = Table::new(vec!["arm".into(), "wrist".into()]);
             for s in seqs {
