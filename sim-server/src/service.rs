@@ -25,7 +25,7 @@ use crate::render::{
 };
 use crate::robot::{BODY_FRAMES, MARKERS, TACTILE_SENSORS};
 use crate::scene::DT;
-use crate::sessions::{SessionError, Sessions};
+use crate::sessions::{Memo, SessionError, Sessions};
 use crate::world::{DEFAULT_SAMPLE_EVERY, Outcome, Placement, StepResult, World, WorldError};
 
 /// Everything a request can fail with, before it becomes a status.
@@ -422,30 +422,15 @@ impl Simulator for SimulatorService {
         let print = fingerprint(&req);
         let memo = session.last_step();
         let response = session
-            .run(
-                &req.session_id,
-                request_id,
-                move |world| -> Result<_, Fault> {
-                    let mut last = memo.lock().unwrap_or_else(|p| p.into_inner());
-                    if let Some(r) = kept::<v1::ResetResponse>(&last, request_id, print)? {
-                        return Ok(r);
-                    }
-                    *last = None;
+            .run(&req.session_id, request_id, move |world| {
+                answer_once(&memo, request_id, print, || {
                     world.reset(req.seed, object, place)?;
                     let response = v1::ResetResponse {
                         observation: Some(observation(&world.observe())),
                     };
-                    if request_id != 0 {
-                        let k = Kept {
-                            response: response.clone(),
-                            fingerprint: print,
-                            _frames: None,
-                        };
-                        *last = Some((request_id, Box::new(k)));
-                    }
-                    Ok(response)
-                },
-            )
+                    Ok((response, None))
+                })
+            })
             .await
             .map_err(Fault::from)??;
         Ok(Response::new(response))
@@ -468,36 +453,17 @@ impl Simulator for SimulatorService {
         let memo = session.last_step();
         let budget = self.frames.clone();
         let response = session
-            .run(
-                &req.session_id,
-                request_id,
-                move |world| -> Result<_, Fault> {
-                    // On the world's thread, after the first try of a retry: a
-                    // retry of the previous request gets its response again.
-                    let mut last = memo.lock().unwrap_or_else(|p| p.into_inner());
-                    if let Some(r) = kept::<v1::StepResponse>(&last, request_id, print)? {
-                        return Ok(r);
-                    }
-                    // The kept response gives its frames back before new ones
-                    // are drawn.
-                    *last = None;
+            .run(&req.session_id, request_id, move |world| {
+                answer_once(&memo, request_id, print, || {
                     let permit = match &frames {
                         Some(((camera, _), _)) => Some(budget.take(frame_bytes(camera))?),
                         None => None,
                     };
                     let response = run_step(world, behavior, include, frames)?;
-                    if request_id != 0 {
-                        let held = response.frames.iter().map(|f| f.data.len()).sum();
-                        let k = Kept {
-                            response: response.clone(),
-                            fingerprint: print,
-                            _frames: permit.map(|p| shrink(p, held)),
-                        };
-                        *last = Some((request_id, Box::new(k)));
-                    }
-                    Ok(response)
-                },
-            )
+                    let held = response.frames.iter().map(|f| f.data.len()).sum();
+                    Ok((response, permit.map(|p| shrink(p, held))))
+                })
+            })
             .await
             .map_err(Fault::from)??;
         Ok(Response::new(response))
@@ -534,6 +500,35 @@ impl Simulator for SimulatorService {
         tracing::debug!(session_id = %id, "session closed");
         Ok(Response::new(v1::CloseSessionResponse {}))
     }
+}
+
+/// Answers a request numbered `request_id` (0: none) with fingerprint
+/// `print` once, on the world's thread (so after the first try of a retry):
+/// a repeat of the session's previous request gets its kept response again;
+/// any other request first lets the kept response go (its frames given back
+/// before new ones are drawn), then runs `run`, whose response is kept,
+/// with the frame bytes it holds, when it is numbered.
+fn answer_once<R: Clone + Send + 'static>(
+    memo: &Memo,
+    request_id: u64,
+    print: u64,
+    run: impl FnOnce() -> Result<(R, Option<OwnedSemaphorePermit>), Fault>,
+) -> Result<R, Fault> {
+    let mut last = memo.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some(r) = kept::<R>(&last, request_id, print)? {
+        return Ok(r);
+    }
+    *last = None;
+    let (response, frames) = run()?;
+    if request_id != 0 {
+        let k = Kept {
+            response: response.clone(),
+            fingerprint: print,
+            _frames: frames,
+        };
+        *last = Some((request_id, Box::new(k)));
+    }
+    Ok(response)
 }
 
 /// A CreateSession request id's slot while its session is being made: let

@@ -391,6 +391,13 @@ mod tests {
         World::new(ObjectKind::Stick, 1, 0, None).unwrap()
     }
 
+    fn runtime() -> tokio::runtime::Runtime {
+        tokio::runtime::Builder::new_current_thread()
+            .enable_time()
+            .build()
+            .unwrap()
+    }
+
     #[test]
     fn the_registry_is_bounded_and_frees_on_close_and_expiry() {
         let s = Sessions::new(2);
@@ -411,9 +418,7 @@ mod tests {
 
     #[test]
     fn a_request_that_panics_breaks_only_its_world_until_reset() {
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .build()
-            .unwrap();
+        let rt = runtime();
         let s = Sessions::new(4);
         let a = s.insert(world()).unwrap();
         let b = s.insert(world()).unwrap();
@@ -455,10 +460,7 @@ mod tests {
 
     #[test]
     fn a_request_whose_caller_gave_up_does_not_keep_its_session_alive() {
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_time()
-            .build()
-            .unwrap();
+        let rt = runtime();
         let s = Sessions::new(2);
         let a = s.insert(world()).unwrap();
         let sa = s.get(&a).unwrap();
@@ -477,10 +479,7 @@ mod tests {
 
     #[test]
     fn a_session_runs_one_request_at_a_time_and_a_retry_waits_for_its_first_try() {
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_time()
-            .build()
-            .unwrap();
+        let rt = runtime();
         let s = Sessions::new(2);
         let a = s.insert(world()).unwrap();
         let sa = s.get(&a).unwrap();
@@ -513,10 +512,7 @@ mod tests {
 
     #[test]
     fn a_request_whose_caller_has_gone_before_its_turn_is_not_run() {
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_time()
-            .build()
-            .unwrap();
+        let rt = runtime();
         let s = Sessions::new(2);
         let a = s.insert(world()).unwrap();
         let sa = s.get(&a).unwrap();
