@@ -4,8 +4,8 @@
 
 use std::collections::BTreeMap;
 
+use affordance_world::{Behavior, Outcome};
 use serde::{Deserialize, Serialize};
-use sim_server::{Behavior, Outcome};
 
 /// Behaviors run and the simulated seconds they took.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]

@@ -8,79 +8,21 @@
 
 use std::time::Duration;
 
-use affordance_proto::v1::simulator_client::SimulatorClient;
+use affordance_proto::connect::{ConnectError, tls_failure};
 use affordance_proto::v1::{self, step_request::Action};
-use sim_server::{Behavior, Outcome};
-use tonic::service::interceptor::InterceptedService;
-use tonic::transport::{Certificate, Channel, ClientTlsConfig, Endpoint};
-use tonic::{Code, Request, Status};
+use affordance_world::{Behavior, Outcome};
+use tonic::{Code, Status};
 
 use crate::learner::{Env, EnvError, StepData};
 
-/// Where a server is and how to reach it.
-#[derive(Clone, Debug)]
-pub struct Connection {
-    /// `http://host:port` or `https://host:port`.
-    pub url: String,
-    /// Bearer token, if the server wants one.
-    pub token: Option<String>,
-    /// PEM certificate of the CA to trust for `https`.
-    pub ca_cert: Option<Vec<u8>>,
-}
+pub use affordance_proto::connect::{Client, Target};
 
-/// Adds `authorization: Bearer <token>` to every request.
-#[derive(Clone)]
-pub struct Auth(Option<tonic::metadata::MetadataValue<tonic::metadata::Ascii>>);
-
-impl tonic::service::Interceptor for Auth {
-    fn call(&mut self, mut request: Request<()>) -> Result<Request<()>, Status> {
-        if let Some(v) = &self.0 {
-            request.metadata_mut().insert("authorization", v.clone());
+impl From<ConnectError> for EnvError {
+    fn from(e: ConnectError) -> Self {
+        match e {
+            ConnectError::InvalidArgument(m) => EnvError::InvalidArgument(m),
+            ConnectError::Certificate(m) => EnvError::Certificate(m),
         }
-        Ok(request)
-    }
-}
-
-/// Largest response a client accepts (bytes).
-pub const MAX_RESPONSE_BYTES: usize = 256 << 20;
-
-/// The client type.
-pub type Client = SimulatorClient<InterceptedService<Channel, Auth>>;
-
-impl Connection {
-    /// Connects (lazily: the first call opens the connection).
-    pub fn client(&self) -> Result<Client, EnvError> {
-        let mut endpoint = Endpoint::from_shared(self.url.clone())
-            .map_err(|e| {
-                EnvError::InvalidArgument(format!("{:?} is not a valid server URL: {e}", self.url))
-            })?
-            .tcp_nodelay(true)
-            .connect_timeout(Duration::from_secs(5))
-            // A connection that went dead under a call (a peer gone without
-            // a word) is found by its unanswered pings, not waited on.
-            .http2_keep_alive_interval(Duration::from_secs(20))
-            .keep_alive_timeout(Duration::from_secs(10))
-            .keep_alive_while_idle(true);
-        sim_server::server::check_ca_cert(&self.url, self.ca_cert.is_some(), "--ca-cert")
-            .map_err(EnvError::InvalidArgument)?;
-        if let Some(pem) = &self.ca_cert {
-            let tls = ClientTlsConfig::new().ca_certificate(Certificate::from_pem(pem));
-            endpoint = endpoint
-                .tls_config(tls)
-                .map_err(|e| EnvError::Certificate(format!("TLS for {}: {e}", self.url)))?;
-        }
-        let auth = match &self.token {
-            Some(t) => Some(format!("Bearer {t}").parse().map_err(|_| {
-                EnvError::InvalidArgument("the token must be printable ASCII".into())
-            })?),
-            None => None,
-        };
-        // Steps with rendered frames run to megabytes; the default bound
-        // on a response is 4 MiB.
-        Ok(
-            SimulatorClient::with_interceptor(endpoint.connect_lazy(), Auth(auth))
-                .max_decoding_message_size(MAX_RESPONSE_BYTES),
-        )
     }
 }
 
@@ -98,7 +40,7 @@ pub fn transient(s: &Status) -> bool {
         }
         _ => false,
     };
-    retryable && sim_server::server::tls_failure(s, "--ca-cert").is_none()
+    retryable && tls_failure(s, "--ca-cert").is_none()
 }
 
 /// Runs `call` until it succeeds, fails for good, or the retries run out.
@@ -159,7 +101,7 @@ pub fn outcome_of(value: i32) -> Option<Outcome> {
 
 /// The error of rpc `what` that failed with `s`, by its cause.
 pub fn env_error(what: &str, url: &str, s: Status) -> EnvError {
-    if let Some(advice) = sim_server::server::tls_failure(&s, "--ca-cert") {
+    if let Some(advice) = tls_failure(&s, "--ca-cert") {
         return EnvError::Certificate(format!("{what} on {url}: {advice}"));
     }
     let m = format!("{what} on {url}: {} ({:?})", s.message(), s.code());
@@ -207,7 +149,7 @@ pub struct GrpcEnv {
 impl GrpcEnv {
     /// Creates a session for `object` on the server.
     pub fn new(
-        conn: &Connection,
+        conn: &Target,
         object: &str,
         seed: u64,
         sample_every: u32,
@@ -220,7 +162,7 @@ impl GrpcEnv {
         // The channel's connection tasks run on this runtime.
         let client = {
             let _inside = rt.enter();
-            conn.client()?
+            conn.client("--token")?
         };
         let mut env = GrpcEnv {
             rt,

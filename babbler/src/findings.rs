@@ -2,10 +2,10 @@
 //! and how many of R runs (`learn --repeat R`) each holds in: a finding is
 //! reported over seeds, never from one run.
 
+use affordance_world::{Behavior, BehaviorKind, parse_sequence};
 use serde::{Deserialize, Serialize};
-use sim_server::{Behavior, BehaviorKind, parse_sequence};
 
-use crate::table::{EntryJson, TableJson};
+use crate::results::{EntryJson, TableJson};
 
 /// The thresholds of the runs a findings table counts (from their provenance).
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]

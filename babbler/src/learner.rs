@@ -6,9 +6,9 @@
 //! reproduce reliably form the affordance table. Works against any [`Env`];
 //! knows nothing of the network.
 
+use affordance_world::{ACTIONS, Behavior, Outcome};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sim_server::{ACTIONS, Behavior, Outcome};
 
 pub use crate::budget::{Counts, RetestReport, Spending, Spent};
 use crate::perception::{Judgement, Perception};
@@ -38,7 +38,7 @@ impl StepData {
     fn usable_after(&self, b: Behavior) -> bool {
         !self.out_of_reach
             && !self.session_lost
-            && (b.kind != sim_server::BehaviorKind::ResetRobot
+            && (b.kind != affordance_world::BehaviorKind::ResetRobot
                 || matches!(self.outcome, Some(Outcome::Completed) | None))
     }
 }
@@ -398,7 +398,7 @@ fn refs(d: &StepData) -> Vec<&[f32]> {
 mod tests {
     use super::*;
     use crate::perception::Layout;
-    use sim_server::{BehaviorKind, parse_sequence};
+    use affordance_world::{BehaviorKind, parse_sequence};
 
     #[test]
     fn windows_grow_from_the_last_behavior_and_stop_at_the_history_or_max_len() {

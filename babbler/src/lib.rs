@@ -7,9 +7,15 @@
 
 pub mod budget;
 pub mod client;
+#[cfg(feature = "cli")]
+pub mod experiment;
 pub mod findings;
 pub mod learner;
 pub mod perception;
+#[cfg(feature = "cli")]
 pub mod plots;
+pub mod report;
+pub mod results;
 pub mod table;
+#[cfg(feature = "cli")]
 pub mod video;

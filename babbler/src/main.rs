@@ -3,19 +3,20 @@
 //! embedded in this process (still over gRPC on loopback). Parses, wires and
 //! prints; the learning is in the library.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use babbler::client::{Connection, GrpcEnv};
-use babbler::learner::{Counts, Event, Learner, LearnerConfig};
-use babbler::perception::{Layout, Perception};
-use babbler::table::{Provenance, Table, TableJson, count_noun, markdown_report};
+use babbler::client::Target;
+use babbler::experiment::{self, ObjectRun, Plan, Progress, SettingsMismatch, write_atomic};
+use babbler::report::markdown_report;
+use babbler::results::{RepeatSummary, TableJson};
+use babbler::table::count_noun;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
-use sim_server::{ACTIONS, Behavior, ObjectKind, parse_sequence};
+use sim_server::{ObjectKind, parse_sequence};
 
 /// Learns which behavior sequences bind an object to the robot's body.
 #[derive(Parser, Debug)]
@@ -31,7 +32,7 @@ struct Cli {
 struct Global {
     /// A sim-server to use (repeatable). With none, one is started in this
     /// process and used over loopback gRPC.
-    #[arg(long = "server", global = true, value_parser = sim_server::server::parse_server_url)]
+    #[arg(long = "server", global = true, value_parser = affordance_proto::connect::parse_server_url)]
     servers: Vec<String>,
     /// Bearer token for the servers (also BABBLER_TOKEN).
     #[arg(long, global = true, env = "BABBLER_TOKEN", hide_env_values = true)]
@@ -120,9 +121,11 @@ impl Detection {
         Ok(())
     }
 
-    fn apply(&self, p: &mut Perception) {
-        p.detect = self.detect;
-        p.i2_threshold = self.i2_threshold;
+    fn settings(&self) -> experiment::Detection {
+        experiment::Detection {
+            detect: self.detect,
+            i2_threshold: self.i2_threshold,
+        }
     }
 }
 
@@ -187,19 +190,13 @@ struct Usage(String);
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_ansi(sim_server::server::stderr_wants_colour())
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
-        )
-        .init();
+    sim_server::server::init_logs("warn");
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            if e.downcast_ref::<Usage>().is_some() {
+            if e.downcast_ref::<Usage>().is_some() || e.downcast_ref::<SettingsMismatch>().is_some()
+            {
                 ExitCode::from(2)
             } else {
                 ExitCode::FAILURE
@@ -260,7 +257,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             .into());
         }
         for url in &cli.global.servers {
-            sim_server::server::check_ca_cert(url, true, "--ca-cert").map_err(Usage)?;
+            affordance_proto::connect::check_ca_cert(url, true, "--ca-cert").map_err(Usage)?;
         }
     }
     let ca_cert = match &cli.global.ca_cert {
@@ -272,17 +269,27 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     // The embedded server, when no --server is given; it lives as long as
     // this runtime.
     let server_rt = tokio::runtime::Runtime::new().context("starting the runtime")?;
+    let mut _embedded = None;
     let urls = if cli.global.servers.is_empty() {
-        vec![embedded_server(&server_rt)?]
+        let config = sim_server::server::ServerConfig {
+            max_sessions: 64,
+            ..Default::default()
+        };
+        let server = sim_server::server::Loopback::start_on(server_rt.handle(), config)
+            .context("starting the embedded server")?;
+        let url = server.url();
+        _embedded = Some(server);
+        vec![url]
     } else {
         cli.global.servers.clone()
     };
-    let connections: Vec<Connection> = urls
+    let connections: Vec<Target> = urls
         .iter()
-        .map(|url| Connection {
+        .map(|url| Target {
             url: url.clone(),
             token: cli.global.token.clone(),
             ca_cert: ca_cert.clone(),
+            ca_option: "--ca-cert",
         })
         .collect();
     match cli.command {
@@ -292,82 +299,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-fn embedded_server(rt: &tokio::runtime::Runtime) -> anyhow::Result<String> {
-    let listener = rt
-        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
-        .context("binding the embedded server")?;
-    let addr = listener.local_addr()?;
-    let config = sim_server::server::ServerConfig {
-        max_sessions: 64,
-        ..Default::default()
-    };
-    rt.spawn(async move {
-        if let Err(e) = sim_server::server::serve(listener, config, std::future::pending()).await {
-            eprintln!("error: the embedded server stopped: {e:#}");
-        }
-    });
-    Ok(format!("http://{addr}"))
-}
-
-/// Opens a session for `object` and reads the server's layout for perception.
-fn open_session(
-    conn: &Connection,
-    object: &str,
-    seed: u64,
-    sample_every: u32,
-    detection: &Detection,
-    notify: Box<dyn Fn(&str) + Send>,
-) -> anyhow::Result<(GrpcEnv, Perception)> {
-    let mut env = GrpcEnv::new(conn, object, seed, sample_every, notify)?;
-    let spec = env.spec()?;
-    let layout = Layout::from_spec(&spec).map_err(anyhow::Error::msg)?;
-    let mut perception = Perception::new(layout);
-    detection.apply(&mut perception);
-    Ok((env, perception))
-}
-
-/// Each object's seed, from the user's seed and the object.
-fn object_seed(seed: u64, object: ObjectKind) -> u64 {
-    let mut z = seed ^ (object as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
-/// Writes `text` to `path` atomically and durably: a temporary file of a
-/// unique name beside it, flushed to disk, renamed over `path`, and the
-/// folder flushed, so that a kill or a power cut leaves the old file or the
-/// new one, whole.
-fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
-    use std::io::Write;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let context = || format!("writing {}", path.display());
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".partial-")
-        .tempfile_in(dir)
-        .with_context(context)?;
-    tmp.write_all(text.as_bytes()).with_context(context)?;
-    tmp.as_file().sync_all().with_context(context)?;
-    tmp.persist(path)
-        .map_err(|e| e.error)
-        .with_context(context)?;
-    #[cfg(unix)]
-    std::fs::File::open(dir)
-        .and_then(|d| d.sync_all())
-        .with_context(context)?;
-    Ok(())
-}
-
-struct ObjectRun {
-    json: TableJson,
-    table: Table,
-    wall: f64,
-}
-
-fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
+fn learn(connections: &[Target], a: LearnArgs) -> anyhow::Result<()> {
     let objects: Vec<ObjectKind> = if a.object == "all" {
         ObjectKind::ALL.to_vec()
     } else {
@@ -378,7 +310,19 @@ fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
     let style = ProgressStyle::with_template("{prefix:>9} [{bar:30}] {pos:>5}/{len} sim s  {msg}")
         .expect("a valid template")
         .progress_chars("=> ");
-    let a = Arc::new(a);
+    let plan = Arc::new(Plan {
+        budget_sim_seconds: a.sim_minutes * 60.0,
+        seed: a.seed,
+        max_len: a.max_len as usize,
+        excursion: a.excursion as usize,
+        retests: a.retests,
+        min_reproduction: a.min_reproduction,
+        detection: a.detection.settings(),
+        sample_every: a.sample_every,
+        out: a.out.clone(),
+        resume: a.resume,
+        repeat: a.repeat,
+    });
     let started = Instant::now();
     let handles: Vec<_> = objects
         .iter()
@@ -390,11 +334,24 @@ fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
             ));
             bar.set_style(style.clone());
             bar.set_prefix(object.name());
-            let a = Arc::clone(&a);
+            let plan = Arc::clone(&plan);
             let servers: Vec<String> = connections.iter().map(|c| c.url.clone()).collect();
             std::thread::spawn(move || {
-                (0..a.repeat)
-                    .map(|r| learn_object(&conn, object, &a, &bar, servers.clone(), r))
+                let name = object.name();
+                (0..plan.repeat)
+                    .map(|r| {
+                        let notice = bar.clone();
+                        let notify = Box::new(move |m: &str| say(&notice, &format!("{name}: {m}")));
+                        experiment::learn_object(
+                            &conn,
+                            object,
+                            &plan,
+                            servers.clone(),
+                            r,
+                            &Bar(bar.clone()),
+                            notify,
+                        )
+                    })
                     .collect::<anyhow::Result<Vec<_>>>()
             })
         })
@@ -408,7 +365,7 @@ fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
         match h.join() {
             Ok(Ok(r)) => per_object.push(r),
             Ok(Err(e)) => {
-                usage |= e.downcast_ref::<Usage>().is_some();
+                usage |= e.downcast_ref::<SettingsMismatch>().is_some();
                 failed.push(format!("{object}: {e:#}"));
             }
             Err(_) => failed.push(format!("{object}: the learner crashed")),
@@ -444,7 +401,7 @@ fn learn(connections: &[Connection], a: LearnArgs) -> anyhow::Result<()> {
         report.push_str(&format!("\n# Across {} runs\n", a.repeat));
         for runs in &per_object {
             let tables: Vec<TableJson> = runs.iter().map(|r| r.json.clone()).collect();
-            let summary = babbler::table::RepeatSummary::new(&tables);
+            let summary = RepeatSummary::new(&tables);
             println!("{}", summary.render());
             report.push_str(&summary.markdown());
             let name = &summary.object;
@@ -514,190 +471,38 @@ fn say(bar: &ProgressBar, message: &str) {
     }
 }
 
-fn learn_object(
-    conn: &Connection,
-    object: ObjectKind,
-    a: &LearnArgs,
-    bar: &ProgressBar,
-    servers: Vec<String>,
-    run: u32,
-) -> anyhow::Result<ObjectRun> {
-    let started = Instant::now();
-    let name = object.name();
-    let out = if a.repeat > 1 {
-        a.out.join(format!("run-{run}"))
-    } else {
-        a.out.clone()
-    };
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let json_path = out.join(format!("{name}.json"));
-    let seed = object_seed(a.seed.wrapping_add(u64::from(run)), object);
-    let done_before = a.sim_minutes * 60.0 * f64::from(run);
-    let notice = bar.clone();
-    let (mut env, perception) = open_session(
-        conn,
-        name,
-        seed,
-        a.sample_every,
-        &a.detection,
-        Box::new(move |m: &str| say(&notice, &format!("{name}: {m}"))),
-    )?;
-    let frames = perception.layout.frame_names();
-    let spec = env.spec()?;
-    let provenance = Provenance {
-        version: env!("CARGO_PKG_VERSION").to_string(),
-        seed,
-        base_seed: a.seed,
-        budget_sim_seconds: a.sim_minutes * 60.0,
-        max_len: a.max_len as usize,
-        excursion: a.excursion as usize,
-        retests: a.retests,
-        min_reproduction: a.min_reproduction,
-        epsilon_cm: perception.epsilon * 100.0,
-        moved_threshold_cm: perception.moved_threshold * 100.0,
-        i2_threshold: perception.i2_threshold,
-        detect: perception.detect.name().to_string(),
-        sample_every: a.sample_every,
-        dt: spec.dt,
-        solver: format!(
-            "rapier3d, {} iterations, {} stabilization iterations, contacts at {} Hz",
-            sim_server::scene::SOLVER_ITERATIONS,
-            sim_server::scene::STABILIZATION_ITERATIONS,
-            sim_server::scene::CONTACT_FREQUENCY
-        ),
-        servers,
-    };
+/// The progress bar of one object.
+struct Bar(ProgressBar);
 
-    // Resume from a checkpoint: its entries and what it had used.
-    let (mut table, counts) = match (a.resume, std::fs::read_to_string(&json_path)) {
-        (true, Ok(text)) => {
-            let saved: TableJson = serde_json::from_str(&text)
-                .with_context(|| format!("reading the checkpoint {}", json_path.display()))?;
-            if saved.complete {
-                bar.set_message(format!("done earlier: {} entries", saved.entries.len()));
-                let (table, _) = saved.table().map_err(anyhow::Error::msg)?;
-                return Ok(ObjectRun {
-                    json: saved,
-                    table,
-                    wall: 0.0,
-                });
-            }
-            let p = &saved.provenance;
-            let same = p.detect == provenance.detect
-                && p.i2_threshold == provenance.i2_threshold
-                && p.max_len == provenance.max_len
-                && p.excursion == provenance.excursion
-                && p.seed == provenance.seed
-                && p.sample_every == provenance.sample_every
-                && p.budget_sim_seconds == provenance.budget_sim_seconds;
-            if !same {
-                bail!(Usage(format!(
-                    "{}: the checkpoint was made with other settings (seed {}, --detect {}, --i2-threshold {}, --max-len {}, --excursion {}, --sample-every {}, {} simulated s); resume with the same ones, or start afresh in another --out",
-                    json_path.display(),
-                    p.seed,
-                    p.detect,
-                    p.i2_threshold,
-                    p.max_len,
-                    p.excursion,
-                    p.sample_every,
-                    p.budget_sim_seconds
-                )));
-            }
-            say(
-                bar,
-                &format!(
-                    "{name}: resuming with {} candidates after {:.0} simulated s",
-                    saved.entries.len() + saved.candidates.len(),
-                    saved.sim_seconds
-                ),
-            );
-            saved.table().map_err(anyhow::Error::msg)?
-        }
-        _ => (Table::new(frames), Counts::default()),
-    };
-    table.min_reproduction = a.min_reproduction;
-    let config = LearnerConfig {
-        seed,
-        budget: a.sim_minutes * 60.0,
-        max_len: a.max_len as usize,
-        retests: a.retests,
-        excursion: a.excursion as usize,
-    };
-    let mut learner = Learner::new(config, &perception, counts);
-    let mut checkpoint_error = None;
-    let mut last_checkpoint = 0u64;
-    learner.learn(&mut env, &mut table, &mut |event, table, counts| {
-        bar.set_position((done_before + counts.used) as u64);
-        bar.set_message(format!(
-            "{} behaviors, {} entries",
-            counts.behaviors,
-            table.len()
-        ));
-        let due = matches!(event, Event::Entry) || counts.behaviors >= last_checkpoint + 500;
-        if due {
-            last_checkpoint = counts.behaviors;
-            let json = TableJson::new(
-                name,
-                table,
-                counts,
-                &Default::default(),
-                false,
-                provenance.clone(),
-            );
-            if let Err(e) = write_atomic(
-                &json_path,
-                &serde_json::to_string_pretty(&json).unwrap_or_default(),
-            ) {
-                checkpoint_error = Some(e);
-            }
-        }
-    })?;
-    if let Some(e) = checkpoint_error {
-        return Err(e);
+impl Progress for Bar {
+    fn position(&self, sim_seconds: f64) {
+        self.0.set_position(sim_seconds as u64);
     }
-    bar.set_message(format!("re-testing {} candidates", table.len()));
-    let retesting = learner.retest(&mut env, &mut table)?;
-    let json = TableJson::new(name, &table, &learner.counts, &retesting, true, provenance);
-    write_atomic(&json_path, &serde_json::to_string_pretty(&json)?)?;
-    write_atomic(&out.join(format!("{name}.csv")), &json.csv())?;
-    let message = format!(
-        "run {}/{}: {} behaviors, {} entries, {} other candidates, {:.1} s wall",
-        run + 1,
-        a.repeat,
-        learner.counts.behaviors,
-        json.entries.len(),
-        json.candidates.len(),
-        started.elapsed().as_secs_f64()
-    );
-    if run + 1 == a.repeat {
-        bar.finish_with_message(message);
-    } else {
-        bar.set_message(message);
+
+    fn status(&self, message: String) {
+        self.0.set_message(message);
     }
-    env.close();
-    Ok(ObjectRun {
-        json,
-        table,
-        wall: started.elapsed().as_secs_f64(),
-    })
+
+    fn notice(&self, message: &str) {
+        say(&self.0, message);
+    }
+
+    fn finish(&self, message: String) {
+        self.0.finish_with_message(message);
+    }
 }
 
-fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
+fn run_sequence(conn: &Target, a: RunArgs) -> anyhow::Result<()> {
     let object = parse_object(&a.object)?;
     let sequence = parse_sequence(&a.sequence).map_err(|e| Usage(e.to_string()))?;
-    let (mut env, perception) = open_session(
+    let (mut env, perception, _) = experiment::open_session(
         conn,
         object.name(),
         a.seed,
         0,
-        &a.detection,
+        a.detection.settings(),
         Box::new(|m: &str| eprintln!("{m}")),
     )?;
-    let frames = perception.layout.frame_names();
-    let mut steps = Vec::new();
-    let all: Vec<Behavior> = std::iter::once(ACTIONS[0])
-        .chain(sequence.iter().copied())
-        .collect();
     let (width, height) = a.video_size;
     let mut video = match &a.video {
         Some(path) => {
@@ -719,52 +524,18 @@ fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
             format: affordance_proto::v1::ImageFormat::Rgb as i32,
         }),
     });
-    for (i, b) in all.iter().enumerate() {
-        let r = env
-            .step_with_frames(*b, frame_request.clone())
-            .context("the run cannot go on")?;
-        if let Some(v) = video.as_mut() {
-            v.behavior(&r.frames, i > 0).map_err(anyhow::Error::msg)?;
-        }
-        if i == 0 {
-            continue; // h0 is not listed.
-        }
-        let samples: Vec<&[f32]> = r.trajectory.iter().map(|o| o.values.as_slice()).collect();
-        let corners = r.observation.as_ref().map(|o| o.corner_count).unwrap_or(0) as usize;
-        let j = perception.judge(&samples, corners);
-        let invariant_cm: serde_json::Map<String, serde_json::Value> = frames
-            .iter()
-            .zip(&j.invariants)
-            .map(|(f, v)| (f.clone(), serde_json::json!((v * 1e4).round() / 100.0)))
-            .collect();
-        let i2: serde_json::Map<String, serde_json::Value> = frames
-            .iter()
-            .zip(&j.i2)
-            .map(|(f, v)| {
-                (
-                    f.clone(),
-                    serde_json::json!(v.map(|v| (v * 1e3).round() / 1e3)),
-                )
-            })
-            .collect();
-        let frame_moved: serde_json::Map<String, serde_json::Value> = frames
-            .iter()
-            .zip(&j.frame_moved)
-            .map(|(f, v)| (f.clone(), serde_json::json!(v)))
-            .collect();
-        steps.push(serde_json::json!({
-            "behavior": b.to_string(),
-            "invariant_cm": invariant_cm,
-            "i2": i2,
-            "frame_moved": frame_moved,
-            "gamma": j.gamma,
-            "moved": j.moved,
-            "bound": j.bound(),
-            "outcome": babbler::client::outcome_of(r.outcome).map(|o| o.name()).unwrap_or("unspecified"),
-            "object_out_of_reach": r.object_out_of_reach,
-            "sim_time": r.observation.map(|o| o.sim_time).unwrap_or(0.0),
-        }));
-    }
+    let report = experiment::run_sequence(
+        &mut env,
+        &perception,
+        object,
+        a.seed,
+        &sequence,
+        frame_request,
+        &mut |frames, after_h0| match video.as_mut() {
+            Some(v) => v.behavior(frames, after_h0).map_err(anyhow::Error::msg),
+            None => Ok(()),
+        },
+    )?;
     env.close();
     if let (Some(v), Some(path)) = (video, &a.video) {
         let n = v.frames();
@@ -774,45 +545,32 @@ fn run_sequence(conn: &Connection, a: RunArgs) -> anyhow::Result<()> {
         eprintln!("wrote {n} frames to {}", path.display());
     }
     if a.json {
-        let out = serde_json::json!({
-            "object": object.name(),
-            "seed": a.seed,
-            "steps": steps,
-            "detect": perception.detect.name(),
-            "epsilon_cm": perception.epsilon * 100.0,
-            "moved_threshold_cm": perception.moved_threshold * 100.0,
-            "i2_threshold": perception.i2_threshold,
-            "version": env!("CARGO_PKG_VERSION"),
-        });
-        println!("{}", serde_json::to_string(&out)?);
-    } else {
-        let mut header = format!("{:<24}", "behavior");
+        println!("{}", serde_json::to_string(&report)?);
+        return Ok(());
+    }
+    let frames = perception.layout.frame_names();
+    let mut header = format!("{:<24}", "behavior");
+    for f in &frames {
+        header.push_str(&format!(" {:>9}", format!("I1 {f}")));
+    }
+    println!("{header}  gamma  moved  bound  outcome");
+    for s in &report.steps {
+        let mut line = format!("{:<24}", s.behavior);
         for f in &frames {
-            header.push_str(&format!(" {:>9}", format!("I1 {f}")));
+            line.push_str(&format!(
+                " {:>6.2} cm",
+                s.invariant_cm.get(f).copied().unwrap_or(f64::NAN)
+            ));
         }
-        println!("{header}  gamma  moved  bound  outcome");
-        for s in &steps {
-            let mut line = format!("{:<24}", s["behavior"].as_str().unwrap_or(""));
-            for f in &frames {
-                line.push_str(&format!(
-                    " {:>6.2} cm",
-                    s["invariant_cm"][f].as_f64().unwrap_or(f64::NAN)
-                ));
-            }
-            let flag = |k: &str| s[k].as_bool().unwrap_or(false).to_string();
-            println!(
-                "{line}  {:<5}  {:<5}  {:<5}  {}",
-                flag("gamma"),
-                flag("moved"),
-                flag("bound"),
-                s["outcome"].as_str().unwrap_or("")
-            );
-        }
+        println!(
+            "{line}  {:<5}  {:<5}  {:<5}  {}",
+            s.gamma, s.moved, s.bound, s.outcome
+        );
     }
     Ok(())
 }
 
-fn verify(conn: &Connection, a: VerifyArgs) -> anyhow::Result<()> {
+fn verify(conn: &Target, a: VerifyArgs) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(&a.table)
         .with_context(|| format!("reading {}", a.table.display()))?;
     let saved: TableJson = serde_json::from_str(&text).map_err(|e| {
@@ -822,14 +580,9 @@ fn verify(conn: &Connection, a: VerifyArgs) -> anyhow::Result<()> {
         ))
     })?;
     let object = parse_object(a.object.as_deref().unwrap_or(&saved.object))?;
-    let mut saved = saved;
-    saved.candidates.clear();
-    let (mut table, _) = saved
-        .table()
-        .map_err(|e| Usage(format!("{}: {e}", a.table.display())))?;
     // Judged as the table was made, unless told otherwise.
     let p = &saved.provenance;
-    let detection = Detection {
+    let detection = experiment::Detection {
         detect: match a.detect {
             Some(d) => d,
             None => p
@@ -839,45 +592,29 @@ fn verify(conn: &Connection, a: VerifyArgs) -> anyhow::Result<()> {
         },
         i2_threshold: a.i2_threshold.unwrap_or(p.i2_threshold),
     };
-    let (mut env, perception) = open_session(
+    let found = experiment::verify(
         conn,
-        object.name(),
+        saved,
+        object,
         a.seed,
-        p.sample_every,
-        &detection,
+        a.tries,
+        detection,
         Box::new(|m: &str| eprintln!("{m}")),
-    )?;
-    // The affordance table's entries (not its other candidates), re-tested
-    // as the learner re-tests its candidates: from h0 and fresh
-    // placements, setups that fail drawn again.
-    let min = table.min_reproduction;
-    for e in &mut table.entries {
-        e.reproduction = None;
-    }
-    let config = LearnerConfig {
-        seed: a.seed,
-        budget: 0.0,
-        max_len: saved.provenance.max_len,
-        retests: a.tries,
-        excursion: saved.provenance.excursion,
-    };
-    let mut learner = Learner::new(config, &perception, Counts::default());
-    let report = learner.retest(&mut env, &mut table)?;
-    let mut still = 0;
-    for e in &table.entries {
-        let (bound, tries) = e.reproduction.unwrap_or((0, a.tries));
-        if table.is_reliable(e) {
-            still += 1;
-        }
-        println!("{:<60} binds {bound}/{tries}", e.text());
+    )
+    .map_err(|e| match e.downcast::<SettingsMismatch>() {
+        Ok(m) => Usage(format!("{}: {m}", a.table.display())).into(),
+        Err(e) => e,
+    })?;
+    for e in &found.entries {
+        println!("{:<60} binds {}/{}", e.sequence, e.bound, e.tries);
     }
     println!(
-        "{object}: {still} of {} entries still bind reliably (at least {:.0}% of {} tries; {} setups drawn again)",
-        table.len(),
-        min * 100.0,
+        "{object}: {} of {} entries still bind reliably (at least {:.0}% of {} tries; {} setups drawn again)",
+        found.entries.iter().filter(|e| e.reliable).count(),
+        found.entries.len(),
+        found.min_reproduction * 100.0,
         a.tries,
-        report.redrawn
+        found.redrawn
     );
-    env.close();
     Ok(())
 }

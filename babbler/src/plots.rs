@@ -10,7 +10,7 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 
 use crate::findings::Findings;
-use crate::table::TableJson;
+use crate::results::TableJson;
 
 /// Size of every plot (pixels).
 pub const PLOT_SIZE: (u32, u32) = (900, 560);
@@ -90,7 +90,7 @@ fn plot(
         path: path.display().to_string(),
         message,
     };
-    let bytes = sim_server::Image { width, height, rgb }
+    let bytes = affordance_world::Image { width, height, rgb }
         .to_png()
         .map_err(|e| write_error(e.to_string()))?;
     std::fs::write(path, bytes).map_err(|e| write_error(e.to_string()))

@@ -106,6 +106,18 @@ fn learning_the_dumbbell_finds_a_grasp_at_its_middle() {
     assert_eq!(table["complete"], true);
     assert!(table["sim_seconds"].as_f64().unwrap() >= 480.0);
     assert_eq!(table["provenance"]["epsilon_cm"], 2.0);
+    // How the server ran its physics, as it says, not as this build would.
+    assert_eq!(
+        table["provenance"]["server_version"],
+        env!("CARGO_PKG_VERSION")
+    );
+    let solver = table["provenance"]["solver"].as_str().unwrap();
+    assert!(
+        solver.starts_with(
+            "rapier3d 0.36, 2 iterations, 0 stabilization iterations, contacts at 100 Hz"
+        ) && solver.contains("allowed error 0.5 mm"),
+        "{solver}"
+    );
     let found = sequences(&table);
     assert!(
         found

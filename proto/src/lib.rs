@@ -2,11 +2,13 @@
 //!
 //! The contract is `affordance/v1/simulator.proto` beside this crate; this
 //! crate holds the generated messages, the `Simulator` server trait and
-//! client, and the descriptor set that reflection serves.
+//! client, the descriptor set that reflection serves, and [`connect`]: how
+//! a client reaches a server.
 
-#![allow(missing_docs)] // The generated code carries the .proto's comments, not all items have one.
+pub mod connect;
 
 /// The `affordance.v1` package.
+#[allow(missing_docs)] // The generated code carries the .proto's comments, not all items have one.
 pub mod v1 {
     tonic::include_proto!("affordance.v1");
 }

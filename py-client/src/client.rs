@@ -7,16 +7,17 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
+use affordance_proto::connect::ConnectError;
 use affordance_proto::v1;
-use babbler::client::{Client as Rpc, Connection, GrpcEnv, proto_action};
+use babbler::client::{Client as Rpc, GrpcEnv, Target, proto_action};
 use babbler::perception::{DEFAULT_I2_THRESHOLD, Detect, Layout, Perception};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray3};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use sim_server::server::Loopback;
 use sim_server::{ACTIONS, Behavior, parse_sequence};
 use tokio::runtime::Runtime;
-use tokio::sync::oneshot;
 
 use crate::errors::{Cause, Failure};
 
@@ -41,44 +42,23 @@ fn runtime() -> Result<Runtime, Failure> {
         .map_err(|e| Failure::new(Cause::Other, format!("cannot start a runtime: {e}")))
 }
 
-/// A server running on a runtime: stop it by sending on (or dropping) `stop`
-/// and awaiting `task`.
-struct Embedded {
-    stop: oneshot::Sender<()>,
-    task: tokio::task::JoinHandle<()>,
-}
-
-/// Starts a server on a free loopback port of `rt`.
-fn embedded_server(rt: &Runtime) -> Result<(String, Embedded), Failure> {
-    let listener = rt
-        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
-        .map_err(|e| {
-            Failure::new(
-                Cause::Connection,
-                format!("cannot bind a loopback port: {e}"),
-            )
-        })?;
-    let addr = listener
-        .local_addr()
-        .map_err(|e| Failure::new(Cause::Connection, e.to_string()))?;
-    let (stop, stopped) = oneshot::channel::<()>();
-    // Only this process talks to it, and a notebook may sit idle for hours
-    // (the runtime, and so the client's answers to pings, with it): its
-    // sessions never expire and its connection is never closed for silence.
+/// Starts a server on a free loopback port of `rt`. Only this process
+/// talks to it, and a notebook may sit idle for hours (the runtime, and so
+/// the client's answers to pings, with it): its sessions never expire and
+/// its connection is never closed for silence.
+fn embedded_server(rt: &Runtime) -> Result<(String, Loopback), Failure> {
     let config = sim_server::server::ServerConfig {
         idle_timeout: Duration::MAX,
         connection_silence: Duration::MAX,
         ..Default::default()
     };
-    let task = rt.spawn(async move {
-        let shutdown = async move {
-            let _ = stopped.await;
-        };
-        if let Err(e) = sim_server::server::serve(listener, config, shutdown).await {
-            eprintln!("binding_affordances: the embedded server stopped: {e:#}");
-        }
-    });
-    Ok((format!("http://{addr}"), Embedded { stop, task }))
+    let server = Loopback::start_on(rt.handle(), config).map_err(|e| {
+        Failure::new(
+            Cause::Connection,
+            format!("cannot start the embedded server on a loopback port: {e}"),
+        )
+    })?;
+    Ok((server.url(), server))
 }
 
 /// Longest wait for one rpc: far beyond the longest behavior (12 simulated
@@ -160,7 +140,7 @@ fn chosen_behavior(action: Option<i64>, behavior: Option<&str>) -> Result<Behavi
 #[pyclass(frozen, module = "binding_affordances._core")]
 pub struct Client {
     rpc: Rpc,
-    server: Mutex<Option<Embedded>>,
+    server: Mutex<Option<Loopback>>,
     closed: AtomicBool,
     /// The process that made the client: its runtime, channel and server
     /// threads do not exist in a child forked from it.
@@ -256,15 +236,7 @@ impl Client {
         let (detect, i2_threshold) = detection(detect, i2_threshold)?;
         let rt = runtime()?;
         let (url, stop, embedded) = match address {
-            Some(a) => {
-                sim_server::server::parse_server_url(&a)
-                    .map_err(|e| Failure::invalid(format!("address: {e}")))?;
-                if ca_cert.is_some() {
-                    sim_server::server::check_ca_cert(&a, true, "ca_cert")
-                        .map_err(Failure::invalid)?;
-                }
-                (a, None, false)
-            }
+            Some(a) => (a, None, false),
             None => {
                 if ca_cert.is_some() || token.is_some() {
                     return Err(Failure::invalid(
@@ -276,21 +248,18 @@ impl Client {
                 (url, Some(server), true)
             }
         };
-        if let Some(t) = &token
-            && (t.is_empty() || !t.bytes().all(|b| (0x21..0x7f).contains(&b)))
-        {
-            return Err(
-                Failure::invalid("token must be non-empty printable ASCII without spaces").into(),
-            );
-        }
-        let conn = Connection {
+        let conn = Target {
             url: url.clone(),
             token,
             ca_cert,
+            ca_option: "ca_cert",
         };
         let rpc = {
             let _inside = rt.enter();
-            conn.client().map_err(|e| Failure::invalid(e.to_string()))?
+            conn.client("token").map_err(|e| match e {
+                ConnectError::InvalidArgument(m) => Failure::invalid(m),
+                ConnectError::Certificate(m) => Failure::new(Cause::Certificate, m),
+            })?
         };
         let spec = {
             let mut c = rpc.clone();
@@ -606,14 +575,14 @@ impl Client {
     fn close(&self, py: Python<'_>) {
         self.closed.store(true, Ordering::Release);
         let server = self.server.lock().ok().and_then(|mut s| s.take());
-        if let Some(Embedded { stop, task }) = server
+        if let Some(server) = server
             && std::process::id() == self.pid
         {
-            let _ = stop.send(());
             // The server's tasks run only while this runtime is driven.
             py.detach(|| {
-                self.rt
-                    .block_on(async { tokio::time::timeout(Duration::from_secs(5), task).await })
+                self.rt.block_on(async {
+                    tokio::time::timeout(Duration::from_secs(5), server.shutdown()).await
+                })
             })
             .ok();
         }
@@ -658,10 +627,11 @@ pub fn bench_rust_steps(
                 (url, Some(server))
             }
         };
-        let conn = Connection {
+        let conn = Target {
             url,
             token: None,
             ca_cert: None,
+            ca_option: "ca_cert",
         };
         let mut env = GrpcEnv::new(&conn, &object, seed, 0, Box::new(|_| {}))
             .map_err(|e| Failure::new(Cause::Connection, e.to_string()))?;

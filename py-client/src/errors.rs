@@ -70,7 +70,7 @@ impl Failure {
 
     /// The failure of rpc `what` on the server at `url`, by its status code.
     pub fn from_status(what: &str, url: &str, s: &Status) -> Self {
-        if let Some(advice) = sim_server::server::tls_failure(s, "ca_cert") {
+        if let Some(advice) = affordance_proto::connect::tls_failure(s, "ca_cert") {
             return Failure::new(Cause::Certificate, format!("{what} on {url}: {advice}"));
         }
         let cause = match s.code() {

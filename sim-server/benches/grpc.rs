@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use affordance_proto::v1::simulator_client::SimulatorClient;
 use affordance_proto::v1::{self, step_request::Action};
-use sim_server::server::{ServerConfig, serve};
+use sim_server::server::{Loopback, ServerConfig};
 use sim_server::{ObjectKind, World};
 use tonic::transport::Channel;
 
@@ -19,16 +19,8 @@ fn main() {
     // The server runs on its own multi-thread runtime, like a real one;
     // clients use current-thread runtimes, as the babbler does.
     let server_rt = tokio::runtime::Runtime::new().unwrap();
-    let listener = server_rt
-        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
-        .unwrap();
-    let addr = listener.local_addr().unwrap();
-    server_rt.spawn(serve(
-        listener,
-        ServerConfig::default(),
-        std::future::pending(),
-    ));
-    let url = format!("http://{addr}");
+    let server = Loopback::start_on(server_rt.handle(), ServerConfig::default()).unwrap();
+    let url = server.url();
 
     overhead(&url);
     latency();

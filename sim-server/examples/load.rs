@@ -118,7 +118,7 @@ fn object_name(s: &str) -> Result<String, String> {
 }
 
 fn plain_server_url(s: &str) -> Result<String, String> {
-    let url = sim_server::server::parse_server_url(s)?;
+    let url = affordance_proto::connect::parse_server_url(s)?;
     if url.starts_with("https://") {
         return Err(format!(
             "{url}: this harness speaks plain http:// only (no TLS, no token); aim it at a server on loopback"

@@ -58,7 +58,7 @@ enum Command {
     /// mistake in the arguments.
     Health {
         /// The server's URL (https:// for a server with TLS; give --ca-cert).
-        #[arg(long, default_value = "http://127.0.0.1:50051", value_parser = sim_server::server::parse_server_url)]
+        #[arg(long, default_value = "http://127.0.0.1:50051", value_parser = affordance_proto::connect::parse_server_url)]
         server: String,
         /// PEM certificate of the CA that signed the server's certificate
         /// (for https://; the server's own certificate when self-signed).
@@ -72,14 +72,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_ansi(sim_server::server::stderr_wants_colour())
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .init();
+    sim_server::server::init_logs("info");
     let runtime = match tokio::runtime::Runtime::new() {
         Ok(rt) => rt,
         Err(e) => {
@@ -148,9 +141,9 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// A `--token` as [`sim_server::server::check_token`] accepts it.
+/// A `--token` as [`affordance_proto::connect::check_token`] accepts it.
 fn parse_token(s: &str) -> Result<String, String> {
-    sim_server::server::check_token(s).map(|()| s.to_string())
+    affordance_proto::connect::check_token(s, "--token").map(|()| s.to_string())
 }
 
 /// Completes on SIGINT or SIGTERM.
@@ -184,20 +177,21 @@ fn health_endpoint(
     server: &str,
     ca_cert: Option<&Path>,
 ) -> Result<tonic::transport::Endpoint, String> {
-    use tonic::transport::{Certificate, ClientTlsConfig, Endpoint};
-    let endpoint =
-        Endpoint::from_shared(server.to_string()).map_err(|e| format!("{server:?}: {e}"))?;
-    sim_server::server::check_ca_cert(server, ca_cert.is_some(), "--ca-cert")?;
-    match ca_cert {
-        Some(path) => {
-            let pem = std::fs::read(path)
-                .map_err(|e| format!("reading the CA certificate {}: {e}", path.display()))?;
-            endpoint
-                .tls_config(ClientTlsConfig::new().ca_certificate(Certificate::from_pem(pem)))
-                .map_err(|e| format!("the TLS settings: {e}"))
-        }
-        None => Ok(endpoint),
+    let ca_cert = match ca_cert {
+        Some(path) => Some(
+            std::fs::read(path)
+                .map_err(|e| format!("reading the CA certificate {}: {e}", path.display()))?,
+        ),
+        None => None,
+    };
+    affordance_proto::connect::Target {
+        url: server.to_string(),
+        token: None,
+        ca_cert,
+        ca_option: "--ca-cert",
     }
+    .endpoint()
+    .map_err(|e| e.to_string())
 }
 
 async fn health(
@@ -209,7 +203,7 @@ async fn health(
     use tonic_health::pb::{HealthCheckRequest, health_client::HealthClient};
     let check = async {
         let tls = |e: &(dyn std::error::Error + 'static)| {
-            sim_server::server::tls_failure(e, "--ca-cert")
+            affordance_proto::connect::tls_failure(e, "--ca-cert")
                 .map(|advice| anyhow::anyhow!("TLS with {server} failed: {advice}"))
         };
         let channel = match endpoint.connect().await {

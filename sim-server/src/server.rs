@@ -88,20 +88,6 @@ pub const CONNECTION_SILENCE: Duration = Duration::from_secs(75);
 /// descriptors, memory), instead of retrying at once.
 pub const ACCEPT_BACKOFF: Duration = Duration::from_millis(200);
 
-/// Checks a `--token`: non-empty printable ASCII without spaces (gRPC
-/// metadata carries nothing else, so any other token could never match).
-pub fn check_token(token: &str) -> Result<(), String> {
-    if token.is_empty() {
-        return Err("--token is empty: give a token, or leave the flag out".into());
-    }
-    if let Some(bad) = token.chars().find(|c| !c.is_ascii_graphic()) {
-        return Err(format!(
-            "--token holds {bad:?}: a token must be printable ASCII without spaces (gRPC metadata carries nothing else); e.g. make one with `openssl rand -hex 32`"
-        ));
-    }
-    Ok(())
-}
-
 /// Checks the bearer token of every simulator request.
 #[derive(Clone)]
 pub struct TokenCheck {
@@ -307,7 +293,7 @@ pub async fn serve(
     shutdown: impl Future<Output = ()> + Send,
 ) -> anyhow::Result<()> {
     if let Some(t) = &config.token {
-        check_token(t).map_err(anyhow::Error::msg)?;
+        affordance_proto::connect::check_token(t, "--token").map_err(anyhow::Error::msg)?;
     }
     let sessions = Arc::new(Sessions::new(config.max_sessions));
 
@@ -401,86 +387,92 @@ pub async fn serve(
     result
 }
 
-/// Checks a server address as the command lines take it (`--server`): an
-/// `http://` or `https://` URL (the scheme in lower case) with a host, such
-/// as `http://127.0.0.1:50051`. Returns it unchanged, or a message that says
-/// how to write it.
-pub fn parse_server_url(s: &str) -> Result<String, String> {
-    let how = "give a URL such as http://127.0.0.1:50051 (or https://… with TLS)";
-    let uri: tonic::transport::Uri = s
-        .parse()
-        .map_err(|e| format!("{s:?} is not a URL ({e}): {how}"))?;
-    let scheme_ok = s.starts_with("http://") || s.starts_with("https://");
-    match uri.host() {
-        _ if uri.scheme().is_none() => Err(format!(
-            "{s:?} has no scheme: write http://{s}, or https://{s} for TLS"
-        )),
-        Some(host) if scheme_ok && !host.is_empty() => Ok(s.to_string()),
-        _ => Err(format!("{s:?}: {how}")),
+/// A server in this process on a free loopback port, on the runtime it was
+/// started on: the embedded server of the babbler and of the Python client,
+/// and the tests' and benches' server. Stops when dropped.
+pub struct Loopback {
+    addr: std::net::SocketAddr,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    task: Option<tokio::task::JoinHandle<anyhow::Result<()>>>,
+}
+
+impl Loopback {
+    /// Binds a free loopback port and serves on it with `config`, on the
+    /// current runtime. A server that stops by itself says why on stderr.
+    pub async fn start(config: ServerConfig) -> io::Result<Self> {
+        let listener = TcpListener::bind((std::net::Ipv4Addr::LOCALHOST, 0)).await?;
+        let addr = listener.local_addr()?;
+        let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+        let task = tokio::spawn(async move {
+            let result = serve(listener, config, async {
+                let _ = stopped.await;
+            })
+            .await;
+            if let Err(e) = &result {
+                eprintln!("error: the server on {addr} stopped: {e:#}");
+            }
+            result
+        });
+        Ok(Loopback {
+            addr,
+            stop: Some(stop),
+            task: Some(task),
+        })
+    }
+
+    /// [`start`](Self::start) on `runtime`, from outside it.
+    pub fn start_on(runtime: &tokio::runtime::Handle, config: ServerConfig) -> io::Result<Self> {
+        let _inside = runtime.enter();
+        runtime.block_on(Self::start(config))
+    }
+
+    /// Where it listens.
+    pub fn addr(&self) -> std::net::SocketAddr {
+        self.addr
+    }
+
+    /// Its URL, `http://127.0.0.1:port`.
+    pub fn url(&self) -> String {
+        format!("http://{}", self.addr)
+    }
+
+    /// Stops it: drains in-flight requests (within the configured
+    /// shutdown timeout) and returns how serving ended.
+    pub async fn shutdown(mut self) -> anyhow::Result<()> {
+        if let Some(stop) = self.stop.take() {
+            let _ = stop.send(());
+        }
+        match self.task.take() {
+            Some(task) => task.await?,
+            None => Ok(()),
+        }
     }
 }
 
-/// Checks that a CA certificate to trust is given exactly when `url` (as
-/// [`parse_server_url`] passed it) uses TLS; `option` names the setting in
-/// the message (`--ca-cert`, `ca_cert`).
-pub fn check_ca_cert(url: &str, has_ca_cert: bool, option: &str) -> Result<(), String> {
-    match (url.starts_with("https://"), has_ca_cert) {
-        (true, false) => Err(format!(
-            "{url} uses TLS: give the CA certificate to trust with {option}"
-        )),
-        (false, true) => Err(format!(
-            "{option} is for TLS, but {url} is plain http://: use https://, or drop {option}"
-        )),
-        _ => Ok(()),
+impl Drop for Loopback {
+    fn drop(&mut self) {
+        if let Some(stop) = self.stop.take() {
+            let _ = stop.send(());
+        }
     }
 }
 
-/// What to do about a TLS failure found in the causes of `err` (a failed
-/// call's status, a failed connection), or `None` when it is not one: the
-/// server's certificate refused, or the handshake failed.
-/// `ca_option` names the client's setting (`--ca-cert`, `ca_cert`).
-pub fn tls_failure(err: &(dyn std::error::Error + 'static), ca_option: &str) -> Option<String> {
-    // Only the causes: a status's own message is the server's, and may
-    // echo what the client sent ("session \"Expired\" does not exist").
-    let (mut chain, mut root) = (String::new(), String::new());
-    let mut e: Option<&(dyn std::error::Error + 'static)> = err.source();
-    while let Some(x) = e {
-        root = x.to_string();
-        chain.push_str(&format!("{x} | {x:?} | "));
-        e = x.source();
-    }
-    let advice = if chain.contains("CaUsedAsEndEntity") {
-        format!(
-            "the server's certificate is a CA certificate (basicConstraints CA:TRUE) used as the server's own, which TLS refuses. Make a leaf certificate: `openssl req -x509 -newkey rsa:2048 -nodes -days 365 -keyout server-key.pem -out server.pem -subj /CN=localhost -addext subjectAltName=DNS:localhost,IP:127.0.0.1 -addext basicConstraints=critical,CA:FALSE` (give server.pem as {ca_option}), or sign one with a CA and give the CA's certificate as {ca_option}"
+/// Logs to stderr for the commands (`sim-server`, `babbler`), filtered by
+/// `RUST_LOG` or else `default` (such as `info`), and coloured only on a
+/// terminal and when `NO_COLOR` is not set (so a log redirected to a file
+/// stays plain).
+#[cfg(feature = "cli")]
+pub fn init_logs(default: &str) {
+    let colour = std::io::IsTerminal::is_terminal(&std::io::stderr())
+        && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_ansi(colour)
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default)),
         )
-    } else if chain.contains("UnknownIssuer") {
-        format!(
-            "the server's certificate is not signed by the certificate given as {ca_option}: give the CA that signed it (or, for a self-signed one, the server's own certificate)"
-        )
-    } else if chain.contains("NotValidForName") {
-        "the server's certificate is not for the host name in the URL: connect by a name or address in its subjectAltName".to_string()
-    } else if chain.contains("Expired") || chain.contains("NotValidYet") {
-        "the server's certificate is expired or not yet valid: renew it, or check the clocks"
-            .to_string()
-    } else if chain.contains("invalid peer certificate")
-        || chain.contains("InvalidCertificate")
-        || chain.contains("received fatal alert")
-        || chain.contains("HandshakeFailure")
-    {
-        format!(
-            "the TLS handshake failed: check that the server's certificate and key match and that {ca_option} is the CA that signed it"
-        )
-    } else {
-        return None;
-    };
-    Some(format!("{advice} ({root})"))
-}
-
-/// Whether logs on stderr should be coloured: only on a terminal, and not
-/// when `NO_COLOR` is set (so a log redirected to a file stays plain).
-pub fn stderr_wants_colour() -> bool {
-    std::io::IsTerminal::is_terminal(&std::io::stderr())
-        && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
+        .init();
 }
 
 #[cfg(test)]
@@ -488,98 +480,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn server_urls_need_a_scheme_and_a_host() {
-        for good in [
-            "http://127.0.0.1:50051",
-            "https://sim.example.org:443",
-            "http://localhost:50051/",
-            "http://[::1]:50051",
-            "http://sim-1",
-        ] {
-            assert_eq!(parse_server_url(good).as_deref(), Ok(good));
-        }
-        let e = parse_server_url("10.1.2.3:7000").unwrap_err();
-        assert!(
-            e.contains("no scheme") && e.contains("http://10.1.2.3:7000"),
-            "{e}"
-        );
-        for bad in [
-            "notaurl",
-            "",
-            "ftp://host:21",
-            "http://",
-            "http://:50051",
-            "http:// space",
-            "HTTPS://host:443",
-        ] {
-            assert!(parse_server_url(bad).is_err(), "{bad:?} accepted");
-        }
-    }
-
-    #[test]
-    fn tokens_are_printable_ascii_and_compared_whole() {
-        assert!(check_token("abc-123_XYZ.~").is_ok());
-        for bad in ["", "héllo", "two words", "tab\there", "nul\0"] {
-            assert!(check_token(bad).is_err(), "{bad:?}");
-        }
+    fn tokens_are_compared_whole() {
         assert!(same_secret(b"s3cret", b"s3cret"));
         for wrong in [&b""[..], b"s3cre", b"s3cret!", b"S3cret", b"x3cret"] {
             assert!(!same_secret(wrong, b"s3cret"), "{wrong:?}");
         }
-    }
-
-    #[derive(Debug)]
-    struct Chain(&'static str, Option<Box<Chain>>);
-
-    impl std::fmt::Display for Chain {
-        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            f.write_str(self.0)
-        }
-    }
-
-    impl std::error::Error for Chain {
-        fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-            self.1.as_deref().map(|c| c as _)
-        }
-    }
-
-    #[test]
-    fn tls_failures_are_found_anywhere_in_an_error_chain_and_named() {
-        let wrapped =
-            |root: &'static str| Chain("transport error", Some(Box::new(Chain(root, None))));
-        // A message of the error itself is not a cause: a session named
-        // "Expired" is not a certificate problem.
-        assert!(tls_failure(&Chain("session \"Expired\" does not exist", None), "x").is_none());
-        let ca = wrapped("invalid peer certificate: Other(OtherError(CaUsedAsEndEntity))");
-        let m = tls_failure(&ca, "--ca-cert").unwrap();
-        assert!(
-            m.contains("CA:TRUE") && m.contains("CA:FALSE") && m.contains("--ca-cert"),
-            "{m}"
-        );
-        let m = tls_failure(
-            &wrapped("invalid peer certificate: UnknownIssuer"),
-            "ca_cert",
-        )
-        .unwrap();
-        assert!(m.contains("not signed by") && m.contains("ca_cert"), "{m}");
-        let m = tls_failure(&wrapped("invalid peer certificate: NotValidForName"), "x").unwrap();
-        assert!(m.contains("host name"), "{m}");
-        assert!(tls_failure(&wrapped("tcp connect error: Connection refused"), "x").is_none());
-    }
-
-    #[test]
-    fn a_ca_certificate_goes_with_tls_and_only_with_it() {
-        assert_eq!(check_ca_cert("https://h:1", true, "--ca-cert"), Ok(()));
-        assert_eq!(check_ca_cert("http://h:1", false, "--ca-cert"), Ok(()));
-        let e = check_ca_cert("https://h:1", false, "--ca-cert").unwrap_err();
-        assert!(
-            e.contains("uses TLS") && e.contains("with --ca-cert"),
-            "{e}"
-        );
-        let e = check_ca_cert("http://h:1", true, "ca_cert").unwrap_err();
-        assert!(
-            e.contains("plain http://") && e.contains("drop ca_cert"),
-            "{e}"
-        );
     }
 }

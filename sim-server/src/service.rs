@@ -661,12 +661,42 @@ pub fn spec() -> v1::Spec {
         dt: decimal(DT),
         camera_position: CAMERA_POSITION.iter().map(|&c| decimal(c)).collect(),
         default_sample_every: DEFAULT_SAMPLE_EVERY,
+        solver: Some(solver_spec(&crate::scene::solver_settings())),
+    }
+}
+
+/// The solver's settings as published.
+fn solver_spec(s: &crate::scene::SolverSettings) -> v1::SolverSpec {
+    v1::SolverSpec {
+        engine: crate::scene::ENGINE.to_string(),
+        iterations: s.iterations,
+        stabilization_iterations: s.stabilization_iterations,
+        contact_frequency_hz: decimal(s.contact_frequency_hz),
+        contact_damping_ratio: decimal(s.contact_damping_ratio),
+        allowed_error_m: decimal(s.allowed_error_m),
+        contact_recycling: s.contact_recycling,
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_spec_publishes_the_solver_the_worlds_run() {
+        let solver = spec().solver.unwrap();
+        assert_eq!(solver.engine, "rapier3d 0.36");
+        assert_eq!(solver.iterations, crate::scene::SOLVER_ITERATIONS as u32);
+        assert_eq!(
+            solver.stabilization_iterations,
+            crate::scene::STABILIZATION_ITERATIONS as u32
+        );
+        assert_eq!(solver.contact_frequency_hz, 100.0);
+        assert_eq!(solver.contact_damping_ratio, 10.0);
+        assert_eq!(solver.allowed_error_m, 0.0005);
+        assert!(!solver.contact_recycling);
+        assert_eq!(spec().dt, 0.005);
+    }
 
     #[test]
     fn behavior_kinds_map_both_ways() {

@@ -10,43 +10,31 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use affordance_proto::v1;
 use affordance_proto::v1::simulator_client::SimulatorClient;
-use sim_server::server::{ServerConfig, serve};
+use sim_server::server::{Loopback, ServerConfig};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
-use tokio::sync::oneshot;
 use tonic::transport::Channel;
 
 /// A server on an ephemeral loopback port; stops when dropped.
 pub struct TestServer {
     /// Where it listens.
     pub addr: SocketAddr,
-    stop: Option<oneshot::Sender<()>>,
-    task: Option<tokio::task::JoinHandle<()>>,
+    server: Loopback,
 }
 
 impl TestServer {
     /// Starts a server with `config`.
     pub async fn start(config: ServerConfig) -> Self {
-        let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let addr = listener.local_addr().unwrap();
-        let (stop, stopped) = oneshot::channel::<()>();
-        let task = tokio::spawn(async move {
-            serve(listener, config, async {
-                let _ = stopped.await;
-            })
-            .await
-            .unwrap();
-        });
+        let server = Loopback::start(config).await.unwrap();
         TestServer {
-            addr,
-            stop: Some(stop),
-            task: Some(task),
+            addr: server.addr(),
+            server,
         }
     }
 
     /// Its URL.
     pub fn url(&self) -> String {
-        format!("http://{}", self.addr)
+        self.server.url()
     }
 
     /// A client on a new connection.
@@ -55,17 +43,8 @@ impl TestServer {
     }
 
     /// Stops it and waits until it has.
-    pub async fn shutdown(mut self) {
-        let _ = self.stop.take().unwrap().send(());
-        self.task.take().unwrap().await.unwrap();
-    }
-}
-
-impl Drop for TestServer {
-    fn drop(&mut self) {
-        if let Some(stop) = self.stop.take() {
-            let _ = stop.send(());
-        }
+    pub async fn shutdown(self) {
+        self.server.shutdown().await.unwrap();
     }
 }
 

@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use affordance_proto::v1::{self, step_request::Action};
-use babbler::client::{Connection, GrpcEnv};
+use babbler::client::{GrpcEnv, Target};
 use babbler::learner::{Env, EnvError};
 use e2e_tests::{Proxy, TestServer, create};
 use sim_server::ACTIONS;
@@ -58,10 +58,11 @@ fn run_env(
 ) -> (Vec<(f64, Vec<f32>)>, Vec<String>) {
     let told = Arc::new(Mutex::new(Vec::new()));
     let t = Arc::clone(&told);
-    let conn = Connection {
+    let conn = Target {
         url: url.to_string(),
         token: None,
         ca_cert: None,
+        ca_option: "--ca-cert",
     };
     let notify = Box::new(move |m: &str| t.lock().unwrap().push(m.to_string()));
     let mut env = GrpcEnv::new(&conn, "stick", 3, 0, notify).unwrap();
@@ -412,10 +413,11 @@ fn a_lost_session_is_told_apart_from_an_object_out_of_reach() {
         idle_timeout: Duration::from_millis(300),
         ..Default::default()
     }));
-    let conn = Connection {
+    let conn = Target {
         url: server.url(),
         token: None,
         ca_cert: None,
+        ca_option: "--ca-cert",
     };
     let mut env = GrpcEnv::new(&conn, "stick", 3, 0, Box::new(|_| {})).unwrap();
     env.step_raw(ACTIONS[0]).unwrap();
@@ -449,10 +451,11 @@ fn a_ca_certificate_used_as_the_servers_own_fails_at_once_with_what_to_do() {
             tls: Some((cert.clone(), key)),
             ..Default::default()
         }));
-        let conn = Connection {
+        let conn = Target {
             url: format!("https://localhost:{}", server.addr.port()),
             token: None,
             ca_cert: Some(cert),
+            ca_option: "--ca-cert",
         };
         let t = Instant::now();
         let result = GrpcEnv::new(&conn, "stick", 1, 0, Box::new(|_| {}));

@@ -140,6 +140,43 @@ pub fn integration_parameters() -> IntegrationParameters {
     }
 }
 
+/// The physics engine the worlds run on.
+pub const ENGINE: &str = "rapier3d 0.36";
+
+/// The solver settings as the server publishes them (`Spec.solver`), read
+/// from [`integration_parameters`] itself, in the solver's own precision.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolverSettings {
+    /// Time step (s).
+    pub dt: f32,
+    /// Solver iterations a step.
+    pub iterations: u32,
+    /// Internal stabilization iterations a step.
+    pub stabilization_iterations: u32,
+    /// Natural frequency of the contact constraints (Hz).
+    pub contact_frequency_hz: f32,
+    /// Damping ratio of the contact constraints.
+    pub contact_damping_ratio: f32,
+    /// Penetration the contact solver leaves uncorrected (m).
+    pub allowed_error_m: f32,
+    /// Whether contacts are recycled from one step to the next.
+    pub contact_recycling: bool,
+}
+
+/// The settings of [`integration_parameters`].
+pub fn solver_settings() -> SolverSettings {
+    let p = integration_parameters();
+    SolverSettings {
+        dt: p.dt,
+        iterations: p.num_solver_iterations as u32,
+        stabilization_iterations: p.num_internal_stabilization_iterations as u32,
+        contact_frequency_hz: p.contact_softness.natural_frequency,
+        contact_damping_ratio: p.contact_softness.damping_ratio,
+        allowed_error_m: p.allowed_linear_error(),
+        contact_recycling: p.contact_recycling,
+    }
+}
+
 /// Handles of the arm's parts.
 #[derive(Clone, Copy, Debug)]
 pub struct ArmHandles {

@@ -1,0 +1,446 @@
+//! What the `babbler` command does, without its screen: one object's
+//! learning run (its seed, the checkpoint it resumes from and writes, the
+//! learner, the re-tests, the files), a sequence run from h0 and judged
+//! behavior by behavior, and the verification of a learned table (the
+//! learner's own re-test, so that `verify` replays exactly as `learn`
+//! re-tests). Progress goes to a [`Progress`], which the command draws as
+//! bars.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use affordance_world::{ACTIONS, Behavior, ObjectKind};
+use anyhow::{Context, bail};
+
+use crate::budget::Counts;
+use crate::client::{GrpcEnv, Target, outcome_of};
+use crate::learner::{Event, Learner, LearnerConfig};
+use crate::perception::{Detect, Layout, Perception};
+use crate::results::{Provenance, RunReport, StepReport, TableJson, per_frame, solver_text};
+use crate::table::Table;
+
+/// A checkpoint (or table) made with other settings than the ones given:
+/// a mistake in what was typed.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct SettingsMismatch(pub String);
+
+/// Where a run says how far it is.
+pub trait Progress {
+    /// Simulated seconds done so far (across repeated runs).
+    fn position(&self, sim_seconds: f64);
+    /// What it is doing now.
+    fn status(&self, message: String);
+    /// Something worth a line of its own (a server down, a resume).
+    fn notice(&self, message: &str);
+    /// The run is over.
+    fn finish(&self, message: String);
+}
+
+/// How perception decides that a behavior bound the object.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Detection {
+    /// The rule.
+    pub detect: Detect,
+    /// Γ2 = 1 when I2 is below this.
+    pub i2_threshold: f64,
+}
+
+/// The settings of `learn`.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// Simulated seconds of babbling and tests per object and run.
+    pub budget_sim_seconds: f64,
+    /// The user's seed; each object's and run's seed derives from it.
+    pub seed: u64,
+    /// Longest test sequence after h0.
+    pub max_len: usize,
+    /// Longest excursion from h0 (0: unbounded).
+    pub excursion: usize,
+    /// Re-tests per candidate.
+    pub retests: u32,
+    /// The reliability threshold.
+    pub min_reproduction: f64,
+    /// How binding is detected.
+    pub detection: Detection,
+    /// Physics steps between samples.
+    pub sample_every: u32,
+    /// The output folder.
+    pub out: PathBuf,
+    /// Continue from the checkpoints in `out`.
+    pub resume: bool,
+    /// Runs per object (`run-<r>/` each when more than one).
+    pub repeat: u32,
+}
+
+/// One object's finished run.
+pub struct ObjectRun {
+    /// Its table as written.
+    pub json: TableJson,
+    /// Its table.
+    pub table: Table,
+    /// Wall seconds it took (0 when it was found done earlier).
+    pub wall: f64,
+}
+
+/// Each object's seed, from the user's seed and the object (SplitMix64's
+/// finaliser over the two).
+pub fn object_seed(seed: u64, object: ObjectKind) -> u64 {
+    let mut z = seed ^ (object as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// Opens a session for `object` and reads the server's layout for
+/// perception; returns the server's `Spec` too.
+pub fn open_session(
+    conn: &Target,
+    object: &str,
+    seed: u64,
+    sample_every: u32,
+    detection: Detection,
+    notify: Box<dyn Fn(&str) + Send>,
+) -> anyhow::Result<(GrpcEnv, Perception, affordance_proto::v1::Spec)> {
+    let mut env = GrpcEnv::new(conn, object, seed, sample_every, notify)?;
+    let spec = env.spec()?;
+    let layout = Layout::from_spec(&spec).map_err(anyhow::Error::msg)?;
+    let perception = Perception {
+        detect: detection.detect,
+        i2_threshold: detection.i2_threshold,
+        ..Perception::new(layout)
+    };
+    Ok((env, perception, spec))
+}
+
+/// Writes `text` to `path` atomically and durably: a temporary file of a
+/// unique name beside it, flushed to disk, renamed over `path`, and the
+/// folder flushed, so that a kill or a power cut leaves the old file or the
+/// new one, whole.
+pub fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let context = || format!("writing {}", path.display());
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".partial-")
+        .tempfile_in(dir)
+        .with_context(context)?;
+    tmp.write_all(text.as_bytes()).with_context(context)?;
+    tmp.as_file().sync_all().with_context(context)?;
+    tmp.persist(path)
+        .map_err(|e| e.error)
+        .with_context(context)?;
+    #[cfg(unix)]
+    std::fs::File::open(dir)
+        .and_then(|d| d.sync_all())
+        .with_context(context)?;
+    Ok(())
+}
+
+/// Checkpoints: after every new candidate and every this many behaviors.
+const CHECKPOINT_EVERY: u64 = 500;
+
+/// Run `run` (from 0) of `object`: resumes from its checkpoint when asked
+/// (and says so when the checkpoint was made with other settings), learns,
+/// checkpoints, re-tests, and writes `<object>.json` and `.csv`.
+pub fn learn_object(
+    conn: &Target,
+    object: ObjectKind,
+    plan: &Plan,
+    servers: Vec<String>,
+    run: u32,
+    progress: &dyn Progress,
+    notify: Box<dyn Fn(&str) + Send>,
+) -> anyhow::Result<ObjectRun> {
+    let started = Instant::now();
+    let name = object.name();
+    let out = if plan.repeat > 1 {
+        plan.out.join(format!("run-{run}"))
+    } else {
+        plan.out.clone()
+    };
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let json_path = out.join(format!("{name}.json"));
+    let seed = object_seed(plan.seed.wrapping_add(u64::from(run)), object);
+    let done_before = plan.budget_sim_seconds * f64::from(run);
+    let (mut env, perception, spec) =
+        open_session(conn, name, seed, plan.sample_every, plan.detection, notify)?;
+    let provenance = Provenance {
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        seed,
+        base_seed: plan.seed,
+        budget_sim_seconds: plan.budget_sim_seconds,
+        max_len: plan.max_len,
+        excursion: plan.excursion,
+        retests: plan.retests,
+        min_reproduction: plan.min_reproduction,
+        epsilon_cm: perception.epsilon * 100.0,
+        moved_threshold_cm: perception.moved_threshold * 100.0,
+        i2_threshold: perception.i2_threshold,
+        detect: perception.detect.name().to_string(),
+        sample_every: plan.sample_every,
+        dt: spec.dt,
+        server_version: spec.version.clone(),
+        solver: solver_text(&spec),
+        servers,
+    };
+
+    // Resume from a checkpoint: its entries and what it had used.
+    let (mut table, counts) = match (plan.resume, std::fs::read_to_string(&json_path)) {
+        (true, Ok(text)) => {
+            let saved: TableJson = serde_json::from_str(&text)
+                .with_context(|| format!("reading the checkpoint {}", json_path.display()))?;
+            if saved.complete {
+                progress.status(format!("done earlier: {} entries", saved.entries.len()));
+                let (table, _) = saved.table().map_err(anyhow::Error::msg)?;
+                return Ok(ObjectRun {
+                    json: saved,
+                    table,
+                    wall: 0.0,
+                });
+            }
+            let p = &saved.provenance;
+            let same = p.detect == provenance.detect
+                && p.i2_threshold == provenance.i2_threshold
+                && p.max_len == provenance.max_len
+                && p.excursion == provenance.excursion
+                && p.seed == provenance.seed
+                && p.sample_every == provenance.sample_every
+                && p.budget_sim_seconds == provenance.budget_sim_seconds;
+            if !same {
+                bail!(SettingsMismatch(format!(
+                    "{}: the checkpoint was made with other settings (seed {}, --detect {}, --i2-threshold {}, --max-len {}, --excursion {}, --sample-every {}, {} simulated s); resume with the same ones, or start afresh in another --out",
+                    json_path.display(),
+                    p.seed,
+                    p.detect,
+                    p.i2_threshold,
+                    p.max_len,
+                    p.excursion,
+                    p.sample_every,
+                    p.budget_sim_seconds
+                )));
+            }
+            progress.notice(&format!(
+                "{name}: resuming with {} candidates after {:.0} simulated s",
+                saved.entries.len() + saved.candidates.len(),
+                saved.sim_seconds
+            ));
+            saved.table().map_err(anyhow::Error::msg)?
+        }
+        _ => (
+            Table::new(perception.layout.frame_names()),
+            Counts::default(),
+        ),
+    };
+    table.min_reproduction = plan.min_reproduction;
+    let config = LearnerConfig {
+        seed,
+        budget: plan.budget_sim_seconds,
+        max_len: plan.max_len,
+        retests: plan.retests,
+        excursion: plan.excursion,
+    };
+    let mut learner = Learner::new(config, &perception, counts);
+    let mut checkpoint_error = None;
+    let mut last_checkpoint = 0u64;
+    learner.learn(&mut env, &mut table, &mut |event, table, counts| {
+        progress.position(done_before + counts.used);
+        progress.status(format!(
+            "{} behaviors, {} entries",
+            counts.behaviors,
+            table.len()
+        ));
+        let due =
+            matches!(event, Event::Entry) || counts.behaviors >= last_checkpoint + CHECKPOINT_EVERY;
+        if due {
+            last_checkpoint = counts.behaviors;
+            let json = TableJson::new(
+                name,
+                table,
+                counts,
+                &Default::default(),
+                false,
+                provenance.clone(),
+            );
+            if let Err(e) = write_atomic(
+                &json_path,
+                &serde_json::to_string_pretty(&json).unwrap_or_default(),
+            ) {
+                checkpoint_error = Some(e);
+            }
+        }
+    })?;
+    if let Some(e) = checkpoint_error {
+        return Err(e);
+    }
+    progress.status(format!("re-testing {} candidates", table.len()));
+    let retesting = learner.retest(&mut env, &mut table)?;
+    let json = TableJson::new(name, &table, &learner.counts, &retesting, true, provenance);
+    write_atomic(&json_path, &serde_json::to_string_pretty(&json)?)?;
+    write_atomic(&out.join(format!("{name}.csv")), &json.csv())?;
+    let message = format!(
+        "run {}/{}: {} behaviors, {} entries, {} other candidates, {:.1} s wall",
+        run + 1,
+        plan.repeat,
+        learner.counts.behaviors,
+        json.entries.len(),
+        json.candidates.len(),
+        started.elapsed().as_secs_f64()
+    );
+    if run + 1 == plan.repeat {
+        progress.finish(message);
+    } else {
+        progress.status(message);
+    }
+    env.close();
+    Ok(ObjectRun {
+        json,
+        table,
+        wall: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Runs h0 and then `sequence` in `env`, judging every behavior after h0;
+/// `frames`, when given, is asked of every Step and its frames handed to
+/// `on_frames` with whether the behavior is after h0.
+pub fn run_sequence(
+    env: &mut GrpcEnv,
+    perception: &Perception,
+    object: ObjectKind,
+    seed: u64,
+    sequence: &[Behavior],
+    frames: Option<affordance_proto::v1::FrameRequest>,
+    on_frames: &mut dyn FnMut(&[affordance_proto::v1::Image], bool) -> anyhow::Result<()>,
+) -> anyhow::Result<RunReport> {
+    let names = perception.layout.frame_names();
+    let mut steps = Vec::new();
+    let all = std::iter::once(ACTIONS[0]).chain(sequence.iter().copied());
+    for (i, b) in all.enumerate() {
+        let r = env
+            .step_with_frames(b, frames.clone())
+            .context("the run cannot go on")?;
+        if frames.is_some() {
+            on_frames(&r.frames, i > 0)?;
+        }
+        if i == 0 {
+            continue; // h0 is not listed.
+        }
+        let samples: Vec<&[f32]> = r.trajectory.iter().map(|o| o.values.as_slice()).collect();
+        let corners = r.observation.as_ref().map(|o| o.corner_count).unwrap_or(0) as usize;
+        let j = perception.judge(&samples, corners);
+        steps.push(StepReport {
+            behavior: b.to_string(),
+            invariant_cm: per_frame(
+                &names,
+                j.invariants.iter().map(|v| (v * 1e4).round() / 100.0),
+            ),
+            i2: per_frame(
+                &names,
+                j.i2.iter().map(|v| v.map(|v| (v * 1e3).round() / 1e3)),
+            ),
+            frame_moved: per_frame(&names, j.frame_moved.iter().copied()),
+            gamma: j.gamma,
+            moved: j.moved,
+            bound: j.bound(),
+            outcome: outcome_of(r.outcome)
+                .map(|o| o.name())
+                .unwrap_or("unspecified")
+                .to_string(),
+            object_out_of_reach: r.object_out_of_reach,
+            sim_time: r.observation.map(|o| o.sim_time).unwrap_or(0.0),
+        });
+    }
+    Ok(RunReport {
+        object: object.name().to_string(),
+        seed,
+        steps,
+        detect: perception.detect.name().to_string(),
+        epsilon_cm: perception.epsilon * 100.0,
+        moved_threshold_cm: perception.moved_threshold * 100.0,
+        i2_threshold: perception.i2_threshold,
+        version: env!("CARGO_PKG_VERSION").to_string(),
+    })
+}
+
+/// One entry of a verified table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Verified {
+    /// The sequence, canonical long form.
+    pub sequence: String,
+    /// Re-tests that bound.
+    pub bound: u32,
+    /// Re-tests run.
+    pub tries: u32,
+    /// Whether it still binds at the table's reliability threshold.
+    pub reliable: bool,
+}
+
+/// What `verify` found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Verification {
+    /// The object re-tested.
+    pub object: ObjectKind,
+    /// Every entry of the table, in its order.
+    pub entries: Vec<Verified>,
+    /// The table's reliability threshold.
+    pub min_reproduction: f64,
+    /// Setups drawn again because they failed.
+    pub redrawn: u64,
+}
+
+/// Re-tests the entries of `saved` (not its other candidates) with
+/// `object`, as the learner re-tests its candidates: `tries` times each,
+/// from h0 and fresh placements, setups that fail drawn again. Judged by
+/// `detection`, or as the table was made.
+pub fn verify(
+    conn: &Target,
+    mut saved: TableJson,
+    object: ObjectKind,
+    seed: u64,
+    tries: u32,
+    detection: Detection,
+    notify: Box<dyn Fn(&str) + Send>,
+) -> anyhow::Result<Verification> {
+    saved.candidates.clear();
+    let (mut table, _) = saved
+        .table()
+        .map_err(|e| SettingsMismatch(format!("the table: {e}")))?;
+    let p = &saved.provenance;
+    let (mut env, perception, _) =
+        open_session(conn, object.name(), seed, p.sample_every, detection, notify)?;
+    for e in &mut table.entries {
+        e.reproduction = None;
+    }
+    let config = LearnerConfig {
+        seed,
+        budget: 0.0,
+        max_len: p.max_len,
+        retests: tries,
+        excursion: p.excursion,
+    };
+    let mut learner = Learner::new(config, &perception, Counts::default());
+    let report = learner.retest(&mut env, &mut table)?;
+    env.close();
+    let entries = table
+        .entries
+        .iter()
+        .map(|e| {
+            let (bound, tries) = e.reproduction.unwrap_or((0, tries));
+            Verified {
+                sequence: e.text(),
+                bound,
+                tries,
+                reliable: table.is_reliable(e),
+            }
+        })
+        .collect();
+    Ok(Verification {
+        object,
+        entries,
+        min_reproduction: table.min_reproduction,
+        redrawn: report.redrawn,
+    })
+}

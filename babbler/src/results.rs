@@ -1,0 +1,580 @@
+//! The files a run writes, as types: `<object>.json` (the affordance table
+//! with its candidates, counts, spending and provenance; also the
+//! checkpoint of a run under way), `<object>.csv`, `<object>.repeat.json`,
+//! the output of `run --json`; and the durable write they all go through.
+
+use std::collections::BTreeMap;
+
+use affordance_world::parse_sequence;
+use serde::{Deserialize, Serialize};
+
+use crate::budget::{Counts, RetestReport, Spending};
+use crate::table::{DEFAULT_MIN_REPRODUCTION, Entry, Table, round};
+
+/// How a table was made.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Provenance {
+    /// binding-affordances version.
+    pub version: String,
+    /// The seed of this object's run.
+    pub seed: u64,
+    /// The seed the user gave (`--seed`), from which this one derives.
+    pub base_seed: u64,
+    /// Budget of simulated seconds.
+    pub budget_sim_seconds: f64,
+    /// Longest test sequence after h0.
+    pub max_len: usize,
+    /// Longest excursion of the walk from h0 (0: unbounded).
+    #[serde(default)]
+    pub excursion: usize,
+    /// Re-tests per candidate.
+    pub retests: u32,
+    /// The reliability threshold: the re-test rate an entry needs.
+    #[serde(default = "default_min_reproduction")]
+    pub min_reproduction: f64,
+    /// ε (cm).
+    pub epsilon_cm: f64,
+    /// The moved threshold (cm), for the object and for a frame at the object.
+    pub moved_threshold_cm: f64,
+    /// Γ2 = 1 when I2 is below this.
+    #[serde(default = "default_i2_threshold")]
+    pub i2_threshold: f64,
+    /// The detection rule: `paper` or `follow`.
+    #[serde(default = "default_detect")]
+    pub detect: String,
+    /// Physics steps between samples.
+    pub sample_every: u32,
+    /// Physics time step (s).
+    pub dt: f64,
+    /// The server's version (its `Spec`); empty in tables made before it
+    /// was recorded.
+    #[serde(default)]
+    pub server_version: String,
+    /// The server's solver as its `Spec` publishes it: engine, iterations,
+    /// stabilization iterations, contact frequency and damping, allowed
+    /// error, contact recycling.
+    pub solver: String,
+    /// The servers used.
+    pub servers: Vec<String>,
+}
+
+/// The solver of `spec` in words, as [`Provenance::solver`] records it.
+pub fn solver_text(spec: &affordance_proto::v1::Spec) -> String {
+    match &spec.solver {
+        Some(s) => format!(
+            "{}, {} iterations, {} stabilization iterations, contacts at {} Hz (damping ratio {}), allowed error {} mm, contact recycling {}",
+            s.engine,
+            s.iterations,
+            s.stabilization_iterations,
+            s.contact_frequency_hz,
+            s.contact_damping_ratio,
+            s.allowed_error_m * 1000.0,
+            if s.contact_recycling { "on" } else { "off" }
+        ),
+        None => "not published by the server".to_string(),
+    }
+}
+
+fn default_min_reproduction() -> f64 {
+    DEFAULT_MIN_REPRODUCTION
+}
+
+fn default_i2_threshold() -> f64 {
+    crate::perception::DEFAULT_I2_THRESHOLD
+}
+
+fn default_detect() -> String {
+    crate::perception::Detect::Paper.name().to_string()
+}
+
+/// One entry (or candidate) in the JSON file.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct EntryJson {
+    /// Behaviors in the canonical long form, without h0.
+    pub sequence: Vec<String>,
+    /// I1 of the last behavior per frame (cm), in the test that made it a candidate.
+    pub invariant_cm: BTreeMap<String, f64>,
+    /// I2 per frame in that test (null where undefined).
+    #[serde(default)]
+    pub i2: BTreeMap<String, Option<f64>>,
+    /// Whether each frame moved at the object in that test.
+    #[serde(default)]
+    pub frame_moved: BTreeMap<String, bool>,
+    /// The frame in which the detection rule held in that test.
+    #[serde(default)]
+    pub binding_frame: Option<String>,
+    /// Fraction of re-tests that bound (null before re-testing).
+    pub reproduction_rate: Option<f64>,
+    /// Re-tests run.
+    pub retests: u32,
+    /// How many times babbling found it.
+    pub times_found: u32,
+    /// Simulated seconds into the budget when first found.
+    pub found_at_sim_seconds: f64,
+}
+
+impl EntryJson {
+    fn new(frames: &[String], e: &Entry) -> Self {
+        EntryJson {
+            sequence: e.sequence.iter().map(|b| b.to_string()).collect(),
+            invariant_cm: frames
+                .iter()
+                .cloned()
+                .zip(e.invariants.iter().map(|i| round(i * 100.0)))
+                .collect(),
+            i2: frames
+                .iter()
+                .cloned()
+                .zip(
+                    e.i2.iter()
+                        .map(|r| r.map(|r| (r * 1000.0).round() / 1000.0)),
+                )
+                .collect(),
+            frame_moved: frames
+                .iter()
+                .cloned()
+                .zip(e.frame_moved.iter().copied())
+                .collect(),
+            binding_frame: e.binding_frame.and_then(|i| frames.get(i).cloned()),
+            reproduction_rate: e.reproduction_rate(),
+            retests: e.reproduction.map(|(_, n)| n).unwrap_or(0),
+            times_found: e.times_found,
+            found_at_sim_seconds: e.found_at,
+        }
+    }
+
+    fn entry(&self, frames: &[String]) -> Result<Entry, String> {
+        let sequence = parse_sequence(&self.sequence.join(" ")).map_err(|err| err.to_string())?;
+        let get = |f: &String| {
+            self.invariant_cm
+                .get(f)
+                .map(|v| v / 100.0)
+                .ok_or_else(|| format!("an entry has no invariant_cm for frame {f:?}"))
+        };
+        Ok(Entry {
+            sequence,
+            invariants: frames.iter().map(get).collect::<Result<_, _>>()?,
+            i2: frames
+                .iter()
+                .map(|f| self.i2.get(f).copied().flatten())
+                .collect(),
+            frame_moved: frames
+                .iter()
+                .map(|f| self.frame_moved.get(f).copied().unwrap_or(false))
+                .collect(),
+            binding_frame: self
+                .binding_frame
+                .as_ref()
+                .and_then(|b| frames.iter().position(|f| f == b)),
+            times_found: self.times_found,
+            found_at: self.found_at_sim_seconds,
+            reproduction: self
+                .reproduction_rate
+                .map(|r| ((r * f64::from(self.retests)).round() as u32, self.retests)),
+        })
+    }
+}
+
+/// `<object>.json`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct TableJson {
+    /// The object.
+    pub object: String,
+    /// This run's seed.
+    pub seed: u64,
+    /// Simulated seconds of the budget used.
+    pub sim_seconds: f64,
+    /// Simulated seconds the re-tests took, apart from the budget.
+    pub retest_sim_seconds: f64,
+    /// Behaviors run (babbling and tests).
+    pub behaviors_run: u64,
+    /// Test sequences replayed.
+    pub tests_run: u64,
+    /// New placements after the object left reach or an h0 failed.
+    pub restarts: u64,
+    /// h0s (babbling and tests) that did not complete.
+    #[serde(default)]
+    pub h0_failures: u64,
+    /// Sessions the server lost (restarted, expired); the learner went on
+    /// from h0 in a new one.
+    #[serde(default)]
+    pub sessions_lost: u64,
+    /// Behaviors run (babbling and tests) up to and including the first one
+    /// that bound; absent when none did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_binding_behaviors: Option<u64>,
+    /// Whether the budget was spent and the candidates re-tested (false in
+    /// a checkpoint of a run under way).
+    pub complete: bool,
+    /// The affordance table: the candidates that reproduced reliably.
+    pub entries: Vec<EntryJson>,
+    /// The other candidates, with their rates (null before re-testing).
+    #[serde(default)]
+    pub candidates: Vec<EntryJson>,
+    /// How many entries each behavior appears in.
+    pub behavior_counts: BTreeMap<String, usize>,
+    /// The behaviors every entry contains.
+    pub shared_by_all: Vec<String>,
+    /// Whether the wrist frame alone detects every entry (I1 < ε).
+    pub wrist_frame_detects_all: bool,
+    /// Entries whose wrist-frame I1 is at most their arm-frame I1.
+    pub wrist_at_most_arm: usize,
+    /// Where the budget went: babbling, tests, placements, by behavior and by outcome.
+    #[serde(default)]
+    pub spending: Spending,
+    /// What the re-tests cost, apart from the budget.
+    #[serde(default)]
+    pub retesting: RetestReport,
+    /// How it was made.
+    pub provenance: Provenance,
+}
+
+impl TableJson {
+    /// The JSON form of `table`.
+    pub fn new(
+        object: &str,
+        table: &Table,
+        counts: &Counts,
+        retesting: &RetestReport,
+        complete: bool,
+        provenance: Provenance,
+    ) -> Self {
+        let epsilon = provenance.epsilon_cm / 100.0;
+        TableJson {
+            object: object.to_string(),
+            seed: provenance.seed,
+            sim_seconds: counts.used,
+            retest_sim_seconds: retesting.sim_seconds,
+            behaviors_run: counts.behaviors,
+            tests_run: counts.tests,
+            restarts: counts.restarts,
+            h0_failures: counts.h0_failures,
+            sessions_lost: counts.sessions_lost,
+            first_binding_behaviors: counts.first_binding,
+            complete,
+            entries: table
+                .reliable()
+                .map(|e| EntryJson::new(&table.frames, e))
+                .collect(),
+            candidates: table
+                .unreliable()
+                .map(|e| EntryJson::new(&table.frames, e))
+                .collect(),
+            behavior_counts: table.behavior_counts(),
+            shared_by_all: table.shared_by_all(),
+            wrist_frame_detects_all: table.frame_detects_all("wrist", epsilon),
+            wrist_at_most_arm: table.count_at_most("wrist", "arm"),
+            spending: counts.spending.clone(),
+            retesting: retesting.clone(),
+            provenance,
+        }
+    }
+
+    /// The frames' names, as the first entry or candidate holds them.
+    fn frames(&self) -> Option<Vec<String>> {
+        self.entries
+            .iter()
+            .chain(&self.candidates)
+            .next()
+            .map(|e| e.invariant_cm.keys().cloned().collect())
+    }
+
+    /// The table back from its JSON form (to resume or verify): entries and
+    /// candidates together, in the order they were found.
+    pub fn table(&self) -> Result<(Table, Counts), String> {
+        let frames = self
+            .frames()
+            .unwrap_or_else(|| vec!["arm".into(), "wrist".into()]);
+        let mut table = Table::new(frames.clone());
+        table.min_reproduction = self.provenance.min_reproduction;
+        for e in self.entries.iter().chain(&self.candidates) {
+            table.entries.push(e.entry(&frames)?);
+        }
+        table
+            .entries
+            .sort_by(|a, b| a.found_at.total_cmp(&b.found_at));
+        let counts = Counts {
+            used: self.sim_seconds,
+            behaviors: self.behaviors_run,
+            tests: self.tests_run,
+            restarts: self.restarts,
+            h0_failures: self.h0_failures,
+            sessions_lost: self.sessions_lost,
+            first_binding: self.first_binding_behaviors,
+            spending: self.spending.clone(),
+        };
+        Ok((table, counts))
+    }
+
+    /// CSV: one row per entry and per candidate, with a column saying which.
+    pub fn csv(&self) -> String {
+        let frames = self.frames().unwrap_or_default();
+        let mut out = String::from("object,kind,sequence");
+        for f in &frames {
+            out.push_str(&format!(",i1_{f}_cm,i2_{f},frame_moved_{f}"));
+        }
+        out.push_str(",reproduction_rate,retests,times_found,found_at_sim_seconds\n");
+        let rows = self
+            .entries
+            .iter()
+            .map(|e| ("entry", e))
+            .chain(self.candidates.iter().map(|e| ("candidate", e)));
+        for (kind, e) in rows {
+            out.push_str(&format!(
+                "{},{kind},\"{}\"",
+                self.object,
+                e.sequence.join(" ")
+            ));
+            for f in &frames {
+                let i2 =
+                    e.i2.get(f)
+                        .copied()
+                        .flatten()
+                        .map(|v| v.to_string())
+                        .unwrap_or_default();
+                let moved = e.frame_moved.get(f).copied().unwrap_or(false);
+                out.push_str(&format!(",{},{i2},{moved}", e.invariant_cm[f]));
+            }
+            let rate = e
+                .reproduction_rate
+                .map(|r| r.to_string())
+                .unwrap_or_default();
+            out.push_str(&format!(
+                ",{rate},{},{},{}\n",
+                e.retests, e.times_found, e.found_at_sim_seconds
+            ));
+        }
+        out
+    }
+}
+
+/// One sequence across repeated runs.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RepeatedSequence {
+    /// The sequence, canonical long form.
+    pub sequence: String,
+    /// In how many runs it entered the table.
+    pub runs: usize,
+    /// Its mean reproduction rate over those runs (null without re-tests).
+    pub mean_reproduction_rate: Option<f64>,
+}
+
+/// `<object>.repeat.json`: what `learn --repeat R` found across its runs.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RepeatSummary {
+    /// The object.
+    pub object: String,
+    /// Number of runs.
+    pub runs: usize,
+    /// The seeds of the runs.
+    pub seeds: Vec<u64>,
+    /// Every sequence found, most runs first.
+    pub sequences: Vec<RepeatedSequence>,
+}
+
+impl RepeatSummary {
+    /// The summary of one object's runs.
+    pub fn new(tables: &[TableJson]) -> Self {
+        let mut by: BTreeMap<String, (usize, Vec<f64>)> = BTreeMap::new();
+        for t in tables {
+            for e in &t.entries {
+                let slot = by.entry(e.sequence.join(" ")).or_default();
+                slot.0 += 1;
+                slot.1.extend(e.reproduction_rate);
+            }
+        }
+        let mut sequences: Vec<RepeatedSequence> = by
+            .into_iter()
+            .map(|(sequence, (runs, rates))| RepeatedSequence {
+                sequence,
+                runs,
+                mean_reproduction_rate: (!rates.is_empty())
+                    .then(|| rates.iter().sum::<f64>() / rates.len() as f64),
+            })
+            .collect();
+        sequences.sort_by(|a, b| b.runs.cmp(&a.runs).then(a.sequence.cmp(&b.sequence)));
+        RepeatSummary {
+            object: tables.first().map(|t| t.object.clone()).unwrap_or_default(),
+            runs: tables.len(),
+            seeds: tables.iter().map(|t| t.seed).collect(),
+            sequences,
+        }
+    }
+
+    /// As text: the sequences found in more than one run, then a count of the rest.
+    pub fn render(&self) -> String {
+        let mut out = format!("{} across {} runs:\n", self.object, self.runs);
+        let once = self.sequences.iter().filter(|s| s.runs == 1).count();
+        for s in self.sequences.iter().filter(|s| s.runs > 1) {
+            out.push_str(&format!("  {:>3}/{}  {}\n", s.runs, self.runs, s.sequence));
+        }
+        out.push_str(&format!("  and {once} sequences found in one run only\n"));
+        out
+    }
+}
+
+/// One behavior of `run --json`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct StepReport {
+    /// The behavior, canonical long form.
+    pub behavior: String,
+    /// I1 per frame (cm, hundredths).
+    pub invariant_cm: BTreeMap<String, f64>,
+    /// I2 per frame (null where undefined).
+    pub i2: BTreeMap<String, Option<f64>>,
+    /// Whether each frame moved at the object.
+    pub frame_moved: BTreeMap<String, bool>,
+    /// Γ: I1 < ε in a frame that moved at the object.
+    pub gamma: bool,
+    /// Whether the object moved.
+    pub moved: bool,
+    /// Whether the behavior bound the object.
+    pub bound: bool,
+    /// How the behavior ended (`completed`, `touched`, `blocked`,
+    /// `timed-out`; `unspecified` from a server that does not say).
+    pub outcome: String,
+    /// Whether the object is out of the arm's reach after it.
+    pub object_out_of_reach: bool,
+    /// Simulated time at its end (s).
+    pub sim_time: f64,
+}
+
+/// The output of `run --json`: h0, then every behavior of the sequence
+/// judged (h0 not listed), and how it was judged.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RunReport {
+    /// The object.
+    pub object: String,
+    /// The placement's seed.
+    pub seed: u64,
+    /// The behaviors after h0.
+    pub steps: Vec<StepReport>,
+    /// The detection rule.
+    pub detect: String,
+    /// ε (cm).
+    pub epsilon_cm: f64,
+    /// The moved threshold (cm).
+    pub moved_threshold_cm: f64,
+    /// The I2 threshold.
+    pub i2_threshold: f64,
+    /// binding-affordances version.
+    pub version: String,
+}
+
+/// `values` keyed by the frames' names, in the frames' order.
+pub fn per_frame<T>(frames: &[String], values: impl IntoIterator<Item = T>) -> BTreeMap<String, T> {
+    frames.iter().cloned().zip(values).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::markdown_report;
+    use crate::table::tests::{judged, seq};
+
+    fn provenance(retests: u32) -> Provenance {
+        Provenance {
+            version: "x".into(),
+            seed: 1,
+            base_seed: 0,
+            budget_sim_seconds: 100.0,
+            max_len: 4,
+            excursion: 6,
+            retests,
+            min_reproduction: 0.8,
+            epsilon_cm: 2.0,
+            moved_threshold_cm: 1.0,
+            i2_threshold: 0.5,
+            detect: "paper".into(),
+            sample_every: 10,
+            dt: 0.005,
+            server_version: "x".into(),
+            solver: "s".into(),
+            servers: vec![],
+        }
+    }
+
+    #[test]
+    fn the_json_form_round_trips() {
+        let mut t = Table::new(vec!["arm".into(), "wrist".into()]);
+        t.record(&seq("b6 b3(0) b0(-20)"), &judged(&[0.017, 0.0171]), 1.5);
+        t.entries[0].reproduction = Some((3, 5));
+        t.record(&seq("b7 b3(0) b0(+20)"), &judged(&[0.015, 0.015]), 2.5);
+        t.entries[1].reproduction = Some((5, 5));
+        let counts = Counts {
+            used: 12.0,
+            behaviors: 40,
+            tests: 3,
+            restarts: 1,
+            h0_failures: 2,
+            sessions_lost: 1,
+            first_binding: Some(17),
+            spending: Spending::default(),
+        };
+        let p = provenance(5);
+        let j = TableJson::new("beam", &t, &counts, &RetestReport::default(), true, p);
+        assert_eq!(j.entries.len(), 1);
+        assert_eq!(j.candidates.len(), 1);
+        assert_eq!(j.candidates[0].i2["wrist"], Some(0.342));
+        let text = serde_json::to_string(&j).unwrap();
+        let back: TableJson = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, j);
+        let (t2, c2) = back.table().unwrap();
+        // Sequences, rates and counts come back exactly; the invariants as
+        // the file rounds them.
+        for (a, b) in t2.entries.iter().zip(&t.entries) {
+            assert_eq!(a.sequence, b.sequence);
+            assert_eq!(a.reproduction, b.reproduction);
+            assert_eq!(a.frame_moved, b.frame_moved);
+        }
+        assert_eq!(t2.entries.len(), 2);
+        assert_eq!(c2, counts);
+        let csv = j.csv();
+        assert!(
+            csv.contains(
+                "beam,candidate,\"open-gripper touch-object(0) rotate-arm(-20)\",1.7,0.34,true,1.71,0.342,true,0.6,5,1,1.5"
+            ),
+            "{csv}"
+        );
+        assert!(csv.contains("beam,entry,\"close-gripper"), "{csv}");
+        assert!(markdown_report(&[j]).contains("| beam | 1 | 1 |"));
+    }
+
+    #[test]
+    fn repeated_runs_count_each_sequence_once_per_run() {
+        let p = provenance(5);
+        let counts = Counts::default();
+        let run = |seqs: &[&str], rate: u32| {
+            let mut t = Table::new(vec!["arm".into(), "wrist".into()]);
+            for s in seqs {
+                t.record(&seq(s), &judged(&[0.01, 0.01]), 0.0);
+                t.entries.last_mut().unwrap().reproduction = Some((rate, 2));
+            }
+            TableJson::new(
+                "stick",
+                &t,
+                &counts,
+                &RetestReport::default(),
+                true,
+                p.clone(),
+            )
+        };
+        // The third run's candidate did not reproduce: it is in no table.
+        let summary = RepeatSummary::new(&[
+            run(&["b3(0) b7 b4(+20)", "b0(+20)"], 2),
+            run(&["b3(0) b7 b4(+20)"], 2),
+            run(&["b6"], 1),
+        ]);
+        assert_eq!(summary.runs, 3);
+        let first = &summary.sequences[0];
+        assert_eq!(
+            first.sequence,
+            "touch-object(0) close-gripper lift-arm(+20)"
+        );
+        assert_eq!(first.runs, 2);
+        assert_eq!(first.mean_reproduction_rate, Some(1.0));
+        assert_eq!(summary.sequences.len(), 2);
+        assert!(summary.render().contains("2/3  touch-object(0)"));
+        assert!(summary.markdown().contains("| 2/3 | 100% |"));
+    }
+}
