@@ -389,6 +389,23 @@ impl Client {
         d.set_item("dt", s.dt)?;
         d.set_item("camera_position", s.camera_position.clone())?;
         d.set_item("default_sample_every", s.default_sample_every)?;
+        // The solver the server's worlds run (None from a server that does
+        // not publish it).
+        let solver = match &s.solver {
+            Some(v) => {
+                let x = PyDict::new(py);
+                x.set_item("engine", &v.engine)?;
+                x.set_item("iterations", v.iterations)?;
+                x.set_item("stabilization_iterations", v.stabilization_iterations)?;
+                x.set_item("contact_frequency_hz", v.contact_frequency_hz)?;
+                x.set_item("contact_damping_ratio", v.contact_damping_ratio)?;
+                x.set_item("allowed_error_m", v.allowed_error_m)?;
+                x.set_item("contact_recycling", v.contact_recycling)?;
+                Some(x)
+            }
+            None => None,
+        };
+        d.set_item("solver", solver)?;
         Ok(d)
     }
 

@@ -77,6 +77,10 @@ def test_the_spaces_come_from_the_servers_spec(stick):
     assert np.all(np.isfinite(stick.observation_space.low))
     assert tuple(a["text"] for a in spec["actions"]) == ba.ACTION_TEXTS
     assert tuple(o["name"] for o in spec["objects"]) == ba.OBJECTS
+    # How the server runs its physics, as it says (for a run's records).
+    assert spec["solver"]["engine"].startswith("rapier3d ")
+    assert spec["solver"]["iterations"] == 2
+    assert spec["solver"]["allowed_error_m"] == 0.0005
 
 
 def test_same_seed_same_observations_and_different_seeds_differ():
