@@ -2,33 +2,155 @@
 
 Every method blocks until the server answers and releases the GIL while it
 waits. Failures raise the exceptions of :mod:`binding_affordances.errors`.
+
+The ``TypedDict`` classes below exist only for type checkers (they are not
+in the extension module): import them under ``typing.TYPE_CHECKING``.
 """
 
-from typing import Any
+from collections.abc import Sequence
+from typing import Final, Literal, TypedDict, final, type_check_only
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import NotRequired
+
+__all__ = [
+    "Client",
+    "bench_rust_steps",
+    "ACTION_TEXTS",
+    "OBJECTS",
+    "DETECT_RULES",
+    "DEFAULT_I2_THRESHOLD",
+]
 
 #: The 14 discrete actions by index, in their canonical text (the world's table).
-ACTION_TEXTS: tuple[str, ...]
+ACTION_TEXTS: Final[tuple[str, ...]]
 #: The seven objects' names (the world's catalogue).
-OBJECTS: tuple[str, ...]
+OBJECTS: Final[tuple[str, ...]]
 #: The detection rules of binding (SPEC §5): ``"paper"`` and ``"follow"``.
-DETECT_RULES: tuple[str, ...]
+DETECT_RULES: Final[tuple[str, ...]]
 #: The default I2 threshold of the rule ``"follow"`` (0.5).
-DEFAULT_I2_THRESHOLD: float
+DEFAULT_I2_THRESHOLD: Final[float]
 
+@type_check_only
+class SpecAction(TypedDict):
+    """One discrete action of ``Spec["actions"]``."""
+
+    index: int
+    #: The canonical text, e.g. ``"rotate-arm(+20)"``.
+    text: str
+
+@type_check_only
+class SpecBehavior(TypedDict):
+    """One behavior of ``Spec["behaviors"]`` with its parameter's range."""
+
+    name: str
+    #: ``"b0"`` … (``"b0(+12.5)"`` names a behavior too).
+    short_id: str
+    unit: str
+    min: float
+    max: float
+    summary: str
+
+@type_check_only
+class SpecObject(TypedDict):
+    """One object of ``Spec["objects"]``."""
+
+    name: str
+    #: R, G, B in 0..1.
+    color: list[float]
+    corner_count: int
+
+@type_check_only
+class SpecLayoutBlock(TypedDict):
+    """One block of the observation vector, ``values[offset : offset + length]``."""
+
+    name: str
+    offset: int
+    length: int
+    unit: str
+
+@type_check_only
+class SpecFrame(TypedDict):
+    """One body frame of ``Spec["frames"]``: its name and the markers it is built from."""
+
+    name: str
+    markers: list[int]
+
+@type_check_only
+class Spec(TypedDict):
+    """What :meth:`Client.spec` returns: the server's ``GetSpec``."""
+
+    version: str
+    actions: list[SpecAction]
+    behaviors: list[SpecBehavior]
+    objects: list[SpecObject]
+    layout: list[SpecLayoutBlock]
+    #: Per-float bounds of the observation vector.
+    low: npt.NDArray[np.float32]
+    high: npt.NDArray[np.float32]
+    marker_names: list[str]
+    tactile_names: list[str]
+    frames: list[SpecFrame]
+    #: The physics time step, s.
+    dt: float
+    #: The observation camera's position, world frame, m.
+    camera_position: list[float]
+    #: Physics steps between trajectory samples when a session asks for 0.
+    default_sample_every: int
+
+@type_check_only
+class TrueState(TypedDict):
+    """``StepResult["true_state"]``: the world's state, for debugging (world frame, m, rad)."""
+
+    object_position: list[float]
+    object_rotation: list[float]
+    joints: list[float]
+    fingers: list[float]
+    grip_point: list[float]
+
+@type_check_only
+class StepResult(TypedDict):
+    """What :meth:`Client.step` returns: the behavior's end and its judgement."""
+
+    observation: npt.NDArray[np.float32]
+    corner_count: int
+    #: Simulated seconds since the session was created.
+    sim_time: float
+    outcome: Literal["completed", "touched", "timed-out", "blocked", "unspecified"]
+    object_out_of_reach: bool
+    #: Physics steps the behavior ran.
+    steps: int
+    #: The behavior's canonical text.
+    behavior: str
+    #: I1 per body frame name, cm.
+    invariant_cm: dict[str, float]
+    #: I2 per body frame name, None where it is undefined.
+    i2: dict[str, float | None]
+    #: Per body frame name: whether it moved at the object.
+    frame_moved: dict[str, bool]
+    moved: bool
+    #: By the client's detection rule.
+    bound: bool
+    #: Absent only if the server sent none.
+    true_state: NotRequired[TrueState]
+    #: Samples × observation width; only with ``include_trajectory=True``.
+    trajectory: NotRequired[npt.NDArray[np.float32]]
+
+@final
 class Client:
     """A connection to a simulation server, or to one embedded in this process."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         address: str | None = None,
         token: str | None = None,
         ca_cert: bytes | None = None,
         detect: str = "paper",
-        i2_threshold: float = 0.5,
-    ) -> None:
+        # DEFAULT_I2_THRESHOLD (0.5): the signature the core publishes names
+        # no value for it.
+        i2_threshold: float = ...,
+    ) -> Client:
         """Connect to ``address`` (``http://host:port`` or ``https://…``), or start an
         embedded server when it is None; reads the server's specification.
 
@@ -45,14 +167,14 @@ class Client:
         """Whether the server runs inside this process."""
 
     @property
-    def detect(self) -> str:
+    def detect(self) -> Literal["paper", "follow"]:
         """The detection rule every step is judged by: ``"paper"`` or ``"follow"``."""
 
     @property
     def i2_threshold(self) -> float:
         """The rule ``"follow"`` binds only where I2 is below this."""
 
-    def spec(self) -> dict[str, Any]:
+    def spec(self) -> Spec:
         """The server's ``GetSpec``: actions, behaviors with ranges, objects, layout,
         bounds (``low``/``high`` float32 arrays), markers, frames, dt, camera."""
 
@@ -80,7 +202,7 @@ class Client:
         action: int | None = None,
         behavior: str | None = None,
         include_trajectory: bool = False,
-    ) -> dict[str, Any]:
+    ) -> StepResult:
         """Run one behavior (exactly one of ``action`` and ``behavior``) and judge it.
 
         Keys: ``observation``, ``corner_count``, ``sim_time``, ``outcome``,
@@ -101,5 +223,9 @@ class Client:
     def close(self) -> None:
         """Stop an embedded server; later calls raise InvalidArgumentError."""
 
-def bench_rust_steps(address: str | None, object: str, seed: int, actions: list[int]) -> list[float]:
+    def __repr__(self) -> str: ...
+
+def bench_rust_steps(
+    address: str | None, object: str, seed: int, actions: Sequence[int]
+) -> list[float]:
     """Benchmark aid: the wall seconds of each Step of ``actions`` through the Rust client."""
