@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any, SupportsFloat
+from typing import TYPE_CHECKING, Any, SupportsFloat
 
 import gymnasium
 import numpy as np
@@ -13,6 +13,10 @@ from gymnasium import spaces
 from . import _core
 from ._core import Client
 from .errors import InvalidArgumentError, SessionNotFoundError
+
+if TYPE_CHECKING:
+    # Only in the stub: the core returns plain dicts.
+    from ._core import Spec, StepResult
 
 __all__ = ["ACTION_TEXTS", "DEFAULT_I2_THRESHOLD", "DETECT_RULES", "OBJECTS", "BindingAffordancesEnv"]
 
@@ -248,8 +252,8 @@ class BindingAffordancesEnv(gymnasium.Env):
             detect=detect,
             i2_threshold=float(i2_threshold),
         )
-        spec = self._client.spec()
-        self.spec_from_server: dict[str, Any] = spec
+        spec: Spec = self._client.spec()
+        self.spec_from_server: Spec = spec
         names = tuple(o["name"] for o in spec["objects"])
         self.objects = names
         if object != "random" and object not in names:
@@ -270,7 +274,7 @@ class BindingAffordancesEnv(gymnasium.Env):
         low = np.asarray(spec["low"], dtype=np.float32)
         high = np.asarray(spec["high"], dtype=np.float32)
         self._corner_slots = self._blocks["corners"][1] // 3
-        self.action_space = spaces.Discrete(len(spec["actions"]))
+        self.action_space: spaces.Discrete = spaces.Discrete(len(spec["actions"]))
         if obs_mode == "flat":
             self.observation_space = spaces.Box(low, high, dtype=np.float32)
         else:
@@ -326,7 +330,7 @@ class BindingAffordancesEnv(gymnasium.Env):
         # The world's seed comes from np_random, so reset(seed=s) followed by
         # any number of reset() calls replays exactly.
         world_seed = int(self.np_random.integers(0, 2**63 - 1))
-        values = None
+        values: np.ndarray  # by reset, or else by create_session
         if self._session is not None:
             try:
                 values, count, t = self._client.reset(self._session, world_seed, obj, placement)
@@ -388,14 +392,17 @@ class BindingAffordancesEnv(gymnasium.Env):
                 pass
             self._session = None
         client.close()
-        self._client = None
+        # A closed env keeps no client (every method but close then fails).
+        self._client = None  # type: ignore[assignment]
 
     # -- helpers -----------------------------------------------------------
 
     def _step(self, **which: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._session is None:
             raise gymnasium.error.ResetNeeded("call reset() before step()")
-        r = self._client.step(self._session, include_trajectory=self.include_trajectory, **which)
+        r: StepResult = self._client.step(
+            self._session, include_trajectory=self.include_trajectory, **which
+        )
         self.session_sim_time = r["sim_time"]
         info = {
             "behavior": r["behavior"],
