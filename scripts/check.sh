@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Every check CI runs, step by step: formatting, lints, the Rust tests, then
-# the Python package installed into .venv and its tests.
+# the Python package installed into .venv, its type stub and annotations
+# checked, and its tests.
 # Usage: bash scripts/check.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,9 +17,15 @@ cargo clippy --workspace --all-targets -- -D warnings
 step "tests (cargo test --workspace)"
 cargo test --workspace
 
-step "python environment (.venv: py-client with its video extra, gymnasium, pytest)"
+step "python environment (.venv: py-client with its video extra, gymnasium, pytest, mypy)"
 [ -x .venv/bin/python ] || python3 -m venv .venv
-.venv/bin/python -m pip install --quiet --disable-pip-version-check "./py-client[video]" gymnasium pytest
+.venv/bin/python -m pip install --quiet --disable-pip-version-check "./py-client[video]" gymnasium pytest mypy
+
+step "type stub against the built extension (mypy.stubtest binding_affordances._core)"
+.venv/bin/python -m mypy.stubtest binding_affordances._core
+
+step "type check of the package (mypy --strict)"
+.venv/bin/python -m mypy --strict py-client/python/binding_affordances
 
 step "python tests (pytest py-client/tests)"
 # `cargo test` built this binary for sim-server's integration tests
