@@ -16,7 +16,10 @@ use crate::budget::Counts;
 use crate::client::{GrpcEnv, Target, outcome_of};
 use crate::learner::{Event, Learner, LearnerConfig};
 use crate::perception::{Detect, Layout, Perception};
-use crate::results::{Provenance, RunReport, StepReport, TableJson, per_frame, solver_text};
+use crate::report::markdown_report;
+use crate::results::{
+    Provenance, RepeatSummary, RunReport, StepReport, TableJson, per_frame, solver_text,
+};
 use crate::table::Table;
 
 /// A checkpoint (or table) made with other settings than the ones given:
@@ -443,4 +446,76 @@ pub fn verify(
         min_reproduction: table.min_reproduction,
         redrawn: report.redrawn,
     })
+}
+
+/// After `learn`: the files over all objects and runs in `plan.out` —
+/// `report.md` (when there are several objects or runs, or plots),
+/// `<object>.repeat.json` and `findings.json` (with repeated runs), and
+/// the plots when asked. Returns what to print: the summaries across runs
+/// and the findings.
+pub fn write_study(
+    plan: &Plan,
+    per_object: &[Vec<ObjectRun>],
+    several_objects: bool,
+    plots: bool,
+) -> anyhow::Result<Vec<String>> {
+    let out = &plan.out;
+    let mut printed = Vec::new();
+    // The first run of every object.
+    let firsts: Vec<TableJson> = per_object
+        .iter()
+        .filter_map(|runs| runs.first())
+        .map(|r| r.json.clone())
+        .collect();
+    let mut report = String::new();
+    if several_objects || plan.repeat > 1 || plots {
+        report = markdown_report(&firsts);
+    }
+    let all: Vec<Vec<TableJson>> = per_object
+        .iter()
+        .map(|runs| runs.iter().map(|r| r.json.clone()).collect())
+        .collect();
+    let mut findings = None;
+    if plan.repeat > 1 {
+        report.push_str(&format!("\n# Across {} runs\n", plan.repeat));
+        for tables in &all {
+            let summary = RepeatSummary::new(tables);
+            printed.push(summary.render());
+            report.push_str(&summary.markdown());
+            write_atomic(
+                &out.join(format!("{}.repeat.json", summary.object)),
+                &serde_json::to_string_pretty(&summary)?,
+            )?;
+        }
+        let f = crate::findings::count(&all);
+        printed.push(f.render());
+        report.push_str(&f.markdown());
+        write_atomic(
+            &out.join("findings.json"),
+            &serde_json::to_string_pretty(&f)?,
+        )?;
+        findings = Some(f);
+    }
+    if plots {
+        let dir = out.join("plots");
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        crate::plots::entries_over_time(&firsts, &dir.join("entries.png"))?;
+        let epsilon = firsts
+            .first()
+            .map(|t| t.provenance.epsilon_cm)
+            .unwrap_or(crate::perception::DEFAULT_EPSILON * 100.0);
+        crate::plots::arm_against_wrist(&firsts, epsilon, &dir.join("invariants.png"))?;
+        report.push_str(
+            "\n# Plots\n\n![Entries found against simulated time](plots/entries.png)\n\n\
+             ![I1 in the arm frame against the wrist frame](plots/invariants.png)\n",
+        );
+        if let Some(f) = &findings {
+            crate::plots::findings(f, &dir.join("findings.png"))?;
+            report.push_str("\n![In how many runs each finding holds](plots/findings.png)\n");
+        }
+    }
+    if !report.is_empty() {
+        write_atomic(&out.join("report.md"), &report)?;
+    }
+    Ok(printed)
 }

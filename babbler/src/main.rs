@@ -10,9 +10,8 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use babbler::client::Target;
-use babbler::experiment::{self, ObjectRun, Plan, Progress, SettingsMismatch, write_atomic};
-use babbler::report::markdown_report;
-use babbler::results::{RepeatSummary, TableJson};
+use babbler::experiment::{self, ObjectRun, Plan, Progress, SettingsMismatch};
+use babbler::results::TableJson;
 use babbler::table::count_noun;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
@@ -392,65 +391,8 @@ fn learn(connections: &[Target], a: LearnArgs) -> anyhow::Result<()> {
             .map(|r| r.wall)
             .fold(0.0, f64::max)
     );
-    let mut report = String::new();
-    if objects.len() > 1 || a.repeat > 1 {
-        let tables: Vec<TableJson> = runs.iter().map(|r| r.json.clone()).collect();
-        report = markdown_report(&tables);
-    }
-    if a.repeat > 1 {
-        report.push_str(&format!("\n# Across {} runs\n", a.repeat));
-        for runs in &per_object {
-            let tables: Vec<TableJson> = runs.iter().map(|r| r.json.clone()).collect();
-            let summary = RepeatSummary::new(&tables);
-            println!("{}", summary.render());
-            report.push_str(&summary.markdown());
-            let name = &summary.object;
-            write_atomic(
-                &a.out.join(format!("{name}.repeat.json")),
-                &serde_json::to_string_pretty(&summary)?,
-            )?;
-        }
-    }
-    let findings = (a.repeat > 1).then(|| {
-        let tables: Vec<Vec<TableJson>> = per_object
-            .iter()
-            .map(|runs| runs.iter().map(|r| r.json.clone()).collect())
-            .collect();
-        babbler::findings::count(&tables)
-    });
-    if let Some(f) = &findings {
-        println!("{}", f.render());
-        report.push_str(&f.markdown());
-        write_atomic(
-            &a.out.join("findings.json"),
-            &serde_json::to_string_pretty(f)?,
-        )?;
-    }
-    if a.plots {
-        let tables: Vec<TableJson> = runs.iter().map(|r| r.json.clone()).collect();
-        let dir = a.out.join("plots");
-        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        babbler::plots::entries_over_time(&tables, &dir.join("entries.png"))?;
-        let epsilon = tables
-            .first()
-            .map(|t| t.provenance.epsilon_cm)
-            .unwrap_or(babbler::perception::DEFAULT_EPSILON * 100.0);
-        babbler::plots::arm_against_wrist(&tables, epsilon, &dir.join("invariants.png"))?;
-        if report.is_empty() {
-            let tables: Vec<TableJson> = runs.iter().map(|r| r.json.clone()).collect();
-            report = markdown_report(&tables);
-        }
-        report.push_str(
-            "\n# Plots\n\n![Entries found against simulated time](plots/entries.png)\n\n\
-             ![I1 in the arm frame against the wrist frame](plots/invariants.png)\n",
-        );
-        if let Some(f) = &findings {
-            babbler::plots::findings(f, &dir.join("findings.png"))?;
-            report.push_str("\n![In how many runs each finding holds](plots/findings.png)\n");
-        }
-    }
-    if !report.is_empty() {
-        write_atomic(&a.out.join("report.md"), &report)?;
+    for text in experiment::write_study(&plan, &per_object, objects.len() > 1, a.plots)? {
+        println!("{text}");
     }
     if !failed.is_empty() {
         if usage {
