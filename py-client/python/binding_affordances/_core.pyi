@@ -78,6 +78,18 @@ class SpecFrame(TypedDict):
     markers: list[int]
 
 @type_check_only
+class SpecSolver(TypedDict):
+    """``Spec["solver"]``: the physics solver every world of the server runs."""
+
+    engine: str
+    iterations: int
+    stabilization_iterations: int
+    contact_frequency_hz: float
+    contact_damping_ratio: float
+    allowed_error_m: float
+    contact_recycling: bool
+
+@type_check_only
 class Spec(TypedDict):
     """What :meth:`Client.spec` returns: the server's ``GetSpec``."""
 
@@ -98,6 +110,8 @@ class Spec(TypedDict):
     camera_position: list[float]
     #: Physics steps between trajectory samples when a session asks for 0.
     default_sample_every: int
+    #: The physics solver (None from a server that does not publish it).
+    solver: SpecSolver | None
 
 @type_check_only
 class TrueState(TypedDict):
