@@ -5,14 +5,17 @@ use std::io::Write;
 
 use affordance_proto::v1;
 
-/// Smallest and largest side of a video frame (pixels), as the server's
-/// renderer accepts.
-pub const SIZE_RANGE: std::ops::RangeInclusive<u32> = 16..=2048;
+/// Smallest and largest side of a video frame (pixels): the renderer's.
+pub use affordance_world::render::SIZE_RANGE;
 
 /// Parses a size typed as `WIDTHxHEIGHT` (`320x240`).
 pub fn parse_size(text: &str) -> Result<(u32, u32), String> {
     let bad = || {
-        format!("{text:?} is not a size: give WIDTHxHEIGHT such as 320x240, each within 16..=2048")
+        format!(
+            "{text:?} is not a size: give WIDTHxHEIGHT such as 320x240, each within {}..={}",
+            SIZE_RANGE.start(),
+            SIZE_RANGE.end()
+        )
     };
     let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
     let w: u32 = w.trim().parse().map_err(|_| bad())?;

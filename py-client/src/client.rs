@@ -21,17 +21,6 @@ use tokio::runtime::Runtime;
 
 use crate::errors::{Cause, Failure};
 
-/// Canonical names of the outcomes, by proto number.
-fn outcome_name(value: i32) -> &'static str {
-    match v1::Outcome::try_from(value) {
-        Ok(v1::Outcome::Completed) => "completed",
-        Ok(v1::Outcome::Touched) => "touched",
-        Ok(v1::Outcome::TimedOut) => "timed-out",
-        Ok(v1::Outcome::Blocked) => "blocked",
-        _ => "unspecified",
-    }
-}
-
 fn runtime() -> Result<Runtime, Failure> {
     // Current-thread: the channel (and an embedded server) run on the thread
     // that waits for the answer, which is several times faster than handing
@@ -502,7 +491,8 @@ impl Client {
         d.set_item("observation", PyArray1::from_vec(py, values))?;
         d.set_item("corner_count", count)?;
         d.set_item("sim_time", time)?;
-        d.set_item("outcome", outcome_name(r.outcome))?;
+        let outcome = babbler::client::outcome_of(r.outcome).map_or("unspecified", |o| o.name());
+        d.set_item("outcome", outcome)?;
         d.set_item("object_out_of_reach", r.object_out_of_reach)?;
         d.set_item("steps", r.steps)?;
         d.set_item("behavior", b.to_string())?;

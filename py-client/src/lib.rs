@@ -22,7 +22,8 @@ mod _core {
     use pyo3::prelude::*;
 
     /// The world's own tables, so Python names what the server names, and
-    /// perception's detection rules and default I2 threshold.
+    /// perception's detection rules and default I2 threshold, and the
+    /// renderer's smallest and largest side.
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
         let actions: Vec<String> = sim_server::ACTIONS.iter().map(|a| a.to_string()).collect();
@@ -32,6 +33,8 @@ mod _core {
         let rules = [Detect::Paper, Detect::Follow].map(Detect::name);
         m.add("DETECT_RULES", pyo3::types::PyTuple::new(m.py(), rules)?)?;
         m.add("DEFAULT_I2_THRESHOLD", DEFAULT_I2_THRESHOLD)?;
+        let sizes = sim_server::render::SIZE_RANGE;
+        m.add("RENDER_SIZE_RANGE", (*sizes.start(), *sizes.end()))?;
         Ok(())
     }
 }

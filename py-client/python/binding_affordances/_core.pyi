@@ -21,6 +21,7 @@ __all__ = [
     "OBJECTS",
     "DETECT_RULES",
     "DEFAULT_I2_THRESHOLD",
+    "RENDER_SIZE_RANGE",
 ]
 
 #: The 14 discrete actions by index, in their canonical text (the world's table).
@@ -31,6 +32,8 @@ OBJECTS: Final[tuple[str, ...]]
 DETECT_RULES: Final[tuple[str, ...]]
 #: The default I2 threshold of the rule ``"follow"`` (0.5).
 DEFAULT_I2_THRESHOLD: Final[float]
+#: The smallest and largest width or height of a rendered image (pixels).
+RENDER_SIZE_RANGE: Final[tuple[int, int]]
 
 @type_check_only
 class SpecAction(TypedDict):

@@ -224,9 +224,11 @@ class BindingAffordancesEnv(gymnasium.Env):
             width, height = (int(v) for v in render_size)
         except (TypeError, ValueError):
             width = height = -1
-        if not (16 <= width <= 2048 and 16 <= height <= 2048):
+        smallest, largest = _core.RENDER_SIZE_RANGE
+        if not (smallest <= width <= largest and smallest <= height <= largest):
             raise InvalidArgumentError(
-                f"render_size={render_size!r}: give (width, height), each within 16..=2048 pixels"
+                f"render_size={render_size!r}: give (width, height), "
+                f"each within {smallest}..={largest} pixels"
             )
         if not isinstance(sample_every, (int, np.integer)) or not 0 <= sample_every <= 1000:
             raise InvalidArgumentError(
