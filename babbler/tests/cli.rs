@@ -63,21 +63,7 @@ fn list(table: &serde_json::Value, key: &str) -> Vec<String> {
 #[test]
 fn learning_the_dumbbell_finds_a_grasp_at_its_middle() {
     let out = temp_dir("dumbbell");
-    let status = babbler()
-        .args([
-            "learn",
-            "--object",
-            "dumbbell",
-            "--sim-minutes",
-            "8",
-            "--seed",
-            "4",
-            "--retests",
-            "1",
-            "--plots",
-        ])
-        .arg("--out")
-        .arg(&out)
+    let status = learn("dumbbell", "8", "4", &out, &["--plots"])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .status()
@@ -136,48 +122,57 @@ fn learning_the_dumbbell_finds_a_grasp_at_its_middle() {
     assert!(out.join("dumbbell.csv").exists());
 }
 
+/// `learn` of `object` for `sim_minutes` with `seed`, one re-test a
+/// candidate, into `out`, with `extra` flags.
+fn learn(object: &str, sim_minutes: &str, seed: &str, out: &Path, extra: &[&str]) -> Command {
+    let mut c = babbler();
+    c.args(["learn", "--object", object, "--sim-minutes", sim_minutes])
+        .args(["--seed", seed, "--retests", "1"])
+        .args(extra)
+        .arg("--out")
+        .arg(out);
+    c
+}
+
+/// The checkpoint `json` once it holds a candidate, while `child` still
+/// runs; fails after `deadline`.
+fn first_candidate(
+    json: &Path,
+    child: &mut std::process::Child,
+    deadline: Duration,
+) -> serde_json::Value {
+    let started = Instant::now();
+    loop {
+        assert!(
+            started.elapsed() < deadline,
+            "no candidate was checkpointed"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before a candidate was checkpointed"
+        );
+        if let Ok(text) = std::fs::read_to_string(json)
+            && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
+            && !v["candidates"].as_array().unwrap().is_empty()
+        {
+            return v;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 #[test]
 fn an_interrupted_run_resumes_without_losing_or_duplicating_entries() {
     let out = temp_dir("resume");
     let json = out.join("h-frame.json");
-    let mut child = babbler()
-        .args([
-            "learn",
-            "--object",
-            "h-frame",
-            "--sim-minutes",
-            "30",
-            "--seed",
-            "2",
-            "--retests",
-            "1",
-        ])
-        .arg("--out")
-        .arg(&out)
+    let mut child = learn("h-frame", "30", "2", &out, &[])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
     // Stop it once its checkpoint holds a candidate (a checkpoint's
     // candidates are not re-tested yet, so none is an entry).
-    let started = Instant::now();
-    let before = loop {
-        assert!(
-            started.elapsed() < Duration::from_secs(300),
-            "no entry was checkpointed"
-        );
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended before it was interrupted"
-        );
-        if let Ok(text) = std::fs::read_to_string(&json)
-            && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
-            && !v["candidates"].as_array().unwrap().is_empty()
-        {
-            break v;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let before = first_candidate(&json, &mut child, Duration::from_secs(300));
     child.kill().unwrap();
     child.wait().unwrap();
     assert_eq!(before["complete"], false);
@@ -203,21 +198,7 @@ fn an_interrupted_run_resumes_without_losing_or_duplicating_entries() {
     assert_eq!(output.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&output.stderr).contains("other settings"));
 
-    let status = babbler()
-        .args([
-            "learn",
-            "--object",
-            "h-frame",
-            "--sim-minutes",
-            "30",
-            "--seed",
-            "2",
-            "--retests",
-            "1",
-            "--resume",
-        ])
-        .arg("--out")
-        .arg(&out)
+    let status = learn("h-frame", "30", "2", &out, &["--resume"])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .status()
@@ -432,37 +413,14 @@ fn a_server_killed_mid_run_and_restarted_costs_the_run_no_entry() {
     let mut server = server_process(port);
     let out = temp_dir("sigkill");
     let json = out.join("stick.json");
-    let child = babbler()
+    let mut child = learn("stick", "10", "4", &out, &[])
         .args(["--server", &format!("http://127.0.0.1:{port}")])
-        .args([
-            "learn",
-            "--object",
-            "stick",
-            "--sim-minutes",
-            "10",
-            "--seed",
-            "4",
-            "--retests",
-            "1",
-        ])
-        .arg("--out")
-        .arg(&out)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     // Kill the server once a checkpoint holds a candidate.
-    let started = Instant::now();
-    let before = loop {
-        assert!(started.elapsed() < Duration::from_secs(120), "no candidate");
-        if let Ok(text) = std::fs::read_to_string(&json)
-            && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
-            && !v["candidates"].as_array().unwrap().is_empty()
-        {
-            break v;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let before = first_candidate(&json, &mut child, Duration::from_secs(120));
     server.kill().unwrap(); // SIGKILL
     server.wait().unwrap();
     std::thread::sleep(Duration::from_millis(1500));

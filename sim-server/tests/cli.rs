@@ -3,6 +3,9 @@
 //! back off instead of spinning, and `health` against a certificate that
 //! TLS refuses.
 
+#[path = "../../tests/tests/support/certificate.rs"]
+mod certificate;
+
 use std::io::{BufRead, BufReader};
 use std::net::TcpStream;
 use std::process::{Child, Command, Stdio};
@@ -116,20 +119,13 @@ fn health_says_at_once_what_to_do_about_a_ca_certificate_used_as_the_servers_own
     let dir = std::env::temp_dir().join(format!("sim-server-tls-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for ca in [false, true] {
-        let mut params = rcgen::CertificateParams::new(vec!["localhost".to_string()]).unwrap();
-        params.is_ca = if ca {
-            rcgen::IsCa::Ca(rcgen::BasicConstraints::Unconstrained)
-        } else {
-            rcgen::IsCa::ExplicitNoCa
-        };
-        let key = rcgen::KeyPair::generate().unwrap();
-        let cert = params.self_signed(&key).unwrap();
+        let (cert, key) = certificate::certificate(ca);
         let (cert_path, key_path) = (
             dir.join(format!("{ca}.pem")),
             dir.join(format!("{ca}-key.pem")),
         );
-        std::fs::write(&cert_path, cert.pem()).unwrap();
-        std::fs::write(&key_path, key.serialize_pem()).unwrap();
+        std::fs::write(&cert_path, cert).unwrap();
+        std::fs::write(&key_path, key).unwrap();
         let (mut child, addr) = start(
             "",
             &[

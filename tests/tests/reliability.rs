@@ -5,6 +5,9 @@
 //! error messages for long input, the token's rules, the connection cap
 //! and the shutdown deadline.
 
+#[path = "support/certificate.rs"]
+mod certificate;
+
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -429,24 +432,11 @@ fn a_lost_session_is_told_apart_from_an_object_out_of_reach() {
     assert!(!r.object_out_of_reach);
 }
 
-/// A self-signed certificate for localhost, marked a CA (`ca`) or a leaf.
-fn certificate(ca: bool) -> (Vec<u8>, Vec<u8>) {
-    let mut params = rcgen::CertificateParams::new(vec!["localhost".to_string()]).unwrap();
-    params.is_ca = if ca {
-        rcgen::IsCa::Ca(rcgen::BasicConstraints::Unconstrained)
-    } else {
-        rcgen::IsCa::ExplicitNoCa
-    };
-    let key = rcgen::KeyPair::generate().unwrap();
-    let cert = params.self_signed(&key).unwrap();
-    (cert.pem().into_bytes(), key.serialize_pem().into_bytes())
-}
-
 #[test]
 fn a_ca_certificate_used_as_the_servers_own_fails_at_once_with_what_to_do() {
     let rt = runtime();
     for ca in [false, true] {
-        let (cert, key) = certificate(ca);
+        let (cert, key) = certificate::certificate(ca);
         let server = rt.block_on(TestServer::start(ServerConfig {
             tls: Some((cert.clone(), key)),
             ..Default::default()
