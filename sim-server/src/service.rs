@@ -21,7 +21,7 @@ use crate::catalogue::{CATALOGUE, ObjectKind, UnknownObject};
 use crate::observation::{CAMERA_POSITION, LAYOUT, Observation, flat_bounds};
 use crate::render::{
     Camera, CameraView, DEFAULT_HEIGHT, DEFAULT_WIDTH, Image, RenderError, frame_capacity,
-    render_with,
+    render_with, step_with_frames,
 };
 use crate::robot::{BODY_FRAMES, MARKERS, TACTILE_SENSORS};
 use crate::scene::DT;
@@ -586,7 +586,7 @@ fn run_step(
     let Some(((camera, format), every)) = frames else {
         return Ok(step_response(world.step(behavior)?, include));
     };
-    let (result, images) = world.step_with_frames(behavior, &camera, every)?;
+    let (result, images) = step_with_frames(world, behavior, &camera, every)?;
     let mut response = step_response(result, include);
     response.frames = images
         .into_iter()

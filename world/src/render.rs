@@ -14,9 +14,10 @@ use std::str::FromStr;
 
 use rapier3d::prelude::*;
 
+use crate::behavior::Behavior;
 use crate::observation::CAMERA_POSITION;
 use crate::scene::FLOOR_HEIGHT;
-use crate::world::World;
+use crate::world::{StepResult, World, WorldError};
 
 /// Default image width (pixels).
 pub const DEFAULT_WIDTH: u32 = 320;
@@ -678,23 +679,41 @@ pub fn frame_capacity(camera: &Camera) -> usize {
     (MAX_FRAME_BYTES / bytes.max(1)).clamp(2, MAX_FRAMES)
 }
 
+/// Runs one behavior as [`World::step`] does, and draws a frame through
+/// `camera` at its first sample, every `every` samples after it, and at its
+/// last, each with the simulated time it shows. At most
+/// [`frame_capacity`] frames: a longer behavior gets its frames spaced
+/// wider. The recorder lives only for this call, so a behavior that fails
+/// half-way leaves nothing drawing later samples.
+pub fn step_with_frames(
+    world: &mut World,
+    behavior: Behavior,
+    camera: &Camera,
+    every: u32,
+) -> Result<(StepResult, Vec<(f64, Image)>), WorldError> {
+    let mut recorder = FrameRecorder::new(*camera, every);
+    let result = world.step_sampled(behavior, &mut |w| recorder.sampled(w))?;
+    recorder.finish(world);
+    Ok((result, recorder.frames))
+}
+
 /// Frames drawn during one behavior, at its samples. When the frames fill
 /// the capacity, every other one is dropped and the spacing doubles, so they
 /// stay evenly spaced and the work stays bounded whatever the behavior's
 /// length.
 #[derive(Clone, Debug)]
-pub(crate) struct FrameRecorder {
+struct FrameRecorder {
     camera: Camera,
     every: u32,
     capacity: usize,
     samples: u32,
     last_drawn: bool,
     /// Each frame with the simulated time of the state it shows.
-    pub(crate) frames: Vec<(f64, Image)>,
+    frames: Vec<(f64, Image)>,
 }
 
 impl FrameRecorder {
-    pub(crate) fn new(camera: Camera, every: u32) -> Self {
+    fn new(camera: Camera, every: u32) -> Self {
         FrameRecorder {
             camera,
             every: every.max(1),
@@ -712,7 +731,7 @@ impl FrameRecorder {
     }
 
     /// A sample was recorded.
-    pub(crate) fn sampled(&mut self, world: &World) {
+    fn sampled(&mut self, world: &World) {
         self.last_drawn = self.samples.is_multiple_of(self.every);
         if self.last_drawn {
             if self.frames.len() >= self.capacity {
@@ -734,7 +753,7 @@ impl FrameRecorder {
     }
 
     /// The behavior ended: its last sample has a frame.
-    pub(crate) fn finish(&mut self, world: &World) {
+    fn finish(&mut self, world: &World) {
         if !self.last_drawn {
             self.draw(world);
             self.last_drawn = true;
@@ -753,7 +772,6 @@ impl World {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::behavior::Behavior;
     use crate::catalogue::ObjectKind;
     use crate::observation::world_to_camera;
     use crate::world::Placement;
@@ -938,7 +956,7 @@ mod tests {
         let camera = Camera::new(CameraView::Overhead, 32, 24).unwrap();
         // touch-object sampled every physics step: hundreds of samples.
         let b = Behavior::from_action(8).unwrap();
-        let (r, frames) = w.step_with_frames(b, &camera, 1).unwrap();
+        let (r, frames) = step_with_frames(&mut w, b, &camera, 1).unwrap();
         assert!(
             r.trajectory.len() > MAX_FRAMES,
             "{} samples",
@@ -958,9 +976,8 @@ mod tests {
             assert!(((pair[1] - pair[0]) - gap).abs() < 1e-9, "{times:?}");
         }
         // Wide spacing: the first and the last sample only.
-        let (_, frames) = w
-            .step_with_frames(Behavior::from_action(1).unwrap(), &camera, 1000)
-            .unwrap();
+        let (_, frames) =
+            step_with_frames(&mut w, Behavior::from_action(1).unwrap(), &camera, 1000).unwrap();
         assert_eq!(frames.len(), 2, "the first and the last sample");
     }
 

@@ -9,7 +9,6 @@ use crate::behavior::{Behavior, BehaviorError, BehaviorKind};
 use crate::catalogue::{MAX_CORNERS, ObjectKind};
 use crate::math::{atan2, cos, radians, sin, wrap_angle};
 use crate::observation::{Observation, clamp_camera_point, world_to_camera};
-use crate::render::{Camera, FrameRecorder, Image};
 use crate::robot::{
     self, ArmPose, IkFailure, JOINTS, Link, MARKERS, MAX_OPENING, START_OPENING, TACTILE_CAP,
 };
@@ -253,6 +252,10 @@ impl End {
     }
 }
 
+/// What a behavior shows each trajectory sample to, as it records it: the
+/// world in the state the sample holds (see [`World::step_sampled`]).
+pub type SampleHook<'a> = dyn FnMut(&World) + 'a;
+
 /// One world: an arm and an object on a table.
 pub struct World {
     sets: PhysicsSets,
@@ -275,7 +278,6 @@ pub struct World {
     diverged: bool,
     // Recording of the running behavior.
     recording: Vec<Sample>,
-    frames: Option<FrameRecorder>,
     since_sample: u32,
     step_deadline: u32,
     steps_in_behavior: u32,
@@ -312,7 +314,6 @@ impl World {
             steps: 0,
             diverged: false,
             recording: Vec::new(),
-            frames: None,
             since_sample: 0,
             step_deadline: 0,
             steps_in_behavior: 0,
@@ -347,13 +348,11 @@ impl World {
         self.roll_offset = 0.0;
         self.pitch_offset = 0.0;
         self.diverged = false;
-        self.frames = None;
         // Let the object settle as physics has it (the spindle onto its
         // shaft's end, the mallet onto its handle's end).
-        self.step_deadline = u32::MAX;
         let mut still = 0;
         for _ in 0..600 {
-            self.physics_step(false);
+            self.physics_step();
             still = if self.object_speed() < 2e-3 {
                 still + 1
             } else {
@@ -417,9 +416,6 @@ impl World {
     /// that may have left it half-updated).
     pub fn mark_diverged(&mut self) {
         self.diverged = true;
-        // A Step with frames that failed half-way must not leave its
-        // recorder drawing every later sample.
-        self.frames = None;
     }
 
     /// Whether the physics diverged (cleared by [`World::reset`]).
@@ -498,9 +494,8 @@ impl World {
     /// targets, outside any behavior (nothing is sampled). For benchmarks
     /// and tests of the raw physics.
     pub fn advance(&mut self, n: u32) {
-        self.step_deadline = u32::MAX;
         for _ in 0..n {
-            self.physics_step(false);
+            self.physics_step();
         }
         self.check_finite();
     }
@@ -513,47 +508,56 @@ impl World {
 
     /// Runs one behavior to its end and returns what happened.
     pub fn step(&mut self, behavior: Behavior) -> Result<StepResult, WorldError> {
+        self.step_sampled(behavior, &mut |_| {})
+    }
+
+    /// Runs one behavior as [`World::step`] does, and calls `hook` with the
+    /// world at each trajectory sample it records, as the sample is taken:
+    /// the first (before the first physics step), every `sample_every`
+    /// steps, and the last. Nothing is kept of `hook` when it returns; the
+    /// renderer draws a behavior's frames this way.
+    pub fn step_sampled(
+        &mut self,
+        behavior: Behavior,
+        hook: &mut SampleHook<'_>,
+    ) -> Result<StepResult, WorldError> {
         behavior.validate()?;
         if self.diverged {
             return Err(WorldError::Diverged);
         }
         self.recording.clear();
-        self.push_sample();
+        self.push_sample(hook);
         self.since_sample = 0;
         self.steps_in_behavior = 0;
         let p = behavior.parameter;
         let end = match behavior.kind {
-            BehaviorKind::ResetRobot => self.reset_robot(),
-            BehaviorKind::RotateArm => self.rotate_joint(0, radians(p)),
+            BehaviorKind::ResetRobot => self.reset_robot(hook),
+            BehaviorKind::RotateArm => self.rotate_joint(0, radians(p), hook),
             BehaviorKind::RotateWrist => {
                 let before = self.cmd[4];
-                let end = self.rotate_joint(4, radians(p));
+                let end = self.rotate_joint(4, radians(p), hook);
                 self.roll_offset += self.cmd[4] - before;
                 end
             }
             BehaviorKind::PitchWrist => {
                 let before = self.cmd[3];
-                let end = self.rotate_joint(3, radians(p));
+                let end = self.rotate_joint(3, radians(p), hook);
                 self.pitch_offset += self.cmd[3] - before;
                 end
             }
-            BehaviorKind::TouchObject => self.touch_object(p as f32 / 100.0),
-            BehaviorKind::LiftArm => self.vertical(p as f32 / 100.0, false),
-            BehaviorKind::LowerArm => self.vertical(p as f32 / 100.0, true),
-            BehaviorKind::OpenGripper => self.gripper(Grip::Open),
-            BehaviorKind::CloseGripper => self.gripper(Grip::Close),
+            BehaviorKind::TouchObject => self.touch_object(p as f32 / 100.0, hook),
+            BehaviorKind::LiftArm => self.vertical(p as f32 / 100.0, false, hook),
+            BehaviorKind::LowerArm => self.vertical(p as f32 / 100.0, true, hook),
+            BehaviorKind::OpenGripper => self.gripper(Grip::Open, hook),
+            BehaviorKind::CloseGripper => self.gripper(Grip::Close, hook),
         };
         if self.steps_in_behavior == 0 {
             // Every behavior spans at least one step, so that it has a
             // first and a last sample.
-            self.physics_step(true);
+            self.behavior_step(hook);
         }
         if self.since_sample != 0 || self.recording.len() < 2 {
-            self.push_sample();
-        }
-        if let Some(mut r) = self.frames.take() {
-            r.finish(self);
-            self.frames = Some(r);
+            self.push_sample(hook);
         }
         self.check_finite();
         if self.diverged {
@@ -571,7 +575,7 @@ impl World {
 
     // --- Behaviors ---------------------------------------------------------
 
-    fn reset_robot(&mut self) -> End {
+    fn reset_robot(&mut self, hook: &mut SampleHook<'_>) -> End {
         self.step_deadline = LIMIT_RESET;
         // Let go first: open away from what the inner faces hold, or close
         // away from what the outer faces press on (a frame's legs); with
@@ -586,20 +590,20 @@ impl World {
         } else {
             mean
         };
-        let mut end = self.actuate_within(Grip::Hold(release), RELEASE_STEPS);
+        let mut end = self.actuate_within(Grip::Hold(release), RELEASE_STEPS, hook);
         // Then rise clear of the object, go home, and set the start opening
         // there, where nothing is in the way.
         let start = robot::start_pose();
         let here = robot::grip_point(&self.cmd);
         let home = robot::grip_point(&start);
         if end != End::TimedOut && here[2] < home[2] - 0.01 {
-            end = self.line([here[0], here[1], home[2]], RESET_LIFT_SPEED, None);
+            end = self.line([here[0], here[1], home[2]], RESET_LIFT_SPEED, None, hook);
         }
         if end != End::TimedOut {
-            end = self.joint_move(start, RESET_JOINT_SPEED);
+            end = self.joint_move(start, RESET_JOINT_SPEED, hook);
         }
         if end != End::TimedOut {
-            end = self.actuate_within(Grip::Hold(START_OPENING / 2.0), RELEASE_STEPS);
+            end = self.actuate_within(Grip::Hold(START_OPENING / 2.0), RELEASE_STEPS, hook);
         }
         self.roll_offset = 0.0;
         self.pitch_offset = 0.0;
@@ -619,13 +623,13 @@ impl World {
         }
     }
 
-    fn rotate_joint(&mut self, joint: usize, delta: f32) -> End {
+    fn rotate_joint(&mut self, joint: usize, delta: f32, hook: &mut SampleHook<'_>) -> End {
         self.step_deadline = LIMIT_ARM;
         let [lo, hi] = JOINTS[joint].2;
         let wanted = self.cmd[joint] + delta;
         let mut target = self.cmd;
         target[joint] = wanted.clamp(lo, hi);
-        let end = self.joint_move(target, JOINT_SPEED);
+        let end = self.joint_move(target, JOINT_SPEED, hook);
         if end == End::Done && target[joint] != wanted {
             End::Blocked
         } else {
@@ -633,7 +637,7 @@ impl World {
         }
     }
 
-    fn touch_object(&mut self, offset: f32) -> End {
+    fn touch_object(&mut self, offset: f32, hook: &mut SampleHook<'_>) -> End {
         self.step_deadline = LIMIT_TOUCH;
         let pose = *self.bodies()[self.object.body].position();
         let axis = pose.transform_vector(Vector::X);
@@ -652,7 +656,7 @@ impl World {
         // Rise clear of the object before moving across it.
         let here = robot::grip_point(&self.cmd);
         if here[2] < above {
-            let end = self.line([here[0], here[1], above], LIFT_SPEED, None);
+            let end = self.line([here[0], here[1], above], LIFT_SPEED, None, hook);
             if end != End::Done {
                 return end;
             }
@@ -660,7 +664,7 @@ impl World {
         let Ok(target) = robot::solve_ik([point.x, point.y, above], pitch, roll) else {
             return End::Blocked;
         };
-        let end = self.joint_move(target, JOINT_SPEED);
+        let end = self.joint_move(target, JOINT_SPEED, hook);
         if end != End::Done {
             return end;
         }
@@ -671,11 +675,17 @@ impl World {
             [point.x, point.y, top + SLOW_ZONE],
             APPROACH_SPEED,
             Some(&baseline),
+            hook,
         );
         if end != End::Done {
             return end;
         }
-        match self.line([point.x, point.y, -0.02], CONTACT_SPEED, Some(&baseline)) {
+        match self.line(
+            [point.x, point.y, -0.02],
+            CONTACT_SPEED,
+            Some(&baseline),
+            hook,
+        ) {
             // Reaching below the table top without a touch means the arm was
             // held back by something no sensor felt.
             End::Done => End::Blocked,
@@ -683,40 +693,40 @@ impl World {
         }
     }
 
-    fn vertical(&mut self, height: f32, guarded: bool) -> End {
+    fn vertical(&mut self, height: f32, guarded: bool, hook: &mut SampleHook<'_>) -> End {
         self.step_deadline = LIMIT_ARM;
         let here = robot::grip_point(&self.cmd);
         let goal = [here[0], here[1], height];
         if guarded {
             let baseline = self.touch;
-            self.line(goal, APPROACH_SPEED, Some(&baseline))
+            self.line(goal, APPROACH_SPEED, Some(&baseline), hook)
         } else {
-            self.line(goal, LIFT_SPEED, None)
+            self.line(goal, LIFT_SPEED, None, hook)
         }
     }
 
     /// Drives the fingers to a held opening for at most `steps` steps: Done
     /// when they reach it or the steps run out (the caller checks where
     /// they are), TimedOut only past the behavior's time limit.
-    fn actuate_within(&mut self, grip: Grip, steps: u32) -> End {
+    fn actuate_within(&mut self, grip: Grip, steps: u32, hook: &mut SampleHook<'_>) -> End {
         let deadline = self.step_deadline;
         self.step_deadline = deadline.min(self.steps_in_behavior + steps);
-        self.actuate(grip);
+        self.actuate(grip, hook);
         let timed_out = self.steps_in_behavior >= deadline;
         self.step_deadline = deadline;
         if timed_out { End::TimedOut } else { End::Done }
     }
 
-    fn gripper(&mut self, grip: Grip) -> End {
+    fn gripper(&mut self, grip: Grip, hook: &mut SampleHook<'_>) -> End {
         self.step_deadline = LIMIT_GRIPPER;
-        self.actuate(grip)
+        self.actuate(grip, hook)
     }
 
     // --- Motor schemas -------------------------------------------------------
 
     /// Drives the joints to `target` along a smooth joint-space path, then
     /// lets them settle.
-    fn joint_move(&mut self, target: ArmPose, speed: f32) -> End {
+    fn joint_move(&mut self, target: ArmPose, speed: f32, hook: &mut SampleHook<'_>) -> End {
         let from = self.cmd;
         let span = from
             .iter()
@@ -731,16 +741,22 @@ impl World {
             for j in 0..5 {
                 self.cmd[j] = from[j] + (target[j] - from[j]) * s;
             }
-            if self.physics_step(true) {
+            if self.behavior_step(hook) {
                 return End::TimedOut;
             }
         }
-        self.settle(None)
+        self.settle(None, hook)
     }
 
     /// Moves the grip point along a straight line to `goal`, keeping the
     /// hand's pitch and roll; with a guard, stops at a touch above it.
-    fn line(&mut self, goal: [f32; 3], speed: f32, guard: Option<&Touch>) -> End {
+    fn line(
+        &mut self,
+        goal: [f32; 3],
+        speed: f32,
+        guard: Option<&Touch>,
+        hook: &mut SampleHook<'_>,
+    ) -> End {
         let pitch = robot::hand_pitch(&self.cmd);
         let roll = self.cmd[4];
         let from = robot::grip_point(&self.cmd);
@@ -759,26 +775,26 @@ impl World {
             match robot::solve_ik(p, pitch, roll) {
                 Ok(q) => self.cmd = q,
                 Err(IkFailure::OutOfReach | IkFailure::JointLimit(_)) => {
-                    return self.settle(guard).min_with(End::Blocked);
+                    return self.settle(guard, hook).min_with(End::Blocked);
                 }
             }
-            if let Some(end) = self.guarded_step(guard) {
+            if let Some(end) = self.guarded_step(guard, hook) {
                 return end;
             }
         }
-        self.settle(guard)
+        self.settle(guard, hook)
     }
 
     /// One physics step of a move: TimedOut past the time limit, Touched
     /// (after backing off) when the guard's trigger fires.
-    fn guarded_step(&mut self, guard: Option<&Touch>) -> Option<End> {
-        if self.physics_step(true) {
+    fn guarded_step(&mut self, guard: Option<&Touch>, hook: &mut SampleHook<'_>) -> Option<End> {
+        if self.behavior_step(hook) {
             return Some(End::TimedOut);
         }
         if let Some(b) = guard
             && self.touched(b)
         {
-            self.hold_here();
+            self.hold_here(hook);
             return Some(End::Touched);
         }
         None
@@ -786,12 +802,12 @@ impl World {
 
     /// Holds the targets until the joints settle; Blocked if they stay far
     /// from them.
-    fn settle(&mut self, guard: Option<&Touch>) -> End {
+    fn settle(&mut self, guard: Option<&Touch>, hook: &mut SampleHook<'_>) -> End {
         for _ in 0..SETTLE_STEPS {
             if self.tracking_error() < 0.004 {
                 break;
             }
-            if let Some(end) = self.guarded_step(guard) {
+            if let Some(end) = self.guarded_step(guard, hook) {
                 return end;
             }
         }
@@ -805,12 +821,12 @@ impl World {
     /// Drives the fingers; Close ends when both inner sensors fire, Open when
     /// an outer one fires, each after a short squeeze; either ends when the
     /// fingers reach their limit.
-    fn actuate(&mut self, grip: Grip) -> End {
+    fn actuate(&mut self, grip: Grip, hook: &mut SampleHook<'_>) -> End {
         self.grip = grip;
         let limit = MAX_OPENING / 2.0;
         let mut fired: Option<u32> = None;
         loop {
-            if self.physics_step(true) {
+            if self.behavior_step(hook) {
                 return End::TimedOut;
             }
             let [l, r] = self.finger_travel();
@@ -848,49 +864,32 @@ impl World {
 
     // --- Physics and sensing -------------------------------------------------
 
-    /// One physics step with the current motor targets; records a sample
-    /// when due. Returns true when the behavior's time limit has passed.
-    fn physics_step(&mut self, record: bool) -> bool {
+    /// One physics step with the current motor targets.
+    fn physics_step(&mut self) {
         self.apply_motors();
         self.sets.step(&mut self.pipeline, &self.params);
         self.steps += 1;
         self.touch = self.read_touch();
-        if record {
-            self.steps_in_behavior += 1;
-            self.since_sample += 1;
-            if self.since_sample >= self.sample_every {
-                self.since_sample = 0;
-                self.push_sample();
-            }
-        }
-        record && self.steps_in_behavior >= self.step_deadline
     }
 
-    /// Records a sample of the running behavior, and its frame when one is due.
-    fn push_sample(&mut self) {
+    /// One physics step of the running behavior; records a sample when
+    /// due. Returns true when the behavior's time limit has passed.
+    fn behavior_step(&mut self, hook: &mut SampleHook<'_>) -> bool {
+        self.physics_step();
+        self.steps_in_behavior += 1;
+        self.since_sample += 1;
+        if self.since_sample >= self.sample_every {
+            self.since_sample = 0;
+            self.push_sample(hook);
+        }
+        self.steps_in_behavior >= self.step_deadline
+    }
+
+    /// Records a sample of the running behavior and shows it to `hook`.
+    fn push_sample(&mut self, hook: &mut SampleHook<'_>) {
         let s = self.sample();
         self.recording.push(s);
-        if let Some(mut r) = self.frames.take() {
-            r.sampled(self);
-            self.frames = Some(r);
-        }
-    }
-
-    /// Runs one behavior as [`World::step`] does, and draws a frame through
-    /// `camera` at its first sample, every `every` samples after it, and at
-    /// its last, each with the simulated time it shows. At most
-    /// [`frame_capacity`](crate::render::frame_capacity) frames: a longer
-    /// behavior gets its frames spaced wider.
-    pub fn step_with_frames(
-        &mut self,
-        behavior: Behavior,
-        camera: &Camera,
-        every: u32,
-    ) -> Result<(StepResult, Vec<(f64, Image)>), WorldError> {
-        self.frames = Some(FrameRecorder::new(*camera, every));
-        let result = self.step(behavior);
-        let frames = self.frames.take().map(|r| r.frames).unwrap_or_default();
-        Ok((result?, frames))
+        hook(self);
     }
 
     fn apply_motors(&mut self) {
@@ -986,13 +985,13 @@ impl World {
     /// Stops at a contact: the targets become the measured pose raised by
     /// [`BACK_OFF`], so that the hand rests on what it touched instead of
     /// leaning its weight on it; then lets the arm settle there.
-    fn hold_here(&mut self) {
+    fn hold_here(&mut self, hook: &mut SampleHook<'_>) {
         let q = self.measured_joints();
         let p = robot::grip_point(&q);
         self.cmd = robot::solve_ik([p[0], p[1], p[2] + BACK_OFF], self.cmd_pitch(), self.cmd[4])
             .unwrap_or(q);
         for _ in 0..CONTACT_SETTLE_STEPS {
-            if self.physics_step(true) {
+            if self.behavior_step(hook) {
                 break;
             }
         }
