@@ -72,7 +72,7 @@ const LIMIT_TOUCH: u32 = 2400;
 const LIMIT_GRIPPER: u32 = 400;
 const LIMIT_RESET: u32 = 2400;
 
-/// What ended a behavior (the proto's `Outcome`).
+/// What ended a behavior (the proto's `Outcome`), or a part of one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Outcome {
     /// The motor schema ran to its end.
@@ -93,6 +93,15 @@ impl Outcome {
             Outcome::Touched => "touched",
             Outcome::TimedOut => "timed-out",
             Outcome::Blocked => "blocked",
+        }
+    }
+
+    /// A settle that completed still reports the cause that stopped the path.
+    fn min_with(self, cause: Outcome) -> Outcome {
+        if self == Outcome::Completed {
+            cause
+        } else {
+            self
         }
     }
 }
@@ -230,26 +239,6 @@ enum Grip {
     Close,
     /// Open, pressing outward with the bounded force.
     Open,
-}
-
-/// How a part of a behavior ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum End {
-    Done,
-    Touched,
-    Blocked,
-    TimedOut,
-}
-
-impl End {
-    fn outcome(self) -> Outcome {
-        match self {
-            End::Done => Outcome::Completed,
-            End::Touched => Outcome::Touched,
-            End::Blocked => Outcome::Blocked,
-            End::TimedOut => Outcome::TimedOut,
-        }
-    }
 }
 
 /// What a behavior shows each trajectory sample to, as it records it: the
@@ -530,7 +519,7 @@ impl World {
         self.since_sample = 0;
         self.steps_in_behavior = 0;
         let p = behavior.parameter;
-        let end = match behavior.kind {
+        let outcome = match behavior.kind {
             BehaviorKind::ResetRobot => self.reset_robot(hook),
             BehaviorKind::RotateArm => self.rotate_joint(0, radians(p), hook),
             BehaviorKind::RotateWrist => {
@@ -566,7 +555,7 @@ impl World {
         }
         Ok(StepResult {
             behavior,
-            outcome: end.outcome(),
+            outcome,
             trajectory: std::mem::take(&mut self.recording),
             steps: self.steps_in_behavior,
             object_out_of_reach: self.object_out_of_reach(),
@@ -575,7 +564,7 @@ impl World {
 
     // --- Behaviors ---------------------------------------------------------
 
-    fn reset_robot(&mut self, hook: &mut SampleHook<'_>) -> End {
+    fn reset_robot(&mut self, hook: &mut SampleHook<'_>) -> Outcome {
         self.step_deadline = LIMIT_RESET;
         // Let go first: open away from what the inner faces hold, or close
         // away from what the outer faces press on (a frame's legs); with
@@ -596,19 +585,19 @@ impl World {
         let start = robot::start_pose();
         let here = robot::grip_point(&self.cmd);
         let home = robot::grip_point(&start);
-        if end != End::TimedOut && here[2] < home[2] - 0.01 {
+        if end != Outcome::TimedOut && here[2] < home[2] - 0.01 {
             end = self.line([here[0], here[1], home[2]], RESET_LIFT_SPEED, None, hook);
         }
-        if end != End::TimedOut {
+        if end != Outcome::TimedOut {
             end = self.joint_move(start, RESET_JOINT_SPEED, hook);
         }
-        if end != End::TimedOut {
+        if end != Outcome::TimedOut {
             end = self.actuate_within(Grip::Hold(START_OPENING / 2.0), RELEASE_STEPS, hook);
         }
         self.roll_offset = 0.0;
         self.pitch_offset = 0.0;
-        if end == End::TimedOut {
-            return End::TimedOut;
+        if end == Outcome::TimedOut {
+            return Outcome::TimedOut;
         }
         // At home the hand is high above the table: anything it still
         // touches is the object, which it failed to let go of.
@@ -617,27 +606,27 @@ impl World {
             (l - START_OPENING / 2.0).abs() < 0.003 && (r - START_OPENING / 2.0).abs() < 0.003;
         let free = self.touch.channels().iter().all(|&f| f <= TOUCH_THRESHOLD);
         if self.tracking_error() > HOME_ERROR || !opening_ok || !free {
-            End::Blocked
+            Outcome::Blocked
         } else {
-            End::Done
+            Outcome::Completed
         }
     }
 
-    fn rotate_joint(&mut self, joint: usize, delta: f32, hook: &mut SampleHook<'_>) -> End {
+    fn rotate_joint(&mut self, joint: usize, delta: f32, hook: &mut SampleHook<'_>) -> Outcome {
         self.step_deadline = LIMIT_ARM;
         let [lo, hi] = JOINTS[joint].2;
         let wanted = self.cmd[joint] + delta;
         let mut target = self.cmd;
         target[joint] = wanted.clamp(lo, hi);
         let end = self.joint_move(target, JOINT_SPEED, hook);
-        if end == End::Done && target[joint] != wanted {
-            End::Blocked
+        if end == Outcome::Completed && target[joint] != wanted {
+            Outcome::Blocked
         } else {
             end
         }
     }
 
-    fn touch_object(&mut self, offset: f32, hook: &mut SampleHook<'_>) -> End {
+    fn touch_object(&mut self, offset: f32, hook: &mut SampleHook<'_>) -> Outcome {
         self.step_deadline = LIMIT_TOUCH;
         let pose = *self.bodies()[self.object.body].position();
         let axis = pose.transform_vector(Vector::X);
@@ -657,15 +646,15 @@ impl World {
         let here = robot::grip_point(&self.cmd);
         if here[2] < above {
             let end = self.line([here[0], here[1], above], LIFT_SPEED, None, hook);
-            if end != End::Done {
+            if end != Outcome::Completed {
                 return end;
             }
         }
         let Ok(target) = robot::solve_ik([point.x, point.y, above], pitch, roll) else {
-            return End::Blocked;
+            return Outcome::Blocked;
         };
         let end = self.joint_move(target, JOINT_SPEED, hook);
-        if end != End::Done {
+        if end != Outcome::Completed {
             return end;
         }
         // Descend: quickly to just above the top, then slowly to the first
@@ -677,7 +666,7 @@ impl World {
             Some(&baseline),
             hook,
         );
-        if end != End::Done {
+        if end != Outcome::Completed {
             return end;
         }
         match self.line(
@@ -688,12 +677,12 @@ impl World {
         ) {
             // Reaching below the table top without a touch means the arm was
             // held back by something no sensor felt.
-            End::Done => End::Blocked,
+            Outcome::Completed => Outcome::Blocked,
             other => other,
         }
     }
 
-    fn vertical(&mut self, height: f32, guarded: bool, hook: &mut SampleHook<'_>) -> End {
+    fn vertical(&mut self, height: f32, guarded: bool, hook: &mut SampleHook<'_>) -> Outcome {
         self.step_deadline = LIMIT_ARM;
         let here = robot::grip_point(&self.cmd);
         let goal = [here[0], here[1], height];
@@ -705,19 +694,23 @@ impl World {
         }
     }
 
-    /// Drives the fingers to a held opening for at most `steps` steps: Done
+    /// Drives the fingers to a held opening for at most `steps` steps: Completed
     /// when they reach it or the steps run out (the caller checks where
     /// they are), TimedOut only past the behavior's time limit.
-    fn actuate_within(&mut self, grip: Grip, steps: u32, hook: &mut SampleHook<'_>) -> End {
+    fn actuate_within(&mut self, grip: Grip, steps: u32, hook: &mut SampleHook<'_>) -> Outcome {
         let deadline = self.step_deadline;
         self.step_deadline = deadline.min(self.steps_in_behavior + steps);
         self.actuate(grip, hook);
         let timed_out = self.steps_in_behavior >= deadline;
         self.step_deadline = deadline;
-        if timed_out { End::TimedOut } else { End::Done }
+        if timed_out {
+            Outcome::TimedOut
+        } else {
+            Outcome::Completed
+        }
     }
 
-    fn gripper(&mut self, grip: Grip, hook: &mut SampleHook<'_>) -> End {
+    fn gripper(&mut self, grip: Grip, hook: &mut SampleHook<'_>) -> Outcome {
         self.step_deadline = LIMIT_GRIPPER;
         self.actuate(grip, hook)
     }
@@ -726,7 +719,7 @@ impl World {
 
     /// Drives the joints to `target` along a smooth joint-space path, then
     /// lets them settle.
-    fn joint_move(&mut self, target: ArmPose, speed: f32, hook: &mut SampleHook<'_>) -> End {
+    fn joint_move(&mut self, target: ArmPose, speed: f32, hook: &mut SampleHook<'_>) -> Outcome {
         let from = self.cmd;
         let span = from
             .iter()
@@ -742,7 +735,7 @@ impl World {
                 self.cmd[j] = from[j] + (target[j] - from[j]) * s;
             }
             if self.behavior_step(hook) {
-                return End::TimedOut;
+                return Outcome::TimedOut;
             }
         }
         self.settle(None, hook)
@@ -756,7 +749,7 @@ impl World {
         speed: f32,
         guard: Option<&Touch>,
         hook: &mut SampleHook<'_>,
-    ) -> End {
+    ) -> Outcome {
         let pitch = robot::hand_pitch(&self.cmd);
         let roll = self.cmd[4];
         let from = robot::grip_point(&self.cmd);
@@ -775,7 +768,7 @@ impl World {
             match robot::solve_ik(p, pitch, roll) {
                 Ok(q) => self.cmd = q,
                 Err(IkFailure::OutOfReach | IkFailure::JointLimit(_)) => {
-                    return self.settle(guard, hook).min_with(End::Blocked);
+                    return self.settle(guard, hook).min_with(Outcome::Blocked);
                 }
             }
             if let Some(end) = self.guarded_step(guard, hook) {
@@ -787,22 +780,26 @@ impl World {
 
     /// One physics step of a move: TimedOut past the time limit, Touched
     /// (after backing off) when the guard's trigger fires.
-    fn guarded_step(&mut self, guard: Option<&Touch>, hook: &mut SampleHook<'_>) -> Option<End> {
+    fn guarded_step(
+        &mut self,
+        guard: Option<&Touch>,
+        hook: &mut SampleHook<'_>,
+    ) -> Option<Outcome> {
         if self.behavior_step(hook) {
-            return Some(End::TimedOut);
+            return Some(Outcome::TimedOut);
         }
         if let Some(b) = guard
             && self.touched(b)
         {
             self.hold_here(hook);
-            return Some(End::Touched);
+            return Some(Outcome::Touched);
         }
         None
     }
 
     /// Holds the targets until the joints settle; Blocked if they stay far
     /// from them.
-    fn settle(&mut self, guard: Option<&Touch>, hook: &mut SampleHook<'_>) -> End {
+    fn settle(&mut self, guard: Option<&Touch>, hook: &mut SampleHook<'_>) -> Outcome {
         for _ in 0..SETTLE_STEPS {
             if self.tracking_error() < 0.004 {
                 break;
@@ -812,29 +809,29 @@ impl World {
             }
         }
         if self.tracking_error() > BLOCKED_ERROR {
-            End::Blocked
+            Outcome::Blocked
         } else {
-            End::Done
+            Outcome::Completed
         }
     }
 
     /// Drives the fingers; Close ends when both inner sensors fire, Open when
     /// an outer one fires, each after a short squeeze; either ends when the
     /// fingers reach their limit.
-    fn actuate(&mut self, grip: Grip, hook: &mut SampleHook<'_>) -> End {
+    fn actuate(&mut self, grip: Grip, hook: &mut SampleHook<'_>) -> Outcome {
         self.grip = grip;
         let limit = MAX_OPENING / 2.0;
         let mut fired: Option<u32> = None;
         loop {
             if self.behavior_step(hook) {
-                return End::TimedOut;
+                return Outcome::TimedOut;
             }
             let [l, r] = self.finger_travel();
             let s = self.touch.sensors;
             if let Some(n) = fired.as_mut() {
                 *n += 1;
                 if *n >= GRIP_SETTLE_STEPS {
-                    return End::Touched;
+                    return Outcome::Touched;
                 }
                 continue;
             }
@@ -843,19 +840,19 @@ impl World {
                     if s[0] > GRIP_THRESHOLD && s[2] > GRIP_THRESHOLD {
                         fired = Some(0);
                     } else if l + r < 0.002 {
-                        return End::Done;
+                        return Outcome::Completed;
                     }
                 }
                 Grip::Open => {
                     if s[1] > GRIP_THRESHOLD || s[3] > GRIP_THRESHOLD {
                         fired = Some(0);
                     } else if l > limit - 0.001 && r > limit - 0.001 {
-                        return End::Done;
+                        return Outcome::Completed;
                     }
                 }
                 Grip::Hold(at) => {
                     if (l - at).abs() < 0.002 && (r - at).abs() < 0.002 {
-                        return End::Done;
+                        return Outcome::Completed;
                     }
                 }
             }
@@ -1084,13 +1081,6 @@ impl World {
             y: (r * sin(b)) as f64,
             yaw,
         }
-    }
-}
-
-impl End {
-    /// A settle that ended Done still reports the cause that stopped the path.
-    fn min_with(self, cause: End) -> End {
-        if self == End::Done { cause } else { self }
     }
 }
 
