@@ -44,6 +44,9 @@ pub struct BehaviorSpec {
     pub paper_values: &'static [f64],
     /// What it does, in one sentence.
     pub summary: &'static str,
+    /// Its time limit (physics steps of [`DT`](crate::scene::DT)): past
+    /// it, the behavior ends timed out.
+    pub time_limit: u32,
 }
 
 /// The behavior table, in [`BehaviorKind`] order.
@@ -56,6 +59,7 @@ pub const BEHAVIORS: [BehaviorSpec; 9] = [
         range: [0.0, 0.0],
         paper_values: &[],
         summary: "return to the start posture (hand above the work area, pointing down), gripper to 4 cm",
+        time_limit: 2400,
     },
     BehaviorSpec {
         kind: BehaviorKind::RotateArm,
@@ -65,6 +69,7 @@ pub const BEHAVIORS: [BehaviorSpec; 9] = [
         range: [-90.0, 90.0],
         paper_values: &[20.0, -20.0],
         summary: "waist yaw by the angle (positive: counter-clockwise seen from above)",
+        time_limit: 1200,
     },
     BehaviorSpec {
         kind: BehaviorKind::RotateWrist,
@@ -74,6 +79,7 @@ pub const BEHAVIORS: [BehaviorSpec; 9] = [
         range: [-90.0, 90.0],
         paper_values: &[20.0, -20.0],
         summary: "wrist roll by the angle",
+        time_limit: 1200,
     },
     BehaviorSpec {
         kind: BehaviorKind::PitchWrist,
@@ -83,6 +89,7 @@ pub const BEHAVIORS: [BehaviorSpec; 9] = [
         range: [-60.0, 60.0],
         paper_values: &[20.0, -20.0],
         summary: "wrist pitch by the angle (positive: the hand turns towards the robot's base)",
+        time_limit: 1200,
     },
     BehaviorSpec {
         kind: BehaviorKind::TouchObject,
@@ -92,6 +99,7 @@ pub const BEHAVIORS: [BehaviorSpec; 9] = [
         range: [-15.0, 15.0],
         paper_values: &[-10.0, 0.0, 10.0],
         summary: "move the grip point above that point of the object's main axis, then descend slowly to the first contact",
+        time_limit: 2400,
     },
     BehaviorSpec {
         kind: BehaviorKind::LiftArm,
@@ -101,6 +109,7 @@ pub const BEHAVIORS: [BehaviorSpec; 9] = [
         range: [0.0, 30.0],
         paper_values: &[20.0],
         summary: "move the hand vertically until the grip point is at that height above the table",
+        time_limit: 1200,
     },
     BehaviorSpec {
         kind: BehaviorKind::LowerArm,
@@ -110,6 +119,7 @@ pub const BEHAVIORS: [BehaviorSpec; 9] = [
         range: [0.0, 30.0],
         paper_values: &[0.0],
         summary: "move the hand vertically down to that grip-point height, stopping at the first contact",
+        time_limit: 1200,
     },
     BehaviorSpec {
         kind: BehaviorKind::OpenGripper,
@@ -119,6 +129,7 @@ pub const BEHAVIORS: [BehaviorSpec; 9] = [
         range: [0.0, 0.0],
         paper_values: &[],
         summary: "open until fully open or an outer sensor fires, then keep pressing outward",
+        time_limit: 400,
     },
     BehaviorSpec {
         kind: BehaviorKind::CloseGripper,
@@ -128,6 +139,7 @@ pub const BEHAVIORS: [BehaviorSpec; 9] = [
         range: [0.0, 0.0],
         paper_values: &[],
         summary: "close until both inner sensors fire (then keep squeezing) or fully closed",
+        time_limit: 400,
     },
 ];
 

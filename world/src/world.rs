@@ -66,11 +66,6 @@ const RELEASE_CLEARANCE: f32 = 0.01;
 const RELEASE_STEPS: u32 = 120;
 /// Steps a grasp keeps squeezing (or an opening keeps pressing) after its trigger.
 const GRIP_SETTLE_STEPS: u32 = 30;
-/// Time limits of the behaviors (steps).
-const LIMIT_ARM: u32 = 1200;
-const LIMIT_TOUCH: u32 = 2400;
-const LIMIT_GRIPPER: u32 = 400;
-const LIMIT_RESET: u32 = 2400;
 
 /// What ended a behavior (the proto's `Outcome`), or a part of one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -518,6 +513,7 @@ impl World {
         self.push_sample(hook);
         self.since_sample = 0;
         self.steps_in_behavior = 0;
+        self.step_deadline = behavior.kind.spec().time_limit;
         let p = behavior.parameter;
         let outcome = match behavior.kind {
             BehaviorKind::ResetRobot => self.reset_robot(hook),
@@ -537,8 +533,8 @@ impl World {
             BehaviorKind::TouchObject => self.touch_object(p as f32 / 100.0, hook),
             BehaviorKind::LiftArm => self.vertical(p as f32 / 100.0, false, hook),
             BehaviorKind::LowerArm => self.vertical(p as f32 / 100.0, true, hook),
-            BehaviorKind::OpenGripper => self.gripper(Grip::Open, hook),
-            BehaviorKind::CloseGripper => self.gripper(Grip::Close, hook),
+            BehaviorKind::OpenGripper => self.actuate(Grip::Open, hook),
+            BehaviorKind::CloseGripper => self.actuate(Grip::Close, hook),
         };
         if self.steps_in_behavior == 0 {
             // Every behavior spans at least one step, so that it has a
@@ -565,7 +561,6 @@ impl World {
     // --- Behaviors ---------------------------------------------------------
 
     fn reset_robot(&mut self, hook: &mut SampleHook<'_>) -> Outcome {
-        self.step_deadline = LIMIT_RESET;
         // Let go first: open away from what the inner faces hold, or close
         // away from what the outer faces press on (a frame's legs); with
         // nothing in the fingers, keep the opening until clear of the object.
@@ -613,7 +608,6 @@ impl World {
     }
 
     fn rotate_joint(&mut self, joint: usize, delta: f32, hook: &mut SampleHook<'_>) -> Outcome {
-        self.step_deadline = LIMIT_ARM;
         let [lo, hi] = JOINTS[joint].2;
         let wanted = self.cmd[joint] + delta;
         let mut target = self.cmd;
@@ -627,7 +621,6 @@ impl World {
     }
 
     fn touch_object(&mut self, offset: f32, hook: &mut SampleHook<'_>) -> Outcome {
-        self.step_deadline = LIMIT_TOUCH;
         let pose = *self.bodies()[self.object.body].position();
         let axis = pose.transform_vector(Vector::X);
         let axis_yaw = atan2(axis.y, axis.x);
@@ -683,7 +676,6 @@ impl World {
     }
 
     fn vertical(&mut self, height: f32, guarded: bool, hook: &mut SampleHook<'_>) -> Outcome {
-        self.step_deadline = LIMIT_ARM;
         let here = robot::grip_point(&self.cmd);
         let goal = [here[0], here[1], height];
         if guarded {
@@ -708,11 +700,6 @@ impl World {
         } else {
             Outcome::Completed
         }
-    }
-
-    fn gripper(&mut self, grip: Grip, hook: &mut SampleHook<'_>) -> Outcome {
-        self.step_deadline = LIMIT_GRIPPER;
-        self.actuate(grip, hook)
     }
 
     // --- Motor schemas -------------------------------------------------------
