@@ -32,7 +32,8 @@ pub const TABLE_COLOR: [f32; 3] = [0.80, 0.78, 0.72];
 pub const FLOOR_COLOR: [f32; 3] = [0.40, 0.38, 0.36];
 /// Colour where no surface is hit.
 pub const BACKGROUND_COLOR: [f32; 3] = [0.16, 0.18, 0.21];
-/// Colours of the arm links: waist, upper arm, forearm, wrist, hand.
+/// Colours of the arm links: waist, upper arm, forearm, wrist, hand (in
+/// [`Link`](crate::robot::Link) order).
 pub const LINK_COLORS: [[f32; 3]; 5] = [
     [0.50, 0.52, 0.55],
     [0.62, 0.63, 0.66],
@@ -774,6 +775,7 @@ mod tests {
     use super::*;
     use crate::catalogue::ObjectKind;
     use crate::observation::world_to_camera;
+    use crate::robot::{Link, RIGHT_FINGER};
     use crate::world::Placement;
 
     /// The brightness `k` with `pixel ≈ k × color` (each channel within 3
@@ -874,11 +876,14 @@ mod tests {
         let finger = pixel_at(
             &image,
             &camera,
-            collider_centre(&w, arm.finger_colliders[1]),
+            collider_centre(&w, arm.finger_colliders[RIGHT_FINGER]),
         );
         assert!(shade_of(finger, FINGER_COLOR).is_some(), "{finger:?}");
         let hand = pixel_at(&image, &camera, collider_centre(&w, arm.palm));
-        assert!(shade_of(hand, LINK_COLORS[4]).is_some(), "{hand:?}");
+        assert!(
+            shade_of(hand, LINK_COLORS[Link::Hand as usize]).is_some(),
+            "{hand:?}"
+        );
         let object = pixel_at(&image, &camera, w.truth().object_position);
         assert!(
             shade_of(object, ObjectKind::Dumbbell.spec().color).is_some(),

@@ -55,7 +55,24 @@ pub const JOINTS: [(Joint, &str, [f32; 2]); 5] = [
 /// Joint positions of the arm (radians), in chain order.
 pub type ArmPose = [f32; 5];
 
-/// The links that carry markers.
+/// Index of the waist joint in an [`ArmPose`] and in [`JOINTS`].
+pub const WAIST: usize = Joint::Waist as usize;
+/// Index of the shoulder joint in an [`ArmPose`] and in [`JOINTS`].
+pub const SHOULDER: usize = Joint::Shoulder as usize;
+/// Index of the elbow joint in an [`ArmPose`] and in [`JOINTS`].
+pub const ELBOW: usize = Joint::Elbow as usize;
+/// Index of the wrist pitch joint in an [`ArmPose`] and in [`JOINTS`].
+pub const WRIST_PITCH: usize = Joint::WristPitch as usize;
+/// Index of the wrist roll joint in an [`ArmPose`] and in [`JOINTS`].
+pub const WRIST_ROLL: usize = Joint::WristRoll as usize;
+
+/// Index of the left finger (on the hand's +y side) in every pair of
+/// finger data: bodies, joints, colliders, travels, tip forces.
+pub const LEFT_FINGER: usize = 0;
+/// Index of the right finger in every pair of finger data.
+pub const RIGHT_FINGER: usize = 1;
+
+/// The links that carry markers; the five arm links first, in chain order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Link {
     /// Turns with the waist; holds the shoulder.
@@ -87,6 +104,35 @@ pub struct Marker {
 
 const fn marker(name: &'static str, link: Link, local: [f32; 3]) -> Marker {
     Marker { name, link, local }
+}
+
+/// The index in [`MARKERS`] of the marker called `name`; in a constant, a
+/// name that is not there fails the build.
+pub const fn marker_index(name: &str) -> usize {
+    let mut i = 0;
+    while i < MARKERS.len() {
+        if same_str(MARKERS[i].name, name) {
+            return i;
+        }
+        i += 1;
+    }
+    panic!("no marker of that name");
+}
+
+/// String equality, for constants.
+const fn same_str(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
 }
 
 /// The 23 body markers, in observation order (o1..o23).
@@ -153,11 +199,19 @@ pub struct BodyFrame {
 pub const BODY_FRAMES: [BodyFrame; 2] = [
     BodyFrame {
         name: "arm",
-        markers: [8, 9, 10],
+        markers: [
+            marker_index("forearm-top-near"),
+            marker_index("forearm-top-far"),
+            marker_index("forearm-left"),
+        ],
     },
     BodyFrame {
         name: "wrist",
-        markers: [15, 16, 17],
+        markers: [
+            marker_index("hand-top"),
+            marker_index("hand-left"),
+            marker_index("hand-right"),
+        ],
     },
 ];
 
@@ -169,6 +223,22 @@ pub const TACTILE_SENSORS: [&str; 5] = [
     "right-outer",
     "palm",
 ];
+
+/// Index of the left finger's inner sensor in [`TACTILE_SENSORS`] (and in
+/// the observation's touch).
+pub const LEFT_INNER: usize = 0;
+/// Index of the left finger's outer sensor.
+pub const LEFT_OUTER: usize = 1;
+/// Index of the right finger's inner sensor.
+pub const RIGHT_INNER: usize = 2;
+/// Index of the right finger's outer sensor.
+pub const RIGHT_OUTER: usize = 3;
+/// Index of the palm sensor.
+pub const PALM: usize = 4;
+/// The inner sensors, by finger ([`LEFT_FINGER`], [`RIGHT_FINGER`]).
+pub const INNER_SENSORS: [usize; 2] = [LEFT_INNER, RIGHT_INNER];
+/// The outer sensors, by finger.
+pub const OUTER_SENSORS: [usize; 2] = [LEFT_OUTER, RIGHT_OUTER];
 
 /// Largest reported tactile activation (N).
 pub const TACTILE_CAP: f32 = 200.0;
@@ -187,18 +257,18 @@ pub struct PlanarPoint {
 /// The hand's pitch from horizontal (positive: pointing down), the sum of the
 /// three pitch joints.
 pub fn hand_pitch(q: &ArmPose) -> f32 {
-    q[1] + q[2] + q[3]
+    q[SHOULDER] + q[ELBOW] + q[WRIST_PITCH]
 }
 
 /// Forward kinematics: the grip point (on the hand's pointing axis, at the
 /// fingertips) in the world frame.
 pub fn grip_point(q: &ArmPose) -> [f32; 3] {
-    let a1 = q[1];
-    let a12 = q[1] + q[2];
+    let a1 = q[SHOULDER];
+    let a12 = q[SHOULDER] + q[ELBOW];
     let a = hand_pitch(q);
     let r = UPPER_ARM * cos(a1) + FOREARM * cos(a12) + GRIP_OFFSET * cos(a);
     let z = SHOULDER_HEIGHT - UPPER_ARM * sin(a1) - FOREARM * sin(a12) - GRIP_OFFSET * sin(a);
-    [r * cos(q[0]), r * sin(q[0]), z]
+    [r * cos(q[WAIST]), r * sin(q[WAIST]), z]
 }
 
 /// Why a pose cannot be reached.
@@ -287,7 +357,7 @@ mod tests {
                 }
                 assert!((hand_pitch(&q) - pitch).abs() < 1e-4);
                 // Elbow up: the elbow is above the line from shoulder to wrist.
-                assert!(q[2] > 0.0);
+                assert!(q[ELBOW] > 0.0);
             }
         }
     }
@@ -314,6 +384,16 @@ mod tests {
         names.sort();
         names.dedup();
         assert_eq!(names.len(), 23);
+    }
+
+    #[test]
+    fn joint_indices_follow_the_chain() {
+        for (i, (joint, _, _)) in JOINTS.iter().enumerate() {
+            assert_eq!(*joint as usize, i);
+        }
+        assert_eq!(TACTILE_SENSORS[LEFT_INNER], "left-inner");
+        assert_eq!(TACTILE_SENSORS[RIGHT_OUTER], "right-outer");
+        assert_eq!(TACTILE_SENSORS[PALM], "palm");
     }
 
     #[test]

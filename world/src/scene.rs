@@ -5,7 +5,8 @@ use rapier3d::prelude::*;
 
 use crate::catalogue::{ObjectKind, WOOD_DENSITY, WOOD_FRICTION};
 use crate::robot::{
-    ArmPose, FINGER_SIZE, FOREARM, JOINTS, PALM_OFFSET, SHOULDER_HEIGHT, UPPER_ARM,
+    ArmPose, ELBOW, FINGER_SIZE, FOREARM, JOINTS, LEFT_FINGER, Link, PALM_OFFSET, RIGHT_FINGER,
+    SHOULDER, SHOULDER_HEIGHT, UPPER_ARM, WAIST, WRIST_PITCH, WRIST_ROLL,
 };
 
 /// Physics time step (s): 200 Hz, as in the paper.
@@ -145,7 +146,7 @@ pub fn integration_parameters() -> IntegrationParameters {
 pub struct ArmHandles {
     /// The fixed base, the multibody's root.
     pub base: RigidBodyHandle,
-    /// Waist, upper arm, forearm, wrist, hand.
+    /// Waist, upper arm, forearm, wrist, hand (the arm's [`Link`]s, in order).
     pub links: [RigidBodyHandle; 5],
     /// Left (+y of the hand) and right finger.
     pub fingers: [RigidBodyHandle; 2],
@@ -158,6 +159,17 @@ pub struct ArmHandles {
     pub palm: ColliderHandle,
     /// The finger colliders.
     pub finger_colliders: [ColliderHandle; 2],
+}
+
+impl ArmHandles {
+    /// The rigid body of `link`.
+    pub fn body(&self, link: Link) -> RigidBodyHandle {
+        match link {
+            Link::LeftFinger => self.fingers[LEFT_FINGER],
+            Link::RightFinger => self.fingers[RIGHT_FINGER],
+            arm => self.links[arm as usize],
+        }
+    }
 }
 
 /// Handles of the placed object.
@@ -280,28 +292,33 @@ pub fn build_robot_scene(pose: &ArmPose, finger: f32) -> (PhysicsSets, ArmHandle
         mj.insert(
             base,
             waist,
-            revolute(Vector::Z, [0.0; 3], j(0), 400.0),
+            revolute(Vector::Z, [0.0; 3], j(WAIST), 400.0),
             true,
         ),
         mj.insert(
             waist,
             upper,
-            revolute(Vector::Y, [0.0, 0.0, SHOULDER_HEIGHT], j(1), 400.0),
+            revolute(Vector::Y, [0.0, 0.0, SHOULDER_HEIGHT], j(SHOULDER), 400.0),
             true,
         ),
         mj.insert(
             upper,
             fore,
-            revolute(Vector::Y, [UPPER_ARM, 0.0, 0.0], j(2), 300.0),
+            revolute(Vector::Y, [UPPER_ARM, 0.0, 0.0], j(ELBOW), 300.0),
             true,
         ),
         mj.insert(
             fore,
             wrist,
-            revolute(Vector::Y, [FOREARM, 0.0, 0.0], j(3), 150.0),
+            revolute(Vector::Y, [FOREARM, 0.0, 0.0], j(WRIST_PITCH), 150.0),
             true,
         ),
-        mj.insert(wrist, hand, revolute(Vector::X, [0.0; 3], j(4), 80.0), true),
+        mj.insert(
+            wrist,
+            hand,
+            revolute(Vector::X, [0.0; 3], j(WRIST_ROLL), 80.0),
+            true,
+        ),
     ]
     .map(|h| h.expect("arm joints form a tree"));
     let finger_joint = |axis: Vector| {
@@ -323,7 +340,7 @@ pub fn build_robot_scene(pose: &ArmPose, finger: f32) -> (PhysicsSets, ArmHandle
     {
         let (mb, _) = s
             .multibody_joints
-            .get_mut(joints[0])
+            .get_mut(joints[WAIST])
             .expect("the arm multibody exists");
         mb.set_self_contacts_enabled(false);
         // A never-stepped multibody must run forward kinematics once before
@@ -336,7 +353,7 @@ pub fn build_robot_scene(pose: &ArmPose, finger: f32) -> (PhysicsSets, ArmHandle
             let (mb, link) = s.multibody_joints.get(*h).expect("joint");
             disp[mb.link(link).expect("link").assembly_id()] = value;
         }
-        let (mb, _) = s.multibody_joints.get_mut(joints[0]).expect("arm");
+        let (mb, _) = s.multibody_joints.get_mut(joints[WAIST]).expect("arm");
         mb.apply_displacements(&disp);
         mb.forward_kinematics(&s.bodies, true);
         mb.update_rigid_bodies(&mut s.bodies, true);

@@ -10,7 +10,9 @@ use crate::catalogue::{MAX_CORNERS, ObjectKind};
 use crate::math::{atan2, cos, radians, sin, wrap_angle};
 use crate::observation::{Observation, clamp_camera_point, world_to_camera};
 use crate::robot::{
-    self, ArmPose, IkFailure, JOINTS, Link, MARKERS, MAX_OPENING, START_OPENING, TACTILE_CAP,
+    self, ArmPose, INNER_SENSORS, IkFailure, JOINTS, LEFT_FINGER, LEFT_INNER, LEFT_OUTER, Link,
+    MARKERS, MAX_OPENING, OUTER_SENSORS, PALM, RIGHT_INNER, RIGHT_OUTER, START_OPENING,
+    TACTILE_CAP, WAIST, WRIST_PITCH, WRIST_ROLL,
 };
 use crate::scene::{self, ArmHandles, DT, ObjectHandles, PhysicsSets};
 
@@ -411,7 +413,7 @@ impl World {
     pub fn observe(&self) -> Observation {
         let mut markers = [[0.0f32; 3]; 23];
         for (m, out) in MARKERS.iter().zip(markers.iter_mut()) {
-            let pose = self.bodies()[self.link_body(m.link)].position();
+            let pose = self.bodies()[self.arm.body(m.link)].position();
             *out = camera(pose.transform_point(Vector::from(m.local)));
         }
         let mut corners = [[0.0f32; 3]; MAX_CORNERS];
@@ -432,7 +434,7 @@ impl World {
     /// The true state now.
     pub fn truth(&self) -> TrueState {
         let obj = self.bodies()[self.object.body].position();
-        let hand = self.bodies()[self.arm.links[4]].position();
+        let hand = self.bodies()[self.arm.body(Link::Hand)].position();
         let q = self.measured_joints();
         let fingers = self.finger_travel();
         let tips = self.arm.fingers.map(|f| {
@@ -517,17 +519,17 @@ impl World {
         let p = behavior.parameter;
         let outcome = match behavior.kind {
             BehaviorKind::ResetRobot => self.reset_robot(hook),
-            BehaviorKind::RotateArm => self.rotate_joint(0, radians(p), hook),
+            BehaviorKind::RotateArm => self.rotate_joint(WAIST, radians(p), hook),
             BehaviorKind::RotateWrist => {
-                let before = self.cmd[4];
-                let end = self.rotate_joint(4, radians(p), hook);
-                self.roll_offset += self.cmd[4] - before;
+                let before = self.cmd[WRIST_ROLL];
+                let end = self.rotate_joint(WRIST_ROLL, radians(p), hook);
+                self.roll_offset += self.cmd[WRIST_ROLL] - before;
                 end
             }
             BehaviorKind::PitchWrist => {
-                let before = self.cmd[3];
-                let end = self.rotate_joint(3, radians(p), hook);
-                self.pitch_offset += self.cmd[3] - before;
+                let before = self.cmd[WRIST_PITCH];
+                let end = self.rotate_joint(WRIST_PITCH, radians(p), hook);
+                self.pitch_offset += self.cmd[WRIST_PITCH] - before;
                 end
             }
             BehaviorKind::TouchObject => self.touch_object(p as f32 / 100.0, hook),
@@ -567,9 +569,9 @@ impl World {
         let [l, r] = self.finger_travel();
         let mean = 0.5 * (l + r);
         let s = self.touch.sensors;
-        let release = if s[0] > GRIP_THRESHOLD || s[2] > GRIP_THRESHOLD {
+        let release = if s[LEFT_INNER] > GRIP_THRESHOLD || s[RIGHT_INNER] > GRIP_THRESHOLD {
             MAX_OPENING / 2.0
-        } else if s[1] > GRIP_THRESHOLD || s[3] > GRIP_THRESHOLD {
+        } else if s[LEFT_OUTER] > GRIP_THRESHOLD || s[RIGHT_OUTER] > GRIP_THRESHOLD {
             (mean - RELEASE_CLEARANCE).clamp(0.0, START_OPENING / 2.0)
         } else {
             mean
@@ -738,7 +740,7 @@ impl World {
         hook: &mut SampleHook<'_>,
     ) -> Outcome {
         let pitch = robot::hand_pitch(&self.cmd);
-        let roll = self.cmd[4];
+        let roll = self.cmd[WRIST_ROLL];
         let from = robot::grip_point(&self.cmd);
         let d = ((goal[0] - from[0]).powi(2)
             + (goal[1] - from[1]).powi(2)
@@ -824,14 +826,14 @@ impl World {
             }
             match grip {
                 Grip::Close => {
-                    if s[0] > GRIP_THRESHOLD && s[2] > GRIP_THRESHOLD {
+                    if s[LEFT_INNER] > GRIP_THRESHOLD && s[RIGHT_INNER] > GRIP_THRESHOLD {
                         fired = Some(0);
                     } else if l + r < 0.002 {
                         return Outcome::Completed;
                     }
                 }
                 Grip::Open => {
-                    if s[1] > GRIP_THRESHOLD || s[3] > GRIP_THRESHOLD {
+                    if s[LEFT_OUTER] > GRIP_THRESHOLD || s[RIGHT_OUTER] > GRIP_THRESHOLD {
                         fired = Some(0);
                     } else if l > limit - 0.001 && r > limit - 0.001 {
                         return Outcome::Completed;
@@ -914,13 +916,13 @@ impl World {
 
     fn read_touch(&self) -> Touch {
         let mut t = Touch::default();
-        let hand = self.bodies()[self.arm.links[4]].position();
+        let hand = self.bodies()[self.arm.body(Link::Hand)].position();
         let y = hand.transform_vector(Vector::Y);
         let x = hand.transform_vector(Vector::X);
         let np = &self.sets.narrow_phase;
         for (i, &fc) in self.arm.finger_colliders.iter().enumerate() {
             // Inner faces look towards the other finger.
-            let inner = if i == 0 { -y } else { y };
+            let inner = if i == LEFT_FINGER { -y } else { y };
             for pair in np.contact_pairs_with(fc) {
                 for m in pair.solver_manifolds() {
                     let impulse: f32 = m.points.iter().map(|p| p.data.impulse).sum();
@@ -937,9 +939,9 @@ impl World {
                     };
                     let along = n.dot(inner);
                     if along > 0.5 {
-                        t.sensors[2 * i] += f;
+                        t.sensors[INNER_SENSORS[i]] += f;
                     } else if along < -0.5 {
-                        t.sensors[2 * i + 1] += f;
+                        t.sensors[OUTER_SENSORS[i]] += f;
                     } else if n.dot(x) > 0.5 {
                         t.tips[i] += f;
                     } else {
@@ -951,7 +953,7 @@ impl World {
         for pair in np.contact_pairs_with(self.arm.palm) {
             for m in pair.solver_manifolds() {
                 let impulse: f32 = m.points.iter().map(|p| p.data.impulse).sum();
-                t.sensors[4] += impulse.max(0.0) / DT;
+                t.sensors[PALM] += impulse.max(0.0) / DT;
             }
         }
         t
@@ -972,8 +974,12 @@ impl World {
     fn hold_here(&mut self, hook: &mut SampleHook<'_>) {
         let q = self.measured_joints();
         let p = robot::grip_point(&q);
-        self.cmd = robot::solve_ik([p[0], p[1], p[2] + BACK_OFF], self.cmd_pitch(), self.cmd[4])
-            .unwrap_or(q);
+        self.cmd = robot::solve_ik(
+            [p[0], p[1], p[2] + BACK_OFF],
+            self.cmd_pitch(),
+            self.cmd[WRIST_ROLL],
+        )
+        .unwrap_or(q);
         for _ in 0..CONTACT_SETTLE_STEPS {
             if self.behavior_step(hook) {
                 break;
@@ -1007,7 +1013,7 @@ impl World {
             if let Some((m, link)) = self.sets.multibody_joints.get(h)
                 && let Some(l) = m.link(link)
             {
-                *out = l.joint.coords()[3];
+                *out = l.joint.coords()[JointAxis::AngX as usize];
             }
         }
         q
@@ -1019,7 +1025,7 @@ impl World {
             if let Some((m, link)) = self.sets.multibody_joints.get(h)
                 && let Some(l) = m.link(link)
             {
-                *out = l.joint.coords()[0];
+                *out = l.joint.coords()[JointAxis::LinX as usize];
             }
         }
         s
@@ -1043,18 +1049,6 @@ impl World {
 
     fn bodies(&self) -> &RigidBodySet {
         &self.sets.bodies
-    }
-
-    fn link_body(&self, link: Link) -> RigidBodyHandle {
-        match link {
-            Link::Waist => self.arm.links[0],
-            Link::UpperArm => self.arm.links[1],
-            Link::Forearm => self.arm.links[2],
-            Link::Wrist => self.arm.links[3],
-            Link::Hand => self.arm.links[4],
-            Link::LeftFinger => self.arm.fingers[0],
-            Link::RightFinger => self.arm.fingers[1],
-        }
     }
 
     fn random_placement(&mut self) -> Placement {
