@@ -880,17 +880,9 @@ impl World {
 
     fn apply_motors(&mut self) {
         let mb = &mut self.sets.multibody_joints;
-        for (h, target) in self.arm.joints.iter().zip(self.cmd) {
-            if let Some((m, link)) = mb.get_mut(*h)
-                && let Some(l) = m.link_mut(link)
-            {
-                l.joint.data.set_motor_position(
-                    JointAxis::AngX,
-                    target,
-                    scene::ARM_STIFFNESS,
-                    scene::ARM_DAMPING,
-                );
-            }
+        for (h, target) in self.arm.joints.into_iter().zip(self.cmd) {
+            let gains = (scene::ARM_STIFFNESS, scene::ARM_DAMPING);
+            set_motor(mb, h, JointAxis::AngX, target, gains);
         }
         let [l, r] = self.finger_travel();
         let mean = 0.5 * (l + r);
@@ -901,16 +893,8 @@ impl World {
         };
         let mb = &mut self.sets.multibody_joints;
         for h in self.arm.finger_joints {
-            if let Some((m, link)) = mb.get_mut(h)
-                && let Some(l) = m.link_mut(link)
-            {
-                l.joint.data.set_motor_position(
-                    JointAxis::LinX,
-                    target,
-                    scene::FINGER_STIFFNESS,
-                    scene::FINGER_DAMPING,
-                );
-            }
+            let gains = (scene::FINGER_STIFFNESS, scene::FINGER_DAMPING);
+            set_motor(mb, h, JointAxis::LinX, target, gains);
         }
     }
 
@@ -1008,27 +992,25 @@ impl World {
 
     /// Arm joint positions (rad), as the joints' coordinates hold them.
     pub fn measured_joints(&self) -> ArmPose {
-        let mut q = [0.0; 5];
-        for (out, h) in q.iter_mut().zip(self.arm.joints) {
-            if let Some((m, link)) = self.sets.multibody_joints.get(h)
-                && let Some(l) = m.link(link)
-            {
-                *out = l.joint.coords()[JointAxis::AngX as usize];
-            }
-        }
-        q
+        self.arm
+            .joints
+            .map(|h| self.joint_coordinate(h, JointAxis::AngX))
     }
 
     fn finger_travel(&self) -> [f32; 2] {
-        let mut s = [0.0; 2];
-        for (out, h) in s.iter_mut().zip(self.arm.finger_joints) {
-            if let Some((m, link)) = self.sets.multibody_joints.get(h)
-                && let Some(l) = m.link(link)
-            {
-                *out = l.joint.coords()[JointAxis::LinX as usize];
-            }
-        }
-        s
+        self.arm
+            .finger_joints
+            .map(|h| self.joint_coordinate(h, JointAxis::LinX))
+    }
+
+    /// The coordinate of the multibody joint `h` along `axis` (0 if the
+    /// joint is not there).
+    fn joint_coordinate(&self, h: MultibodyJointHandle, axis: JointAxis) -> f32 {
+        self.sets
+            .multibody_joints
+            .get(h)
+            .and_then(|(m, link)| m.link(link))
+            .map_or(0.0, |l| l.joint.coords()[axis as usize])
     }
 
     fn object_speed(&self) -> f32 {
@@ -1101,6 +1083,24 @@ pub fn hand_frame_spread(samples: &[Sample], object: ObjectKind) -> f32 {
         total += var.sqrt();
     }
     total / local.len() as f32
+}
+
+/// Drives the multibody joint `h` along `axis` to `target` with the
+/// motor's `(stiffness, damping)`; nothing if the joint is not there.
+fn set_motor(
+    joints: &mut MultibodyJointSet,
+    h: MultibodyJointHandle,
+    axis: JointAxis,
+    target: f32,
+    (stiffness, damping): (f32, f32),
+) {
+    if let Some((m, link)) = joints.get_mut(h)
+        && let Some(l) = m.link_mut(link)
+    {
+        l.joint
+            .data
+            .set_motor_position(axis, target, stiffness, damping);
+    }
 }
 
 fn camera(p: Vector) -> [f32; 3] {
