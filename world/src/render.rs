@@ -14,9 +14,10 @@ use std::str::FromStr;
 
 use rapier3d::prelude::*;
 
+use crate::behavior::Behavior;
 use crate::observation::CAMERA_POSITION;
 use crate::scene::FLOOR_HEIGHT;
-use crate::world::World;
+use crate::world::{StepResult, World, WorldError};
 
 /// Default image width (pixels).
 pub const DEFAULT_WIDTH: u32 = 320;
@@ -31,7 +32,8 @@ pub const TABLE_COLOR: [f32; 3] = [0.80, 0.78, 0.72];
 pub const FLOOR_COLOR: [f32; 3] = [0.40, 0.38, 0.36];
 /// Colour where no surface is hit.
 pub const BACKGROUND_COLOR: [f32; 3] = [0.16, 0.18, 0.21];
-/// Colours of the arm links: waist, upper arm, forearm, wrist, hand.
+/// Colours of the arm links: waist, upper arm, forearm, wrist, hand (in
+/// [`Link`](crate::robot::Link) order).
 pub const LINK_COLORS: [[f32; 3]; 5] = [
     [0.50, 0.52, 0.55],
     [0.62, 0.63, 0.66],
@@ -678,23 +680,41 @@ pub fn frame_capacity(camera: &Camera) -> usize {
     (MAX_FRAME_BYTES / bytes.max(1)).clamp(2, MAX_FRAMES)
 }
 
+/// Runs one behavior as [`World::step`] does, and draws a frame through
+/// `camera` at its first sample, every `every` samples after it, and at its
+/// last, each with the simulated time it shows. At most
+/// [`frame_capacity`] frames: a longer behavior gets its frames spaced
+/// wider. The recorder lives only for this call, so a behavior that fails
+/// half-way leaves nothing drawing later samples.
+pub fn step_with_frames(
+    world: &mut World,
+    behavior: Behavior,
+    camera: &Camera,
+    every: u32,
+) -> Result<(StepResult, Vec<(f64, Image)>), WorldError> {
+    let mut recorder = FrameRecorder::new(*camera, every);
+    let result = world.step_sampled(behavior, &mut |w| recorder.sampled(w))?;
+    recorder.finish(world);
+    Ok((result, recorder.frames))
+}
+
 /// Frames drawn during one behavior, at its samples. When the frames fill
 /// the capacity, every other one is dropped and the spacing doubles, so they
 /// stay evenly spaced and the work stays bounded whatever the behavior's
 /// length.
 #[derive(Clone, Debug)]
-pub(crate) struct FrameRecorder {
+struct FrameRecorder {
     camera: Camera,
     every: u32,
     capacity: usize,
     samples: u32,
     last_drawn: bool,
     /// Each frame with the simulated time of the state it shows.
-    pub(crate) frames: Vec<(f64, Image)>,
+    frames: Vec<(f64, Image)>,
 }
 
 impl FrameRecorder {
-    pub(crate) fn new(camera: Camera, every: u32) -> Self {
+    fn new(camera: Camera, every: u32) -> Self {
         FrameRecorder {
             camera,
             every: every.max(1),
@@ -712,7 +732,7 @@ impl FrameRecorder {
     }
 
     /// A sample was recorded.
-    pub(crate) fn sampled(&mut self, world: &World) {
+    fn sampled(&mut self, world: &World) {
         self.last_drawn = self.samples.is_multiple_of(self.every);
         if self.last_drawn {
             if self.frames.len() >= self.capacity {
@@ -734,7 +754,7 @@ impl FrameRecorder {
     }
 
     /// The behavior ended: its last sample has a frame.
-    pub(crate) fn finish(&mut self, world: &World) {
+    fn finish(&mut self, world: &World) {
         if !self.last_drawn {
             self.draw(world);
             self.last_drawn = true;
@@ -753,9 +773,9 @@ impl World {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::behavior::Behavior;
     use crate::catalogue::ObjectKind;
     use crate::observation::world_to_camera;
+    use crate::robot::{Link, RIGHT_FINGER};
     use crate::world::Placement;
 
     /// The brightness `k` with `pixel ≈ k × color` (each channel within 3
@@ -856,11 +876,14 @@ mod tests {
         let finger = pixel_at(
             &image,
             &camera,
-            collider_centre(&w, arm.finger_colliders[1]),
+            collider_centre(&w, arm.finger_colliders[RIGHT_FINGER]),
         );
         assert!(shade_of(finger, FINGER_COLOR).is_some(), "{finger:?}");
         let hand = pixel_at(&image, &camera, collider_centre(&w, arm.palm));
-        assert!(shade_of(hand, LINK_COLORS[4]).is_some(), "{hand:?}");
+        assert!(
+            shade_of(hand, LINK_COLORS[Link::Hand as usize]).is_some(),
+            "{hand:?}"
+        );
         let object = pixel_at(&image, &camera, w.truth().object_position);
         assert!(
             shade_of(object, ObjectKind::Dumbbell.spec().color).is_some(),
@@ -938,7 +961,7 @@ mod tests {
         let camera = Camera::new(CameraView::Overhead, 32, 24).unwrap();
         // touch-object sampled every physics step: hundreds of samples.
         let b = Behavior::from_action(8).unwrap();
-        let (r, frames) = w.step_with_frames(b, &camera, 1).unwrap();
+        let (r, frames) = step_with_frames(&mut w, b, &camera, 1).unwrap();
         assert!(
             r.trajectory.len() > MAX_FRAMES,
             "{} samples",
@@ -958,9 +981,8 @@ mod tests {
             assert!(((pair[1] - pair[0]) - gap).abs() < 1e-9, "{times:?}");
         }
         // Wide spacing: the first and the last sample only.
-        let (_, frames) = w
-            .step_with_frames(Behavior::from_action(1).unwrap(), &camera, 1000)
-            .unwrap();
+        let (_, frames) =
+            step_with_frames(&mut w, Behavior::from_action(1).unwrap(), &camera, 1000).unwrap();
         assert_eq!(frames.len(), 2, "the first and the last sample");
     }
 

@@ -9,9 +9,10 @@ use crate::behavior::{Behavior, BehaviorError, BehaviorKind};
 use crate::catalogue::{MAX_CORNERS, ObjectKind};
 use crate::math::{atan2, cos, radians, sin, wrap_angle};
 use crate::observation::{Observation, clamp_camera_point, world_to_camera};
-use crate::render::{Camera, FrameRecorder, Image};
 use crate::robot::{
-    self, ArmPose, IkFailure, JOINTS, Link, MARKERS, MAX_OPENING, START_OPENING, TACTILE_CAP,
+    self, ArmPose, INNER_SENSORS, IkFailure, JOINTS, LEFT_FINGER, LEFT_INNER, LEFT_OUTER, Link,
+    MARKERS, MAX_OPENING, OUTER_SENSORS, PALM, RIGHT_INNER, RIGHT_OUTER, START_OPENING,
+    TACTILE_CAP, WAIST, WRIST_PITCH, WRIST_ROLL,
 };
 use crate::scene::{self, ArmHandles, DT, ObjectHandles, PhysicsSets};
 
@@ -67,13 +68,8 @@ const RELEASE_CLEARANCE: f32 = 0.01;
 const RELEASE_STEPS: u32 = 120;
 /// Steps a grasp keeps squeezing (or an opening keeps pressing) after its trigger.
 const GRIP_SETTLE_STEPS: u32 = 30;
-/// Time limits of the behaviors (steps).
-const LIMIT_ARM: u32 = 1200;
-const LIMIT_TOUCH: u32 = 2400;
-const LIMIT_GRIPPER: u32 = 400;
-const LIMIT_RESET: u32 = 2400;
 
-/// What ended a behavior (the proto's `Outcome`).
+/// What ended a behavior (the proto's `Outcome`), or a part of one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Outcome {
     /// The motor schema ran to its end.
@@ -94,6 +90,15 @@ impl Outcome {
             Outcome::Touched => "touched",
             Outcome::TimedOut => "timed-out",
             Outcome::Blocked => "blocked",
+        }
+    }
+
+    /// A settle that completed still reports the cause that stopped the path.
+    fn min_with(self, cause: Outcome) -> Outcome {
+        if self == Outcome::Completed {
+            cause
+        } else {
+            self
         }
     }
 }
@@ -233,25 +238,9 @@ enum Grip {
     Open,
 }
 
-/// How a part of a behavior ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum End {
-    Done,
-    Touched,
-    Blocked,
-    TimedOut,
-}
-
-impl End {
-    fn outcome(self) -> Outcome {
-        match self {
-            End::Done => Outcome::Completed,
-            End::Touched => Outcome::Touched,
-            End::Blocked => Outcome::Blocked,
-            End::TimedOut => Outcome::TimedOut,
-        }
-    }
-}
+/// What a behavior shows each trajectory sample to, as it records it: the
+/// world in the state the sample holds (see [`World::step_sampled`]).
+pub type SampleHook<'a> = dyn FnMut(&World) + 'a;
 
 /// One world: an arm and an object on a table.
 pub struct World {
@@ -275,7 +264,6 @@ pub struct World {
     diverged: bool,
     // Recording of the running behavior.
     recording: Vec<Sample>,
-    frames: Option<FrameRecorder>,
     since_sample: u32,
     step_deadline: u32,
     steps_in_behavior: u32,
@@ -312,7 +300,6 @@ impl World {
             steps: 0,
             diverged: false,
             recording: Vec::new(),
-            frames: None,
             since_sample: 0,
             step_deadline: 0,
             steps_in_behavior: 0,
@@ -347,13 +334,11 @@ impl World {
         self.roll_offset = 0.0;
         self.pitch_offset = 0.0;
         self.diverged = false;
-        self.frames = None;
         // Let the object settle as physics has it (the spindle onto its
         // shaft's end, the mallet onto its handle's end).
-        self.step_deadline = u32::MAX;
         let mut still = 0;
         for _ in 0..600 {
-            self.physics_step(false);
+            self.physics_step();
             still = if self.object_speed() < 2e-3 {
                 still + 1
             } else {
@@ -417,9 +402,6 @@ impl World {
     /// that may have left it half-updated).
     pub fn mark_diverged(&mut self) {
         self.diverged = true;
-        // A Step with frames that failed half-way must not leave its
-        // recorder drawing every later sample.
-        self.frames = None;
     }
 
     /// Whether the physics diverged (cleared by [`World::reset`]).
@@ -431,7 +413,7 @@ impl World {
     pub fn observe(&self) -> Observation {
         let mut markers = [[0.0f32; 3]; 23];
         for (m, out) in MARKERS.iter().zip(markers.iter_mut()) {
-            let pose = self.bodies()[self.link_body(m.link)].position();
+            let pose = self.bodies()[self.arm.body(m.link)].position();
             *out = camera(pose.transform_point(Vector::from(m.local)));
         }
         let mut corners = [[0.0f32; 3]; MAX_CORNERS];
@@ -452,7 +434,7 @@ impl World {
     /// The true state now.
     pub fn truth(&self) -> TrueState {
         let obj = self.bodies()[self.object.body].position();
-        let hand = self.bodies()[self.arm.links[4]].position();
+        let hand = self.bodies()[self.arm.body(Link::Hand)].position();
         let q = self.measured_joints();
         let fingers = self.finger_travel();
         let tips = self.arm.fingers.map(|f| {
@@ -498,9 +480,8 @@ impl World {
     /// targets, outside any behavior (nothing is sampled). For benchmarks
     /// and tests of the raw physics.
     pub fn advance(&mut self, n: u32) {
-        self.step_deadline = u32::MAX;
         for _ in 0..n {
-            self.physics_step(false);
+            self.physics_step();
         }
         self.check_finite();
     }
@@ -513,47 +494,57 @@ impl World {
 
     /// Runs one behavior to its end and returns what happened.
     pub fn step(&mut self, behavior: Behavior) -> Result<StepResult, WorldError> {
+        self.step_sampled(behavior, &mut |_| {})
+    }
+
+    /// Runs one behavior as [`World::step`] does, and calls `hook` with the
+    /// world at each trajectory sample it records, as the sample is taken:
+    /// the first (before the first physics step), every `sample_every`
+    /// steps, and the last. Nothing is kept of `hook` when it returns; the
+    /// renderer draws a behavior's frames this way.
+    pub fn step_sampled(
+        &mut self,
+        behavior: Behavior,
+        hook: &mut SampleHook<'_>,
+    ) -> Result<StepResult, WorldError> {
         behavior.validate()?;
         if self.diverged {
             return Err(WorldError::Diverged);
         }
         self.recording.clear();
-        self.push_sample();
+        self.push_sample(hook);
         self.since_sample = 0;
         self.steps_in_behavior = 0;
+        self.step_deadline = behavior.kind.spec().time_limit;
         let p = behavior.parameter;
-        let end = match behavior.kind {
-            BehaviorKind::ResetRobot => self.reset_robot(),
-            BehaviorKind::RotateArm => self.rotate_joint(0, radians(p)),
+        let outcome = match behavior.kind {
+            BehaviorKind::ResetRobot => self.reset_robot(hook),
+            BehaviorKind::RotateArm => self.rotate_joint(WAIST, radians(p), hook),
             BehaviorKind::RotateWrist => {
-                let before = self.cmd[4];
-                let end = self.rotate_joint(4, radians(p));
-                self.roll_offset += self.cmd[4] - before;
+                let before = self.cmd[WRIST_ROLL];
+                let end = self.rotate_joint(WRIST_ROLL, radians(p), hook);
+                self.roll_offset += self.cmd[WRIST_ROLL] - before;
                 end
             }
             BehaviorKind::PitchWrist => {
-                let before = self.cmd[3];
-                let end = self.rotate_joint(3, radians(p));
-                self.pitch_offset += self.cmd[3] - before;
+                let before = self.cmd[WRIST_PITCH];
+                let end = self.rotate_joint(WRIST_PITCH, radians(p), hook);
+                self.pitch_offset += self.cmd[WRIST_PITCH] - before;
                 end
             }
-            BehaviorKind::TouchObject => self.touch_object(p as f32 / 100.0),
-            BehaviorKind::LiftArm => self.vertical(p as f32 / 100.0, false),
-            BehaviorKind::LowerArm => self.vertical(p as f32 / 100.0, true),
-            BehaviorKind::OpenGripper => self.gripper(Grip::Open),
-            BehaviorKind::CloseGripper => self.gripper(Grip::Close),
+            BehaviorKind::TouchObject => self.touch_object(p as f32 / 100.0, hook),
+            BehaviorKind::LiftArm => self.vertical(p as f32 / 100.0, false, hook),
+            BehaviorKind::LowerArm => self.vertical(p as f32 / 100.0, true, hook),
+            BehaviorKind::OpenGripper => self.actuate(Grip::Open, hook),
+            BehaviorKind::CloseGripper => self.actuate(Grip::Close, hook),
         };
         if self.steps_in_behavior == 0 {
             // Every behavior spans at least one step, so that it has a
             // first and a last sample.
-            self.physics_step(true);
+            self.behavior_step(hook);
         }
         if self.since_sample != 0 || self.recording.len() < 2 {
-            self.push_sample();
-        }
-        if let Some(mut r) = self.frames.take() {
-            r.finish(self);
-            self.frames = Some(r);
+            self.push_sample(hook);
         }
         self.check_finite();
         if self.diverged {
@@ -562,7 +553,7 @@ impl World {
         }
         Ok(StepResult {
             behavior,
-            outcome: end.outcome(),
+            outcome,
             trajectory: std::mem::take(&mut self.recording),
             steps: self.steps_in_behavior,
             object_out_of_reach: self.object_out_of_reach(),
@@ -571,40 +562,39 @@ impl World {
 
     // --- Behaviors ---------------------------------------------------------
 
-    fn reset_robot(&mut self) -> End {
-        self.step_deadline = LIMIT_RESET;
+    fn reset_robot(&mut self, hook: &mut SampleHook<'_>) -> Outcome {
         // Let go first: open away from what the inner faces hold, or close
         // away from what the outer faces press on (a frame's legs); with
         // nothing in the fingers, keep the opening until clear of the object.
         let [l, r] = self.finger_travel();
         let mean = 0.5 * (l + r);
         let s = self.touch.sensors;
-        let release = if s[0] > GRIP_THRESHOLD || s[2] > GRIP_THRESHOLD {
+        let release = if s[LEFT_INNER] > GRIP_THRESHOLD || s[RIGHT_INNER] > GRIP_THRESHOLD {
             MAX_OPENING / 2.0
-        } else if s[1] > GRIP_THRESHOLD || s[3] > GRIP_THRESHOLD {
+        } else if s[LEFT_OUTER] > GRIP_THRESHOLD || s[RIGHT_OUTER] > GRIP_THRESHOLD {
             (mean - RELEASE_CLEARANCE).clamp(0.0, START_OPENING / 2.0)
         } else {
             mean
         };
-        let mut end = self.actuate_within(Grip::Hold(release), RELEASE_STEPS);
+        let mut end = self.actuate_within(Grip::Hold(release), RELEASE_STEPS, hook);
         // Then rise clear of the object, go home, and set the start opening
         // there, where nothing is in the way.
         let start = robot::start_pose();
         let here = robot::grip_point(&self.cmd);
         let home = robot::grip_point(&start);
-        if end != End::TimedOut && here[2] < home[2] - 0.01 {
-            end = self.line([here[0], here[1], home[2]], RESET_LIFT_SPEED, None);
+        if end != Outcome::TimedOut && here[2] < home[2] - 0.01 {
+            end = self.line([here[0], here[1], home[2]], RESET_LIFT_SPEED, None, hook);
         }
-        if end != End::TimedOut {
-            end = self.joint_move(start, RESET_JOINT_SPEED);
+        if end != Outcome::TimedOut {
+            end = self.joint_move(start, RESET_JOINT_SPEED, hook);
         }
-        if end != End::TimedOut {
-            end = self.actuate_within(Grip::Hold(START_OPENING / 2.0), RELEASE_STEPS);
+        if end != Outcome::TimedOut {
+            end = self.actuate_within(Grip::Hold(START_OPENING / 2.0), RELEASE_STEPS, hook);
         }
         self.roll_offset = 0.0;
         self.pitch_offset = 0.0;
-        if end == End::TimedOut {
-            return End::TimedOut;
+        if end == Outcome::TimedOut {
+            return Outcome::TimedOut;
         }
         // At home the hand is high above the table: anything it still
         // touches is the object, which it failed to let go of.
@@ -613,28 +603,26 @@ impl World {
             (l - START_OPENING / 2.0).abs() < 0.003 && (r - START_OPENING / 2.0).abs() < 0.003;
         let free = self.touch.channels().iter().all(|&f| f <= TOUCH_THRESHOLD);
         if self.tracking_error() > HOME_ERROR || !opening_ok || !free {
-            End::Blocked
+            Outcome::Blocked
         } else {
-            End::Done
+            Outcome::Completed
         }
     }
 
-    fn rotate_joint(&mut self, joint: usize, delta: f32) -> End {
-        self.step_deadline = LIMIT_ARM;
+    fn rotate_joint(&mut self, joint: usize, delta: f32, hook: &mut SampleHook<'_>) -> Outcome {
         let [lo, hi] = JOINTS[joint].2;
         let wanted = self.cmd[joint] + delta;
         let mut target = self.cmd;
         target[joint] = wanted.clamp(lo, hi);
-        let end = self.joint_move(target, JOINT_SPEED);
-        if end == End::Done && target[joint] != wanted {
-            End::Blocked
+        let end = self.joint_move(target, JOINT_SPEED, hook);
+        if end == Outcome::Completed && target[joint] != wanted {
+            Outcome::Blocked
         } else {
             end
         }
     }
 
-    fn touch_object(&mut self, offset: f32) -> End {
-        self.step_deadline = LIMIT_TOUCH;
+    fn touch_object(&mut self, offset: f32, hook: &mut SampleHook<'_>) -> Outcome {
         let pose = *self.bodies()[self.object.body].position();
         let axis = pose.transform_vector(Vector::X);
         let axis_yaw = atan2(axis.y, axis.x);
@@ -652,16 +640,16 @@ impl World {
         // Rise clear of the object before moving across it.
         let here = robot::grip_point(&self.cmd);
         if here[2] < above {
-            let end = self.line([here[0], here[1], above], LIFT_SPEED, None);
-            if end != End::Done {
+            let end = self.line([here[0], here[1], above], LIFT_SPEED, None, hook);
+            if end != Outcome::Completed {
                 return end;
             }
         }
         let Ok(target) = robot::solve_ik([point.x, point.y, above], pitch, roll) else {
-            return End::Blocked;
+            return Outcome::Blocked;
         };
-        let end = self.joint_move(target, JOINT_SPEED);
-        if end != End::Done {
+        let end = self.joint_move(target, JOINT_SPEED, hook);
+        if end != Outcome::Completed {
             return end;
         }
         // Descend: quickly to just above the top, then slowly to the first
@@ -671,52 +659,56 @@ impl World {
             [point.x, point.y, top + SLOW_ZONE],
             APPROACH_SPEED,
             Some(&baseline),
+            hook,
         );
-        if end != End::Done {
+        if end != Outcome::Completed {
             return end;
         }
-        match self.line([point.x, point.y, -0.02], CONTACT_SPEED, Some(&baseline)) {
+        match self.line(
+            [point.x, point.y, -0.02],
+            CONTACT_SPEED,
+            Some(&baseline),
+            hook,
+        ) {
             // Reaching below the table top without a touch means the arm was
             // held back by something no sensor felt.
-            End::Done => End::Blocked,
+            Outcome::Completed => Outcome::Blocked,
             other => other,
         }
     }
 
-    fn vertical(&mut self, height: f32, guarded: bool) -> End {
-        self.step_deadline = LIMIT_ARM;
+    fn vertical(&mut self, height: f32, guarded: bool, hook: &mut SampleHook<'_>) -> Outcome {
         let here = robot::grip_point(&self.cmd);
         let goal = [here[0], here[1], height];
         if guarded {
             let baseline = self.touch;
-            self.line(goal, APPROACH_SPEED, Some(&baseline))
+            self.line(goal, APPROACH_SPEED, Some(&baseline), hook)
         } else {
-            self.line(goal, LIFT_SPEED, None)
+            self.line(goal, LIFT_SPEED, None, hook)
         }
     }
 
-    /// Drives the fingers to a held opening for at most `steps` steps: Done
+    /// Drives the fingers to a held opening for at most `steps` steps: Completed
     /// when they reach it or the steps run out (the caller checks where
     /// they are), TimedOut only past the behavior's time limit.
-    fn actuate_within(&mut self, grip: Grip, steps: u32) -> End {
+    fn actuate_within(&mut self, grip: Grip, steps: u32, hook: &mut SampleHook<'_>) -> Outcome {
         let deadline = self.step_deadline;
         self.step_deadline = deadline.min(self.steps_in_behavior + steps);
-        self.actuate(grip);
+        self.actuate(grip, hook);
         let timed_out = self.steps_in_behavior >= deadline;
         self.step_deadline = deadline;
-        if timed_out { End::TimedOut } else { End::Done }
-    }
-
-    fn gripper(&mut self, grip: Grip) -> End {
-        self.step_deadline = LIMIT_GRIPPER;
-        self.actuate(grip)
+        if timed_out {
+            Outcome::TimedOut
+        } else {
+            Outcome::Completed
+        }
     }
 
     // --- Motor schemas -------------------------------------------------------
 
     /// Drives the joints to `target` along a smooth joint-space path, then
     /// lets them settle.
-    fn joint_move(&mut self, target: ArmPose, speed: f32) -> End {
+    fn joint_move(&mut self, target: ArmPose, speed: f32, hook: &mut SampleHook<'_>) -> Outcome {
         let from = self.cmd;
         let span = from
             .iter()
@@ -731,18 +723,24 @@ impl World {
             for j in 0..5 {
                 self.cmd[j] = from[j] + (target[j] - from[j]) * s;
             }
-            if self.physics_step(true) {
-                return End::TimedOut;
+            if self.behavior_step(hook) {
+                return Outcome::TimedOut;
             }
         }
-        self.settle(None)
+        self.settle(None, hook)
     }
 
     /// Moves the grip point along a straight line to `goal`, keeping the
     /// hand's pitch and roll; with a guard, stops at a touch above it.
-    fn line(&mut self, goal: [f32; 3], speed: f32, guard: Option<&Touch>) -> End {
+    fn line(
+        &mut self,
+        goal: [f32; 3],
+        speed: f32,
+        guard: Option<&Touch>,
+        hook: &mut SampleHook<'_>,
+    ) -> Outcome {
         let pitch = robot::hand_pitch(&self.cmd);
-        let roll = self.cmd[4];
+        let roll = self.cmd[WRIST_ROLL];
         let from = robot::grip_point(&self.cmd);
         let d = ((goal[0] - from[0]).powi(2)
             + (goal[1] - from[1]).powi(2)
@@ -759,87 +757,91 @@ impl World {
             match robot::solve_ik(p, pitch, roll) {
                 Ok(q) => self.cmd = q,
                 Err(IkFailure::OutOfReach | IkFailure::JointLimit(_)) => {
-                    return self.settle(guard).min_with(End::Blocked);
+                    return self.settle(guard, hook).min_with(Outcome::Blocked);
                 }
             }
-            if let Some(end) = self.guarded_step(guard) {
+            if let Some(end) = self.guarded_step(guard, hook) {
                 return end;
             }
         }
-        self.settle(guard)
+        self.settle(guard, hook)
     }
 
     /// One physics step of a move: TimedOut past the time limit, Touched
     /// (after backing off) when the guard's trigger fires.
-    fn guarded_step(&mut self, guard: Option<&Touch>) -> Option<End> {
-        if self.physics_step(true) {
-            return Some(End::TimedOut);
+    fn guarded_step(
+        &mut self,
+        guard: Option<&Touch>,
+        hook: &mut SampleHook<'_>,
+    ) -> Option<Outcome> {
+        if self.behavior_step(hook) {
+            return Some(Outcome::TimedOut);
         }
         if let Some(b) = guard
             && self.touched(b)
         {
-            self.hold_here();
-            return Some(End::Touched);
+            self.hold_here(hook);
+            return Some(Outcome::Touched);
         }
         None
     }
 
     /// Holds the targets until the joints settle; Blocked if they stay far
     /// from them.
-    fn settle(&mut self, guard: Option<&Touch>) -> End {
+    fn settle(&mut self, guard: Option<&Touch>, hook: &mut SampleHook<'_>) -> Outcome {
         for _ in 0..SETTLE_STEPS {
             if self.tracking_error() < 0.004 {
                 break;
             }
-            if let Some(end) = self.guarded_step(guard) {
+            if let Some(end) = self.guarded_step(guard, hook) {
                 return end;
             }
         }
         if self.tracking_error() > BLOCKED_ERROR {
-            End::Blocked
+            Outcome::Blocked
         } else {
-            End::Done
+            Outcome::Completed
         }
     }
 
     /// Drives the fingers; Close ends when both inner sensors fire, Open when
     /// an outer one fires, each after a short squeeze; either ends when the
     /// fingers reach their limit.
-    fn actuate(&mut self, grip: Grip) -> End {
+    fn actuate(&mut self, grip: Grip, hook: &mut SampleHook<'_>) -> Outcome {
         self.grip = grip;
         let limit = MAX_OPENING / 2.0;
         let mut fired: Option<u32> = None;
         loop {
-            if self.physics_step(true) {
-                return End::TimedOut;
+            if self.behavior_step(hook) {
+                return Outcome::TimedOut;
             }
             let [l, r] = self.finger_travel();
             let s = self.touch.sensors;
             if let Some(n) = fired.as_mut() {
                 *n += 1;
                 if *n >= GRIP_SETTLE_STEPS {
-                    return End::Touched;
+                    return Outcome::Touched;
                 }
                 continue;
             }
             match grip {
                 Grip::Close => {
-                    if s[0] > GRIP_THRESHOLD && s[2] > GRIP_THRESHOLD {
+                    if s[LEFT_INNER] > GRIP_THRESHOLD && s[RIGHT_INNER] > GRIP_THRESHOLD {
                         fired = Some(0);
                     } else if l + r < 0.002 {
-                        return End::Done;
+                        return Outcome::Completed;
                     }
                 }
                 Grip::Open => {
-                    if s[1] > GRIP_THRESHOLD || s[3] > GRIP_THRESHOLD {
+                    if s[LEFT_OUTER] > GRIP_THRESHOLD || s[RIGHT_OUTER] > GRIP_THRESHOLD {
                         fired = Some(0);
                     } else if l > limit - 0.001 && r > limit - 0.001 {
-                        return End::Done;
+                        return Outcome::Completed;
                     }
                 }
                 Grip::Hold(at) => {
                     if (l - at).abs() < 0.002 && (r - at).abs() < 0.002 {
-                        return End::Done;
+                        return Outcome::Completed;
                     }
                 }
             }
@@ -848,64 +850,39 @@ impl World {
 
     // --- Physics and sensing -------------------------------------------------
 
-    /// One physics step with the current motor targets; records a sample
-    /// when due. Returns true when the behavior's time limit has passed.
-    fn physics_step(&mut self, record: bool) -> bool {
+    /// One physics step with the current motor targets.
+    fn physics_step(&mut self) {
         self.apply_motors();
         self.sets.step(&mut self.pipeline, &self.params);
         self.steps += 1;
         self.touch = self.read_touch();
-        if record {
-            self.steps_in_behavior += 1;
-            self.since_sample += 1;
-            if self.since_sample >= self.sample_every {
-                self.since_sample = 0;
-                self.push_sample();
-            }
-        }
-        record && self.steps_in_behavior >= self.step_deadline
     }
 
-    /// Records a sample of the running behavior, and its frame when one is due.
-    fn push_sample(&mut self) {
+    /// One physics step of the running behavior; records a sample when
+    /// due. Returns true when the behavior's time limit has passed.
+    fn behavior_step(&mut self, hook: &mut SampleHook<'_>) -> bool {
+        self.physics_step();
+        self.steps_in_behavior += 1;
+        self.since_sample += 1;
+        if self.since_sample >= self.sample_every {
+            self.since_sample = 0;
+            self.push_sample(hook);
+        }
+        self.steps_in_behavior >= self.step_deadline
+    }
+
+    /// Records a sample of the running behavior and shows it to `hook`.
+    fn push_sample(&mut self, hook: &mut SampleHook<'_>) {
         let s = self.sample();
         self.recording.push(s);
-        if let Some(mut r) = self.frames.take() {
-            r.sampled(self);
-            self.frames = Some(r);
-        }
-    }
-
-    /// Runs one behavior as [`World::step`] does, and draws a frame through
-    /// `camera` at its first sample, every `every` samples after it, and at
-    /// its last, each with the simulated time it shows. At most
-    /// [`frame_capacity`](crate::render::frame_capacity) frames: a longer
-    /// behavior gets its frames spaced wider.
-    pub fn step_with_frames(
-        &mut self,
-        behavior: Behavior,
-        camera: &Camera,
-        every: u32,
-    ) -> Result<(StepResult, Vec<(f64, Image)>), WorldError> {
-        self.frames = Some(FrameRecorder::new(*camera, every));
-        let result = self.step(behavior);
-        let frames = self.frames.take().map(|r| r.frames).unwrap_or_default();
-        Ok((result?, frames))
+        hook(self);
     }
 
     fn apply_motors(&mut self) {
         let mb = &mut self.sets.multibody_joints;
-        for (h, target) in self.arm.joints.iter().zip(self.cmd) {
-            if let Some((m, link)) = mb.get_mut(*h)
-                && let Some(l) = m.link_mut(link)
-            {
-                l.joint.data.set_motor_position(
-                    JointAxis::AngX,
-                    target,
-                    scene::ARM_STIFFNESS,
-                    scene::ARM_DAMPING,
-                );
-            }
+        for (h, target) in self.arm.joints.into_iter().zip(self.cmd) {
+            let gains = (scene::ARM_STIFFNESS, scene::ARM_DAMPING);
+            set_motor(mb, h, JointAxis::AngX, target, gains);
         }
         let [l, r] = self.finger_travel();
         let mean = 0.5 * (l + r);
@@ -916,28 +893,20 @@ impl World {
         };
         let mb = &mut self.sets.multibody_joints;
         for h in self.arm.finger_joints {
-            if let Some((m, link)) = mb.get_mut(h)
-                && let Some(l) = m.link_mut(link)
-            {
-                l.joint.data.set_motor_position(
-                    JointAxis::LinX,
-                    target,
-                    scene::FINGER_STIFFNESS,
-                    scene::FINGER_DAMPING,
-                );
-            }
+            let gains = (scene::FINGER_STIFFNESS, scene::FINGER_DAMPING);
+            set_motor(mb, h, JointAxis::LinX, target, gains);
         }
     }
 
     fn read_touch(&self) -> Touch {
         let mut t = Touch::default();
-        let hand = self.bodies()[self.arm.links[4]].position();
+        let hand = self.bodies()[self.arm.body(Link::Hand)].position();
         let y = hand.transform_vector(Vector::Y);
         let x = hand.transform_vector(Vector::X);
         let np = &self.sets.narrow_phase;
         for (i, &fc) in self.arm.finger_colliders.iter().enumerate() {
             // Inner faces look towards the other finger.
-            let inner = if i == 0 { -y } else { y };
+            let inner = if i == LEFT_FINGER { -y } else { y };
             for pair in np.contact_pairs_with(fc) {
                 for m in pair.solver_manifolds() {
                     let impulse: f32 = m.points.iter().map(|p| p.data.impulse).sum();
@@ -954,9 +923,9 @@ impl World {
                     };
                     let along = n.dot(inner);
                     if along > 0.5 {
-                        t.sensors[2 * i] += f;
+                        t.sensors[INNER_SENSORS[i]] += f;
                     } else if along < -0.5 {
-                        t.sensors[2 * i + 1] += f;
+                        t.sensors[OUTER_SENSORS[i]] += f;
                     } else if n.dot(x) > 0.5 {
                         t.tips[i] += f;
                     } else {
@@ -968,7 +937,7 @@ impl World {
         for pair in np.contact_pairs_with(self.arm.palm) {
             for m in pair.solver_manifolds() {
                 let impulse: f32 = m.points.iter().map(|p| p.data.impulse).sum();
-                t.sensors[4] += impulse.max(0.0) / DT;
+                t.sensors[PALM] += impulse.max(0.0) / DT;
             }
         }
         t
@@ -986,13 +955,17 @@ impl World {
     /// Stops at a contact: the targets become the measured pose raised by
     /// [`BACK_OFF`], so that the hand rests on what it touched instead of
     /// leaning its weight on it; then lets the arm settle there.
-    fn hold_here(&mut self) {
+    fn hold_here(&mut self, hook: &mut SampleHook<'_>) {
         let q = self.measured_joints();
         let p = robot::grip_point(&q);
-        self.cmd = robot::solve_ik([p[0], p[1], p[2] + BACK_OFF], self.cmd_pitch(), self.cmd[4])
-            .unwrap_or(q);
+        self.cmd = robot::solve_ik(
+            [p[0], p[1], p[2] + BACK_OFF],
+            self.cmd_pitch(),
+            self.cmd[WRIST_ROLL],
+        )
+        .unwrap_or(q);
         for _ in 0..CONTACT_SETTLE_STEPS {
-            if self.physics_step(true) {
+            if self.behavior_step(hook) {
                 break;
             }
         }
@@ -1019,27 +992,25 @@ impl World {
 
     /// Arm joint positions (rad), as the joints' coordinates hold them.
     pub fn measured_joints(&self) -> ArmPose {
-        let mut q = [0.0; 5];
-        for (out, h) in q.iter_mut().zip(self.arm.joints) {
-            if let Some((m, link)) = self.sets.multibody_joints.get(h)
-                && let Some(l) = m.link(link)
-            {
-                *out = l.joint.coords()[3];
-            }
-        }
-        q
+        self.arm
+            .joints
+            .map(|h| self.joint_coordinate(h, JointAxis::AngX))
     }
 
     fn finger_travel(&self) -> [f32; 2] {
-        let mut s = [0.0; 2];
-        for (out, h) in s.iter_mut().zip(self.arm.finger_joints) {
-            if let Some((m, link)) = self.sets.multibody_joints.get(h)
-                && let Some(l) = m.link(link)
-            {
-                *out = l.joint.coords()[0];
-            }
-        }
-        s
+        self.arm
+            .finger_joints
+            .map(|h| self.joint_coordinate(h, JointAxis::LinX))
+    }
+
+    /// The coordinate of the multibody joint `h` along `axis` (0 if the
+    /// joint is not there).
+    fn joint_coordinate(&self, h: MultibodyJointHandle, axis: JointAxis) -> f32 {
+        self.sets
+            .multibody_joints
+            .get(h)
+            .and_then(|(m, link)| m.link(link))
+            .map_or(0.0, |l| l.joint.coords()[axis as usize])
     }
 
     fn object_speed(&self) -> f32 {
@@ -1062,18 +1033,6 @@ impl World {
         &self.sets.bodies
     }
 
-    fn link_body(&self, link: Link) -> RigidBodyHandle {
-        match link {
-            Link::Waist => self.arm.links[0],
-            Link::UpperArm => self.arm.links[1],
-            Link::Forearm => self.arm.links[2],
-            Link::Wrist => self.arm.links[3],
-            Link::Hand => self.arm.links[4],
-            Link::LeftFinger => self.arm.fingers[0],
-            Link::RightFinger => self.arm.fingers[1],
-        }
-    }
-
     fn random_placement(&mut self) -> Placement {
         let [r0, r1] = PLACEMENT_DISTANCE;
         let r = r0 as f64 + (r1 - r0) as f64 * self.rng.random::<f64>();
@@ -1085,13 +1044,6 @@ impl World {
             y: (r * sin(b)) as f64,
             yaw,
         }
-    }
-}
-
-impl End {
-    /// A settle that ended Done still reports the cause that stopped the path.
-    fn min_with(self, cause: End) -> End {
-        if self == End::Done { cause } else { self }
     }
 }
 
@@ -1131,6 +1083,24 @@ pub fn hand_frame_spread(samples: &[Sample], object: ObjectKind) -> f32 {
         total += var.sqrt();
     }
     total / local.len() as f32
+}
+
+/// Drives the multibody joint `h` along `axis` to `target` with the
+/// motor's `(stiffness, damping)`; nothing if the joint is not there.
+fn set_motor(
+    joints: &mut MultibodyJointSet,
+    h: MultibodyJointHandle,
+    axis: JointAxis,
+    target: f32,
+    (stiffness, damping): (f32, f32),
+) {
+    if let Some((m, link)) = joints.get_mut(h)
+        && let Some(l) = m.link_mut(link)
+    {
+        l.joint
+            .data
+            .set_motor_position(axis, target, stiffness, damping);
+    }
 }
 
 fn camera(p: Vector) -> [f32; 3] {
