@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Instant;
 
+use affordance_world::{ObjectKind, parse_sequence};
 use anyhow::{Context, bail};
 use babbler::client::Target;
 use babbler::experiment::{self, ObjectRun, Plan, Progress, SettingsMismatch};
@@ -15,7 +16,6 @@ use babbler::results::TableJson;
 use babbler::table::count_noun;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
-use sim_server::{ObjectKind, parse_sequence};
 
 /// Learns which behavior sequences bind an object to the robot's body.
 #[derive(Parser, Debug)]
@@ -206,7 +206,7 @@ fn main() -> ExitCode {
 
 fn parse_object(name: &str) -> anyhow::Result<ObjectKind> {
     name.parse()
-        .map_err(|e: sim_server::catalogue::UnknownObject| Usage(e.to_string()).into())
+        .map_err(|e: affordance_world::catalogue::UnknownObject| Usage(e.to_string()).into())
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {

@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 
 use affordance_proto::connect::ConnectError;
 use affordance_proto::v1;
+use affordance_world::{ACTIONS, Behavior, parse_sequence};
 use babbler::client::{Client as Rpc, GrpcEnv, Target, proto_action};
 use babbler::perception::{DEFAULT_I2_THRESHOLD, Detect, Layout, Perception};
 use numpy::ndarray::{Array2, Array3};
@@ -16,7 +17,6 @@ use numpy::{IntoPyArray, PyArray1, PyArray3};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use sim_server::server::Loopback;
-use sim_server::{ACTIONS, Behavior, parse_sequence};
 use tokio::runtime::Runtime;
 
 use crate::errors::{Cause, Failure};

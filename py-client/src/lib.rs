@@ -26,14 +26,17 @@ mod _core {
     /// renderer's smallest and largest side.
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
-        let actions: Vec<String> = sim_server::ACTIONS.iter().map(|a| a.to_string()).collect();
+        let actions: Vec<String> = affordance_world::ACTIONS
+            .iter()
+            .map(|a| a.to_string())
+            .collect();
         m.add("ACTION_TEXTS", pyo3::types::PyTuple::new(m.py(), actions)?)?;
-        let objects = sim_server::ObjectKind::ALL.map(|o| o.name());
+        let objects = affordance_world::ObjectKind::ALL.map(|o| o.name());
         m.add("OBJECTS", pyo3::types::PyTuple::new(m.py(), objects)?)?;
         let rules = [Detect::Paper, Detect::Follow].map(Detect::name);
         m.add("DETECT_RULES", pyo3::types::PyTuple::new(m.py(), rules)?)?;
         m.add("DEFAULT_I2_THRESHOLD", DEFAULT_I2_THRESHOLD)?;
-        let sizes = sim_server::render::SIZE_RANGE;
+        let sizes = affordance_world::render::SIZE_RANGE;
         m.add("RENDER_SIZE_RANGE", (*sizes.start(), *sizes.end()))?;
         Ok(())
     }

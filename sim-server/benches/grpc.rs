@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 
 use affordance_proto::v1::simulator_client::SimulatorClient;
 use affordance_proto::v1::{self, step_request::Action};
+use affordance_world::{ObjectKind, World};
 use sim_server::server::{Loopback, ServerConfig};
-use sim_server::{ObjectKind, World};
 use tonic::transport::Channel;
 
 const ROUNDS: usize = 6;
@@ -93,7 +93,7 @@ fn overhead(url: &str) {
     for i in 0..14 {
         println!(
             "  {:<20} in-process {:>7.2} ms, gRPC {:>7.2} ms per call",
-            sim_server::ACTIONS[i].to_string(),
+            affordance_world::ACTIONS[i].to_string(),
             local[i].as_secs_f64() * 1e3 / ROUNDS as f64,
             remote[i].as_secs_f64() * 1e3 / ROUNDS as f64
         );
@@ -104,7 +104,7 @@ fn overhead(url: &str) {
     println!(
         "  worst single action: {} ({}), ratio {ratio:.3}",
         worst,
-        sim_server::ACTIONS[worst]
+        affordance_world::ACTIONS[worst]
     );
 }
 

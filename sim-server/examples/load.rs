@@ -40,9 +40,9 @@ use std::time::{Duration, Instant};
 
 use affordance_proto::v1::simulator_client::SimulatorClient;
 use affordance_proto::v1::{self, step_request::Action};
+use affordance_world::{ACTIONS, ObjectKind};
 use anyhow::{Context, bail};
 use clap::{CommandFactory, Parser, error::ErrorKind};
-use sim_server::{ACTIONS, ObjectKind};
 use tokio::task::JoinSet;
 use tonic::transport::Channel;
 

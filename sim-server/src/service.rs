@@ -16,17 +16,19 @@ use affordance_proto::v1;
 use affordance_proto::v1::simulator_server::Simulator;
 use tonic::{Request, Response, Status};
 
-use crate::behavior::{ACTIONS, BEHAVIORS, Behavior, BehaviorKind};
-use crate::catalogue::{CATALOGUE, ObjectKind, UnknownObject};
-use crate::observation::{CAMERA_POSITION, LAYOUT, Observation, flat_bounds};
-use crate::render::{
+use crate::sessions::{Memo, SessionError, Sessions};
+use affordance_world::behavior::{ACTIONS, BEHAVIORS, Behavior, BehaviorKind};
+use affordance_world::catalogue::{CATALOGUE, ObjectKind, UnknownObject};
+use affordance_world::observation::{CAMERA_POSITION, LAYOUT, Observation, flat_bounds};
+use affordance_world::render::{
     Camera, CameraView, DEFAULT_HEIGHT, DEFAULT_WIDTH, Image, RenderError, frame_capacity,
     render_with, step_with_frames,
 };
-use crate::robot::{BODY_FRAMES, MARKERS, TACTILE_SENSORS};
-use crate::scene::DT;
-use crate::sessions::{Memo, SessionError, Sessions};
-use crate::world::{DEFAULT_SAMPLE_EVERY, Outcome, Placement, StepResult, World, WorldError};
+use affordance_world::robot::{BODY_FRAMES, MARKERS, TACTILE_SENSORS};
+use affordance_world::scene::DT;
+use affordance_world::world::{
+    DEFAULT_SAMPLE_EVERY, Outcome, Placement, StepResult, World, WorldError,
+};
 
 /// Everything a request can fail with, before it becomes a status.
 #[derive(Debug, thiserror::Error)]
@@ -661,14 +663,14 @@ pub fn spec() -> v1::Spec {
         dt: decimal(DT),
         camera_position: CAMERA_POSITION.iter().map(|&c| decimal(c)).collect(),
         default_sample_every: DEFAULT_SAMPLE_EVERY,
-        solver: Some(solver_spec(&crate::scene::solver_settings())),
+        solver: Some(solver_spec(&affordance_world::scene::solver_settings())),
     }
 }
 
 /// The solver's settings as published.
-fn solver_spec(s: &crate::scene::SolverSettings) -> v1::SolverSpec {
+fn solver_spec(s: &affordance_world::scene::SolverSettings) -> v1::SolverSpec {
     v1::SolverSpec {
-        engine: crate::scene::ENGINE.to_string(),
+        engine: affordance_world::scene::ENGINE.to_string(),
         iterations: s.iterations,
         stabilization_iterations: s.stabilization_iterations,
         contact_frequency_hz: decimal(s.contact_frequency_hz),
@@ -686,10 +688,13 @@ mod tests {
     fn the_spec_publishes_the_solver_the_worlds_run() {
         let solver = spec().solver.unwrap();
         assert_eq!(solver.engine, "rapier3d 0.36");
-        assert_eq!(solver.iterations, crate::scene::SOLVER_ITERATIONS as u32);
+        assert_eq!(
+            solver.iterations,
+            affordance_world::scene::SOLVER_ITERATIONS as u32
+        );
         assert_eq!(
             solver.stabilization_iterations,
-            crate::scene::STABILIZATION_ITERATIONS as u32
+            affordance_world::scene::STABILIZATION_ITERATIONS as u32
         );
         assert_eq!(solver.contact_frequency_hz, 100.0);
         assert_eq!(solver.contact_damping_ratio, 10.0);

@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, mpsc};
 use std::time::{Duration, Instant};
 
-use crate::world::World;
+use affordance_world::world::World;
 
 /// A session request the registry refuses.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -131,7 +131,7 @@ impl Session {
                 t.waiting += 1;
                 false
             }
-            Some(_) => return Err(SessionError::Busy(crate::text::excerpt(id))),
+            Some(_) => return Err(SessionError::Busy(affordance_world::text::excerpt(id))),
         };
         Ok(TurnGuard {
             turn: Arc::clone(&self.turn),
@@ -185,7 +185,7 @@ impl Session {
             .is_ok();
         // A job that panicked drops its sender: the world is broken.
         let result = if sent { rx.await.ok() } else { None };
-        result.ok_or_else(|| SessionError::Broken(crate::text::excerpt(id)))
+        result.ok_or_else(|| SessionError::Broken(affordance_world::text::excerpt(id)))
     }
 
     fn touch(&self) {
@@ -328,7 +328,7 @@ impl Sessions {
         self.map()
             .get(id)
             .cloned()
-            .ok_or_else(|| SessionError::NotFound(crate::text::excerpt(id)))
+            .ok_or_else(|| SessionError::NotFound(affordance_world::text::excerpt(id)))
     }
 
     /// Removes a session at once.
@@ -339,7 +339,7 @@ impl Sessions {
                 self.forget_session(&s);
                 Ok(())
             }
-            None => Err(SessionError::NotFound(crate::text::excerpt(id))),
+            None => Err(SessionError::NotFound(affordance_world::text::excerpt(id))),
         }
     }
 
@@ -385,7 +385,7 @@ fn random_hex() -> Result<String, SessionError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ObjectKind;
+    use affordance_world::ObjectKind;
 
     fn world() -> World {
         World::new(ObjectKind::Stick, 1, 0, None).unwrap()
@@ -408,7 +408,7 @@ mod tests {
         s.remove(&a).unwrap();
         assert_eq!(
             s.remove(&a).unwrap_err(),
-            SessionError::NotFound(crate::text::excerpt(&a))
+            SessionError::NotFound(affordance_world::text::excerpt(&a))
         );
         assert!(s.get(&b).is_ok());
         std::thread::sleep(Duration::from_millis(20));
@@ -428,7 +428,7 @@ mod tests {
             let r: Result<(), _> = sa.run(&a, 0, |_| panic!("a bug")).await;
             assert_eq!(
                 r.unwrap_err(),
-                SessionError::Broken(crate::text::excerpt(&a))
+                SessionError::Broken(affordance_world::text::excerpt(&a))
             );
             assert!(sa.run(&a, 0, |w| w.diverged()).await.unwrap());
             assert!(

@@ -33,7 +33,7 @@
 //! 2. A status message echoed the string it refused in full (a session
 //!    id, an object or camera name): past the client's 16 KiB header
 //!    limit the client could not read the answer at all. Fixed: echoes are
-//!    cut to a short prefix (`sim_server::text::excerpt`), and every
+//!    cut to a short prefix (`affordance_world::text::excerpt`), and every
 //!    message is held to 4 kB below, long input included.
 //! 3. A yaw finite as a double but past f32's range (1e300) made the
 //!    world's corners NaN. Fixed: a yaw past a full turn is brought within
@@ -52,11 +52,11 @@ use std::time::Duration;
 
 use affordance_proto::v1::simulator_client::SimulatorClient;
 use affordance_proto::v1::{self, step_request::Action};
+use affordance_world::behavior::{BEHAVIORS, format_sequence};
+use affordance_world::parse_sequence;
 use proptest::prelude::*;
 use proptest::test_runner::Config;
 use prost::Message;
-use sim_server::behavior::{BEHAVIORS, format_sequence};
-use sim_server::parse_sequence;
 use sim_server::server::{ServerConfig, serve};
 use tonic::transport::Channel;
 use tonic::{Code, Response, Status};
@@ -1024,7 +1024,7 @@ fn round_trips(text: &str) -> Result<(), TestCaseError> {
             printed
         );
         for b in &seq {
-            prop_assert_eq!(b.to_string().parse::<sim_server::Behavior>(), Ok(*b));
+            prop_assert_eq!(b.to_string().parse::<affordance_world::Behavior>(), Ok(*b));
         }
     }
     Ok(())

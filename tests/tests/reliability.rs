@@ -12,10 +12,10 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use affordance_proto::v1::{self, step_request::Action};
+use affordance_world::ACTIONS;
 use babbler::client::{GrpcEnv, Target};
 use babbler::learner::{Env, EnvError};
 use e2e_tests::{Proxy, TestServer, create};
-use sim_server::ACTIONS;
 use sim_server::server::ServerConfig;
 use tonic::{Code, Request};
 
