@@ -1,0 +1,96 @@
+//! Physics steps per second of the world (idle, holding the stick, holding
+//! the dumbbell) and the worst hand-frame spread of the held stick over the
+//! wrist and arm behaviors, as `key: value` lines that
+//! `bench/side_by_side.sh` reads next to MuJoCo's figures.
+//!
+//! `cargo run --release -p affordance-world --example steps`
+
+use std::time::Instant;
+
+use affordance_world::{ObjectKind, World, hand_frame_spread, parse_sequence, scene};
+
+/// Steps in one timed loop, and timed loops per figure (the median is printed).
+const STEPS: u32 = 2000;
+const REPEATS: usize = 7;
+
+fn holding(object: ObjectKind) -> World {
+    let mut w = World::new(object, 3, 0, None).expect("a valid world");
+    for b in parse_sequence("h0 touch-object(0) close-gripper lift-arm(+20)").expect("valid") {
+        w.step(b).expect("the grasp runs");
+    }
+    w
+}
+
+/// Median steps/s of `World::advance(1)` in a tight loop.
+fn steps_per_second(w: &mut World) -> f64 {
+    w.advance(200);
+    let mut rates: Vec<f64> = (0..REPEATS)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..STEPS {
+                w.advance(1);
+            }
+            f64::from(STEPS) / t.elapsed().as_secs_f64()
+        })
+        .collect();
+    rates.sort_by(f64::total_cmp);
+    rates[REPEATS / 2]
+}
+
+/// The object's centre minus the grip point (m, world frame).
+fn from_grip(w: &World) -> [f32; 3] {
+    let t = w.truth();
+    std::array::from_fn(|i| t.object_position[i] - t.grip_point[i])
+}
+
+fn norm(v: [f32; 3]) -> f32 {
+    v.iter().map(|x| x * x).sum::<f32>().sqrt()
+}
+
+/// The worst hand-frame spread (cm) of the held object over rotate-arm,
+/// rotate-wrist and pitch-wrist, ±20° each, as the criterion bench measures
+/// it, and whether the object is still between the fingers at the end.
+fn grasp_spread(object: ObjectKind) -> (f32, bool) {
+    let mut w = holding(object);
+    let shake = "rotate-arm(+20) rotate-wrist(+20) pitch-wrist(-20) rotate-arm(-20) rotate-wrist(-20) pitch-wrist(+20)";
+    let worst = parse_sequence(shake)
+        .expect("valid")
+        .into_iter()
+        .map(|b| hand_frame_spread(&w.step(b).expect("runs").trajectory, object))
+        .fold(0.0, f32::max);
+    (worst * 100.0, norm(from_grip(&w)) < 0.04)
+}
+
+fn yes(b: bool) -> &'static str {
+    if b { "yes" } else { "no" }
+}
+
+fn main() {
+    let mut idle = World::new(ObjectKind::Stick, 3, 0, None).expect("a valid world");
+    let idle = steps_per_second(&mut idle);
+    let mut held_stick = holding(ObjectKind::Stick);
+    let before = from_grip(&held_stick);
+    let stick = steps_per_second(&mut held_stick);
+    let after = from_grip(&held_stick);
+    let slip = norm(std::array::from_fn(|i| after[i] - before[i]));
+    let dumbbell = steps_per_second(&mut holding(ObjectKind::Dumbbell));
+    println!("engine: {}", scene::ENGINE);
+    println!(
+        "settings: {} solver iterations, {} stabilization, dt {}",
+        scene::SOLVER_ITERATIONS,
+        scene::STABILIZATION_ITERATIONS,
+        scene::DT
+    );
+    println!("steps_per_s_idle: {idle:.0}");
+    println!("steps_per_s_grasping: {stick:.0}");
+    println!(
+        "hold_slip_cm: {:.2} over {} steps",
+        slip * 100.0,
+        200 + STEPS as usize * REPEATS
+    );
+    println!("hold_held: {}", yes(norm(after) < 0.04));
+    println!("steps_per_s_grasping_dumbbell: {dumbbell:.0}");
+    let (spread, held) = grasp_spread(ObjectKind::Stick);
+    println!("grasp_spread_cm: {spread:.2}");
+    println!("grasp_held: {}", yes(held));
+}
