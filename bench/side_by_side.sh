@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# Physics steps/s and grasp spread of this project's world (rapier3d) and of
+# the same scene in MuJoCo (bench/mujoco_scene.py), one after the other, as
+# one table. See bench/README.md.
+#
+#   bench/side_by_side.sh            # from anywhere in the repository
+#
+# The Rust example is built in release (CARGO_TARGET_DIR is honoured).
+# MuJoCo: python3 is used if it imports mujoco and numpy; otherwise the venv
+# .venv-bench at the repository root (created with pip from PyPI if absent).
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+venv="$root/.venv-bench"
+
+# --- Python with mujoco --------------------------------------------------------
+if python3 -c 'import mujoco, numpy' 2>/dev/null; then
+    py=python3
+elif [ -x "$venv/bin/python" ] && "$venv/bin/python" -c 'import mujoco, numpy' 2>/dev/null; then
+    py="$venv/bin/python"
+else
+    echo "mujoco is not importable; installing it into $venv (from PyPI)..." >&2
+    if ! { python3 -m venv "$venv" && "$venv/bin/pip" install -q mujoco numpy; }; then
+        cat >&2 <<EOF
+Could not install mujoco. Install it by hand, then rerun:
+    python3 -m venv $venv && $venv/bin/pip install mujoco numpy
+(or: pip install mujoco numpy, into the python3 on your PATH)
+EOF
+        exit 1
+    fi
+    py="$venv/bin/python"
+fi
+
+# --- Run both, one after the other (never at once: they would share cores) ----
+echo "building the world's steps example (release)..." >&2
+cargo build --release --quiet -p affordance-world --example steps
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+echo "running rapier (world/examples/steps.rs)..." >&2
+cargo run --release --quiet -p affordance-world --example steps >"$tmp/rapier.txt"
+echo "running MuJoCo (bench/mujoco_scene.py)..." >&2
+"$py" bench/mujoco_scene.py >"$tmp/mujoco.txt"
+
+echo
+echo "--- rapier (world/examples/steps.rs) ---"
+cat "$tmp/rapier.txt"
+echo "--- MuJoCo (bench/mujoco_scene.py) ---"
+cat "$tmp/mujoco.txt"
+echo
+
+# --- The table -----------------------------------------------------------------
+# Each output is `key: value` lines; MuJoCo's are in [default] and [elliptic]
+# sections. Rows: engine, steps/s idle, steps/s holding the stick, worst
+# hand-frame spread over the wrist and arm behaviors, whether it still held.
+awk '
+    function val(line) { sub(/^[^:]*: */, "", line); return line }
+    FNR == 1 { file++; section = (file == 1) ? "rapier" : "" }
+    /^engine:/ { engine[file] = val($0) }
+    /^\[/ { section = substr($0, 2, length($0) - 2); order[++n] = section; eng[section] = engine[file] }
+    file == 1 && FNR == 1 { order[++n] = "rapier" }
+    /^steps_per_s_idle:/ { idle[section] = val($0) }
+    /^steps_per_s_grasping:/ { grasp[section] = val($0) }
+    /^grasp_spread_cm:/ { spread[section] = val($0) }
+    /^hold_held:/ { hold[section] = val($0) }
+    /^grasp_held:/ { held[section] = val($0) }
+    END {
+        eng["rapier"] = engine[1]
+        name["rapier"] = "ours (2 iterations)"
+        name["default"] = "default (pyramidal, impratio 1)"
+        name["elliptic"] = "elliptic, impratio 10"
+        fmt = "%-15s %-32s %14s %18s %18s %14s\n"
+        printf fmt, "engine", "settings", "steps/s idle", "steps/s grasping", "grasp spread (cm)", "held (hold/shake)"
+        for (i = 1; i <= n; i++) {
+            s = order[i]
+            h = (s in hold) ? hold[s] "/" held[s] : "-/" held[s]
+            printf fmt, eng[s], name[s], idle[s], grasp[s], spread[s], h
+        }
+        print ""
+        for (i = 1; i <= n; i++) {
+            s = order[i]
+            if (s == "rapier") continue
+            printf "ours/MuJoCo %-32s idle %.2f   grasping %.2f\n", name[s] ":", idle["rapier"] / idle[s], grasp["rapier"] / grasp[s]
+        }
+    }
+' "$tmp/rapier.txt" "$tmp/mujoco.txt"
