@@ -117,7 +117,9 @@ impl FromStr for CameraView {
 pub enum RenderError {
     /// A width or height outside [`SIZE_RANGE`].
     #[error(
-        "image size {width}x{height} is invalid: width and height must be within 16..=2048 pixels"
+        "image size {width}x{height} is invalid: width and height must be within {}..={} pixels",
+        SIZE_RANGE.start(),
+        SIZE_RANGE.end()
     )]
     Size {
         /// Given width.
