@@ -57,6 +57,7 @@ awk '
     function val(line) { sub(/^[^:]*: */, "", line); return line }
     FNR == 1 { file++; section = (file == 1) ? "rapier" : "" }
     /^engine:/ { engine[file] = val($0) }
+    file == 1 && /^settings:/ { ours = val($0); sub(/,.*/, "", ours) }
     /^\[/ { section = substr($0, 2, length($0) - 2); order[++n] = section; eng[section] = engine[file] }
     file == 1 && FNR == 1 { order[++n] = "rapier" }
     /^steps_per_s_idle:/ { idle[section] = val($0) }
@@ -66,7 +67,7 @@ awk '
     /^grasp_held:/ { held[section] = val($0) }
     END {
         eng["rapier"] = engine[1]
-        name["rapier"] = "ours (2 iterations)"
+        name["rapier"] = "ours (" ours ")"
         name["default"] = "default (pyramidal, impratio 1)"
         name["elliptic"] = "elliptic, impratio 10"
         fmt = "%-15s %-32s %14s %18s %18s %14s\n"
