@@ -274,7 +274,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             max_sessions: 64,
             ..Default::default()
         };
-        let server = sim_server::server::Loopback::start_on(server_rt.handle(), config)
+        let server = sim_server::server::Loopback::start_on(&server_rt, config)
             .context("starting the embedded server")?;
         let url = server.url();
         _embedded = Some(server);

@@ -418,50 +418,51 @@ impl RepeatSummary {
 pub struct StepReport {
     /// The behavior, canonical long form.
     pub behavior: String,
-    /// I1 per frame (cm, hundredths).
-    pub invariant_cm: BTreeMap<String, f64>,
-    /// I2 per frame (null where undefined).
-    pub i2: BTreeMap<String, Option<f64>>,
+    /// Whether the behavior bound the object.
+    pub bound: bool,
     /// Whether each frame moved at the object.
     pub frame_moved: BTreeMap<String, bool>,
     /// Γ: I1 < ε in a frame that moved at the object.
     pub gamma: bool,
+    /// I2 per frame (null where undefined).
+    pub i2: BTreeMap<String, Option<f64>>,
+    /// I1 per frame (cm, hundredths).
+    pub invariant_cm: BTreeMap<String, f64>,
     /// Whether the object moved.
     pub moved: bool,
-    /// Whether the behavior bound the object.
-    pub bound: bool,
+    /// Whether the object is out of the arm's reach after it.
+    pub object_out_of_reach: bool,
     /// How the behavior ended (`completed`, `touched`, `blocked`,
     /// `timed-out`; `unspecified` from a server that does not say).
     pub outcome: String,
-    /// Whether the object is out of the arm's reach after it.
-    pub object_out_of_reach: bool,
     /// Simulated time at its end (s).
     pub sim_time: f64,
 }
 
 /// The output of `run --json`: h0, then every behavior of the sequence
-/// judged (h0 not listed), and how it was judged.
+/// judged (h0 not listed), and how it was judged. The fields are in
+/// alphabetical order, as the keys have always been written.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct RunReport {
+    /// The detection rule.
+    pub detect: String,
+    /// ε (cm).
+    pub epsilon_cm: f64,
+    /// The I2 threshold.
+    pub i2_threshold: f64,
+    /// The moved threshold (cm).
+    pub moved_threshold_cm: f64,
     /// The object.
     pub object: String,
     /// The placement's seed.
     pub seed: u64,
     /// The behaviors after h0.
     pub steps: Vec<StepReport>,
-    /// The detection rule.
-    pub detect: String,
-    /// ε (cm).
-    pub epsilon_cm: f64,
-    /// The moved threshold (cm).
-    pub moved_threshold_cm: f64,
-    /// The I2 threshold.
-    pub i2_threshold: f64,
     /// binding-affordances version.
     pub version: String,
 }
 
-/// `values` keyed by the frames' names, in the frames' order.
+/// `values` keyed by the frames' names.
 pub fn per_frame<T>(frames: &[String], values: impl IntoIterator<Item = T>) -> BTreeMap<String, T> {
     frames.iter().cloned().zip(values).collect()
 }

@@ -41,7 +41,7 @@ fn embedded_server(rt: &Runtime) -> Result<(String, Loopback), Failure> {
         connection_silence: Duration::MAX,
         ..Default::default()
     };
-    let server = Loopback::start_on(rt.handle(), config).map_err(|e| {
+    let server = Loopback::start_on(rt, config).map_err(|e| {
         Failure::new(
             Cause::Connection,
             format!("cannot start the embedded server on a loopback port: {e}"),
@@ -225,7 +225,11 @@ impl Client {
         let (detect, i2_threshold) = detection(detect, i2_threshold)?;
         let rt = runtime()?;
         let (url, stop, embedded) = match address {
-            Some(a) => (a, None, false),
+            Some(a) => {
+                affordance_proto::connect::parse_server_url(&a)
+                    .map_err(|e| Failure::invalid(format!("address: {e}")))?;
+                (a, None, false)
+            }
             None => {
                 if ca_cert.is_some() || token.is_some() {
                     return Err(Failure::invalid(
@@ -245,9 +249,11 @@ impl Client {
         };
         let rpc = {
             let _inside = rt.enter();
+            // A setting that cannot be used (the URL, the token, a CA
+            // certificate that does not parse) is the caller's argument.
             conn.client("token").map_err(|e| match e {
                 ConnectError::InvalidArgument(m) => Failure::invalid(m),
-                ConnectError::Certificate(m) => Failure::new(Cause::Certificate, m),
+                ConnectError::Certificate(m) => Failure::invalid(format!("ca_cert: {m}")),
             })?
         };
         let spec = {

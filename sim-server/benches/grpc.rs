@@ -19,7 +19,7 @@ fn main() {
     // The server runs on its own multi-thread runtime, like a real one;
     // clients use current-thread runtimes, as the babbler does.
     let server_rt = tokio::runtime::Runtime::new().unwrap();
-    let server = Loopback::start_on(server_rt.handle(), ServerConfig::default()).unwrap();
+    let server = Loopback::start_on(&server_rt, ServerConfig::default()).unwrap();
     let url = server.url();
 
     overhead(&url);

@@ -86,9 +86,10 @@ fn main() -> ExitCode {
             ref ca_cert,
             timeout,
         }) => match health_endpoint(server, ca_cert.as_deref()) {
+            // Connecting may take the whole --timeout, not the clients' 5 s.
             Ok(endpoint) => runtime.block_on(health(
                 server.clone(),
-                endpoint,
+                endpoint.connect_timeout(Duration::from_secs(timeout)),
                 Duration::from_secs(timeout),
             )),
             Err(e) => {

@@ -420,9 +420,10 @@ impl Loopback {
         })
     }
 
-    /// [`start`](Self::start) on `runtime`, from outside it.
-    pub fn start_on(runtime: &tokio::runtime::Handle, config: ServerConfig) -> io::Result<Self> {
-        let _inside = runtime.enter();
+    /// [`start`](Self::start) on `runtime`, from outside it (a runtime,
+    /// not a handle: on a current-thread runtime only `Runtime::block_on`
+    /// drives its I/O and timers).
+    pub fn start_on(runtime: &tokio::runtime::Runtime, config: ServerConfig) -> io::Result<Self> {
         runtime.block_on(Self::start(config))
     }
 
