@@ -57,7 +57,7 @@ use affordance_world::parse_sequence;
 use proptest::prelude::*;
 use proptest::test_runner::Config;
 use prost::Message;
-use sim_server::server::{ServerConfig, serve};
+use sim_server::server::{Loopback, ServerConfig};
 use tonic::transport::Channel;
 use tonic::{Code, Response, Status};
 
@@ -111,27 +111,20 @@ static RUNTIME: LazyLock<tokio::runtime::Runtime> = LazyLock::new(|| {
 
 /// Two servers in this process: `fuzzed` gets the arbitrary traffic and a
 /// clean session, `twin` only the clean session's twin. They run as long as
-/// the test process.
+/// the test process (a static is never dropped, so neither is stopped).
 struct Servers {
-    fuzzed: SocketAddr,
-    twin: SocketAddr,
+    fuzzed: Loopback,
+    twin: Loopback,
 }
 
 static SERVERS: LazyLock<Servers> = LazyLock::new(|| {
     RUNTIME.block_on(async {
         let start = |max_sessions| async move {
-            let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-            let addr = listener.local_addr().unwrap();
             let config = ServerConfig {
                 max_sessions,
                 ..Default::default()
             };
-            tokio::spawn(async move {
-                serve(listener, config, std::future::pending())
-                    .await
-                    .unwrap()
-            });
-            addr
+            Loopback::start(config).await.unwrap()
         };
         Servers {
             fuzzed: start(MAX_SESSIONS).await,
@@ -548,7 +541,7 @@ async fn arbitrary_traffic(
     ops: Vec<Op>,
     created: Arc<Mutex<Vec<String>>>,
 ) {
-    let mut channel = open_channel(SERVERS.fuzzed).await;
+    let mut channel = open_channel(SERVERS.fuzzed.addr()).await;
     let mut c = SimulatorClient::new(channel.clone()).max_decoding_message_size(256 << 20);
     // A session or two to start with, for the traffic's slots.
     for (object, seed) in first {
@@ -570,7 +563,7 @@ async fn arbitrary_traffic(
         if unreadable {
             // FINDING 2: the connection that could not read an answer may
             // cancel its next request; go on on a new one.
-            channel = open_channel(SERVERS.fuzzed).await;
+            channel = open_channel(SERVERS.fuzzed.addr()).await;
             c = SimulatorClient::new(channel.clone()).max_decoding_message_size(256 << 20);
         }
         let u = &mut unreadable;
@@ -696,8 +689,8 @@ fn step_bits(r: &v1::StepResponse) -> StepBits {
 /// other. The clean session's id goes to `created` (kept apart from the
 /// arbitrary traffic's sessions, which that traffic addresses).
 async fn create_twins(clean: Clean, created: Arc<Mutex<Vec<String>>>) -> CleanPair {
-    let mut a = connect(SERVERS.fuzzed).await;
-    let mut b = connect(SERVERS.twin).await;
+    let mut a = connect(SERVERS.fuzzed.addr()).await;
+    let mut b = connect(SERVERS.twin.addr()).await;
     let create = v1::CreateSessionRequest {
         object: clean.object.into(),
         seed: clean.seed,
@@ -864,7 +857,7 @@ fn run_case(first: Vec<(&'static str, u64)>, ops: Vec<Op>, clean: Clean) {
         }
     });
     RUNTIME.block_on(async {
-        let mut c = connect(SERVERS.fuzzed).await;
+        let mut c = connect(SERVERS.fuzzed.addr()).await;
         let mut ids = std::mem::take(&mut *created.lock().unwrap());
         ids.append(&mut clean_id.lock().unwrap());
         for session_id in ids {
