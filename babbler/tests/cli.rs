@@ -12,6 +12,18 @@ fn babbler() -> Command {
     Command::new(env!("CARGO_BIN_EXE_babbler"))
 }
 
+/// Runs `c` and returns its output, failing with its stderr unless it
+/// succeeded.
+fn succeeds(c: &mut Command) -> std::process::Output {
+    let output = c.output().unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
+
 fn temp_dir(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("babbler-test-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -21,15 +33,10 @@ fn temp_dir(name: &str) -> std::path::PathBuf {
 
 /// `babbler run --object stick --seed 3 --json` with `args` after it: its JSON.
 fn run_json_stick(args: &[&str]) -> serde_json::Value {
-    let output = babbler()
-        .args(["run", "--object", "stick", "--seed", "3", "--json"])
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    let output = succeeds(
+        babbler()
+            .args(["run", "--object", "stick", "--seed", "3", "--json"])
+            .args(args),
     );
     serde_json::from_slice(&output.stdout).unwrap()
 }
@@ -333,15 +340,10 @@ fn verify_reports_which_sequences_still_bind() {
     });
     let path = dir.join("stick.json");
     std::fs::write(&path, table.to_string()).unwrap();
-    let output = babbler()
-        .args(["verify", "--tries", "2", "--table"])
-        .arg(&path)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    let output = succeeds(
+        babbler()
+            .args(["verify", "--tries", "2", "--table"])
+            .arg(&path),
     );
     let text = String::from_utf8_lossy(&output.stdout);
     assert!(
@@ -449,27 +451,12 @@ fn a_server_killed_mid_run_and_restarted_costs_the_run_no_entry() {
 fn run_video_writes_a_gif_with_frames_from_inside_every_behavior() {
     let out = temp_dir("video");
     let gif_path = out.join("grasp.gif");
-    let output = babbler()
-        .args([
-            "run",
-            "--object",
-            "stick",
-            "--seed",
-            "1",
-            "--video-size",
-            "96x72",
-            "--frame-every",
-            "3",
-        ])
-        .arg("--video")
-        .arg(&gif_path)
-        .arg("touch-object(0) close-gripper lift-arm(+20)")
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    let output = succeeds(
+        babbler()
+            .args(["run", "--object", "stick", "--seed", "1"])
+            .args(["--video-size", "96x72", "--frame-every", "3", "--video"])
+            .arg(&gif_path)
+            .arg("touch-object(0) close-gripper lift-arm(+20)"),
     );
     let stderr = String::from_utf8_lossy(&output.stderr);
     let said: usize = stderr
