@@ -426,3 +426,34 @@ pub fn add_object(s: &mut PhysicsSets, kind: ObjectKind, pose: Pose) -> ObjectHa
     }
     ObjectHandles { kind, body }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_published_engine_is_the_locked_rapier_and_the_settings_are_the_solvers() {
+        // ENGINE is written by hand: it must name the rapier3d the lock file
+        // pins, so that an upgrade cannot leave the provenance behind.
+        let lock = include_str!("../../Cargo.lock");
+        let at = lock
+            .find("name = \"rapier3d\"\nversion = \"")
+            .expect("rapier3d in Cargo.lock");
+        let version = lock[at..].lines().nth(1).unwrap();
+        let version = version
+            .trim_start_matches("version = \"")
+            .trim_end_matches('"');
+        let minor: String = version.split('.').take(2).collect::<Vec<_>>().join(".");
+        assert_eq!(ENGINE, format!("rapier3d {minor}"));
+        let s = solver_settings();
+        assert_eq!(s.dt, DT);
+        assert_eq!(s.iterations as usize, SOLVER_ITERATIONS);
+        assert_eq!(
+            s.stabilization_iterations as usize,
+            STABILIZATION_ITERATIONS
+        );
+        assert_eq!(s.contact_frequency_hz, CONTACT_FREQUENCY);
+        assert_eq!(s.allowed_error_m, ALLOWED_PENETRATION);
+        assert!(!s.contact_recycling);
+    }
+}
