@@ -52,7 +52,7 @@ ARM_TORQUE = [400.0, 400.0, 300.0, 150.0, 80.0]  # N m
 FINGER_STIFFNESS = 4000.0  # N/m, force-based
 FINGER_DAMPING = 20.0  # N s/m
 FINGER_MAX_FORCE = 30.0  # N
-FINGER_SQUEEZE = 0.005  # m past the fingers' mean travel: 20 N when centred
+FINGER_SQUEEZE = 0.0065  # m past the fingers' mean travel: 26 N when centred
 # world/src/catalogue.rs: the stick is one bar, 30 x 2.5 x 2.5 cm of wood.
 STICK_SIZE = (0.30, 0.025, 0.025)
 WOOD_DENSITY = 500.0

@@ -62,17 +62,24 @@ pub struct Provenance {
 pub fn solver_text(spec: &affordance_proto::v1::Spec) -> String {
     match &spec.solver {
         Some(s) => format!(
-            "{}, {} iterations, {} stabilization iterations, contacts at {} Hz (damping ratio {}), allowed error {} mm, contact recycling {}",
+            "{}, {} iteration{}, {} stabilization iteration{}, contacts at {} Hz and with the table at {} Hz (damping ratio {}), allowed error {} mm, contact recycling {}",
             s.engine,
             s.iterations,
+            plural(s.iterations),
             s.stabilization_iterations,
+            plural(s.stabilization_iterations),
             s.contact_frequency_hz,
+            s.table_contact_frequency_hz,
             s.contact_damping_ratio,
             s.allowed_error_m * 1000.0,
             if s.contact_recycling { "on" } else { "off" }
         ),
         None => "not published by the server".to_string(),
     }
+}
+
+fn plural(n: u32) -> &'static str {
+    if n == 1 { "" } else { "s" }
 }
 
 fn default_min_reproduction() -> f64 {

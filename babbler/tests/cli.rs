@@ -107,7 +107,7 @@ fn learning_the_dumbbell_finds_a_grasp_at_its_middle() {
     let solver = table["provenance"]["solver"].as_str().unwrap();
     assert!(
         solver.starts_with(
-            "rapier3d 0.36, 2 iterations, 0 stabilization iterations, contacts at 100 Hz"
+            "rapier3d 0.36, 1 iteration, 0 stabilization iterations, contacts at 60 Hz and with the table at 30 Hz"
         ) && solver.contains("allowed error 0.5 mm"),
         "{solver}"
     );

@@ -79,7 +79,9 @@ def test_the_spaces_come_from_the_servers_spec(stick):
     assert tuple(o["name"] for o in spec["objects"]) == ba.OBJECTS
     # How the server runs its physics, as it says (for a run's records).
     assert spec["solver"]["engine"].startswith("rapier3d ")
-    assert spec["solver"]["iterations"] == 2
+    assert spec["solver"]["iterations"] == 1
+    assert spec["solver"]["contact_frequency_hz"] == 60.0
+    assert spec["solver"]["table_contact_frequency_hz"] == 30.0
     assert spec["solver"]["allowed_error_m"] == 0.0005
 
 

@@ -674,6 +674,7 @@ fn solver_spec(s: &affordance_world::scene::SolverSettings) -> v1::SolverSpec {
         iterations: s.iterations,
         stabilization_iterations: s.stabilization_iterations,
         contact_frequency_hz: decimal(s.contact_frequency_hz),
+        table_contact_frequency_hz: decimal(s.table_contact_frequency_hz),
         contact_damping_ratio: decimal(s.contact_damping_ratio),
         allowed_error_m: decimal(s.allowed_error_m),
         contact_recycling: s.contact_recycling,
@@ -696,7 +697,8 @@ mod tests {
             solver.stabilization_iterations,
             affordance_world::scene::STABILIZATION_ITERATIONS as u32
         );
-        assert_eq!(solver.contact_frequency_hz, 100.0);
+        assert_eq!(solver.contact_frequency_hz, 60.0);
+        assert_eq!(solver.table_contact_frequency_hz, 30.0);
         assert_eq!(solver.contact_damping_ratio, 10.0);
         assert_eq!(solver.allowed_error_m, 0.0005);
         assert!(!solver.contact_recycling);

@@ -14,18 +14,30 @@ pub const DT: f32 = 0.005;
 /// Gravity (m/s²), along −z.
 pub const GRAVITY: f32 = 9.81;
 
-/// Constraint solver iterations per step. Two, with no internal
-/// stabilization iterations, held a shaken stick to a few millimetres at
-/// about three times the speed of rapier's defaults (see the benchmark).
-pub const SOLVER_ITERATIONS: usize = 2;
+/// Constraint solver iterations per step. rapier makes each one a substep
+/// and recomputes the arm's multibody dynamics in each, which is two thirds
+/// of a step's cost: one substep runs about 1.6 times as fast as two. With
+/// the contact and grip settings below it keeps every grasp the physics
+/// tests pin (bench/README.md gives the margins over 48 placements).
+pub const SOLVER_ITERATIONS: usize = 1;
 /// Internal stabilization iterations (rapier's default is 1).
 pub const STABILIZATION_ITERATIONS: usize = 0;
 
 /// Penetration the contact solver leaves uncorrected (m).
 pub const ALLOWED_PENETRATION: f32 = 0.0005;
 
-/// Natural frequency of the contact constraints (Hz).
-pub const CONTACT_FREQUENCY: f32 = 100.0;
+/// Natural frequency of the contact constraints between moving bodies (Hz):
+/// the fingers, the hand and the object. 60 Hz at the 5 ms substep
+/// (ω·dt ≈ 1.9) holds a grasp more firmly than 100 Hz (ω·dt ≈ 3.1, past
+/// what one substep resolves), which let an object lifted near its end turn
+/// in the hand.
+pub const CONTACT_FREQUENCY: f32 = 60.0;
+/// Natural frequency of the contacts with the table and the floor (Hz),
+/// half of rapier's default: at one substep its 60 Hz rocked the spindle
+/// off its flange (a 2.4 cm tilt) instead of letting it settle level.
+pub const TABLE_CONTACT_FREQUENCY: f32 = 30.0;
+/// Damping ratio of every contact constraint (rapier's default).
+pub const CONTACT_DAMPING_RATIO: f32 = 10.0;
 
 /// Arm joint motors: stiffness and damping of rapier's acceleration-based
 /// position motor (critically damped at 100 rad/s).
@@ -41,9 +53,11 @@ pub const FINGER_DAMPING: f32 = 20.0;
 pub const FINGER_MAX_FORCE: f32 = 30.0;
 /// How far past the fingers' mean travel a closing or opening drives each
 /// finger (m): [`FINGER_STIFFNESS`] × this is the grip force when centred
-/// (20 N), and a finger off-centre pushes harder than its twin, which keeps
-/// the two symmetric as a parallel gripper's linkage would.
-pub const FINGER_SQUEEZE: f32 = 0.005;
+/// (26 N), and a finger off-centre pushes harder than its twin (up to the
+/// 30 N bound, 1 mm off centre), which keeps the two symmetric as a parallel
+/// gripper's linkage would. 20 N held every grasp at two substeps; at one,
+/// the mallet lifted 10 cm from its centre turned in the hand.
+pub const FINGER_SQUEEZE: f32 = 0.0065;
 
 /// Table top: x from −0.2 to 0.8 m, y from −0.6 to 0.6 m, at z = 0.
 pub const TABLE_HALF: [f32; 2] = [0.5, 0.6];
@@ -131,11 +145,15 @@ pub fn integration_parameters() -> IntegrationParameters {
         // rapier allows 5 mm of penetration by default, as much as a finger
         // sinks into a 2.5 cm bar; this scene is measured in millimetres.
         normalized_allowed_linear_error: ALLOWED_PENETRATION,
-        // rapier's default contacts (30 Hz) let the light fingers sink 4 mm
-        // into a bar under their 20 N; at 100 Hz they sink about 0.6 mm.
+        // rapier's default contacts (30 Hz) let the light fingers sink
+        // millimetres into a bar under their grip.
         contact_softness: SpringCoefficients {
             natural_frequency: CONTACT_FREQUENCY,
-            damping_ratio: 10.0,
+            damping_ratio: CONTACT_DAMPING_RATIO,
+        },
+        static_contact_softness: SpringCoefficients {
+            natural_frequency: TABLE_CONTACT_FREQUENCY,
+            damping_ratio: CONTACT_DAMPING_RATIO,
         },
         ..IntegrationParameters::default()
     }
@@ -154,8 +172,10 @@ pub struct SolverSettings {
     pub iterations: u32,
     /// Internal stabilization iterations a step.
     pub stabilization_iterations: u32,
-    /// Natural frequency of the contact constraints (Hz).
+    /// Natural frequency of the contact constraints between moving bodies (Hz).
     pub contact_frequency_hz: f32,
+    /// Natural frequency of the contacts with the table and floor (Hz).
+    pub table_contact_frequency_hz: f32,
     /// Damping ratio of the contact constraints.
     pub contact_damping_ratio: f32,
     /// Penetration the contact solver leaves uncorrected (m).
@@ -172,6 +192,7 @@ pub fn solver_settings() -> SolverSettings {
         iterations: p.num_solver_iterations as u32,
         stabilization_iterations: p.num_internal_stabilization_iterations as u32,
         contact_frequency_hz: p.contact_softness.natural_frequency,
+        table_contact_frequency_hz: p.static_contact_softness.natural_frequency,
         contact_damping_ratio: p.contact_softness.damping_ratio,
         allowed_error_m: p.allowed_linear_error(),
         contact_recycling: p.contact_recycling,
@@ -453,6 +474,8 @@ mod tests {
             STABILIZATION_ITERATIONS
         );
         assert_eq!(s.contact_frequency_hz, CONTACT_FREQUENCY);
+        assert_eq!(s.table_contact_frequency_hz, TABLE_CONTACT_FREQUENCY);
+        assert_eq!(s.contact_damping_ratio, CONTACT_DAMPING_RATIO);
         assert_eq!(s.allowed_error_m, ALLOWED_PENETRATION);
         assert!(!s.contact_recycling);
     }

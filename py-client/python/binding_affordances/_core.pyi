@@ -88,6 +88,7 @@ class SpecSolver(TypedDict):
     iterations: int
     stabilization_iterations: int
     contact_frequency_hz: float
+    table_contact_frequency_hz: float
     contact_damping_ratio: float
     allowed_error_m: float
     contact_recycling: bool

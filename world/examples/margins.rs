@@ -1,0 +1,211 @@
+//! The physics tests' criteria (world/tests/physics.rs) over more starts than
+//! the tests run: `SEEDS` random placements (default 16) and eight
+//! placements at the edges of the band. For each case it prints the worst
+//! value found (least rise, largest hand-frame spread, largest force on a
+//! touch, largest settling tilt) and in how many starts the test's limit was
+//! crossed, so that a solver setting can be judged by its margins and not
+//! only by the tests passing.
+//!
+//! `SEEDS=40 cargo run --release -p affordance-world --example margins`
+
+use affordance_world::world::{PLACEMENT_BEARING, PLACEMENT_DISTANCE};
+use affordance_world::{
+    ObjectKind as O, Placement, StepResult, World, hand_frame_spread, parse_sequence,
+};
+
+type Start = (u64, Option<Placement>);
+fn run(o: O, seed: Start, seq: &str) -> Vec<StepResult> {
+    let mut w = World::new(o, seed.0, 0, seed.1).unwrap();
+    w.step_action(0).unwrap();
+    parse_sequence(seq)
+        .unwrap()
+        .into_iter()
+        .map(|b| w.step(b).unwrap())
+        .collect()
+}
+fn rise(r: &StepResult) -> f32 {
+    r.last().truth.object_position[2] - r.trajectory[0].truth.object_position[2]
+}
+fn slide(r: &StepResult) -> f32 {
+    let a = r.trajectory[0].truth.object_position;
+    let b = r.last().truth.object_position;
+    ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt()
+}
+fn main() {
+    let n: u64 = std::env::var("SEEDS").map_or(16, |v| v.parse().unwrap());
+    let [near, far] = PLACEMENT_DISTANCE.map(f64::from);
+    let b = PLACEMENT_BEARING as f64;
+    let at = |r: f64, bearing: f64, yaw: f64| Placement {
+        x: r * bearing.cos(),
+        y: r * bearing.sin(),
+        yaw,
+    };
+    let mut seeds: Vec<Start> = (1..=n).map(|s| (s, None)).collect();
+    for p in [
+        at(near, -b, -b),
+        at(far, b, b),
+        at(far, -b, -b + std::f64::consts::FRAC_PI_2),
+        at(near, b, b + std::f64::consts::PI),
+        at(near, 0.0, 0.0),
+        at(far, 0.0, std::f64::consts::FRAC_PI_2),
+        at(near, -b, -b + std::f64::consts::FRAC_PI_2),
+        at(far, b, b + std::f64::consts::PI),
+    ] {
+        seeds.push((0, Some(p)));
+    }
+    let mut lines = vec![];
+    let mut total_fail = 0;
+    for (o, off) in [
+        (O::Stick, "-10"),
+        (O::Stick, "0"),
+        (O::Stick, "+10"),
+        (O::Dumbbell, "0"),
+        (O::Spindle, "-10"),
+        (O::Spindle, "+10"),
+        (O::Mallet, "0"),
+        (O::Mallet, "-10"),
+    ] {
+        let (mut minrise, mut maxspread, mut fail) = (f32::MAX, 0f32, 0);
+        for &s in &seeds {
+            let r = &run(
+                o,
+                s,
+                &format!("touch-object({off}) close-gripper lift-arm(+20)"),
+            )[2];
+            let (h, sp) = (rise(r), hand_frame_spread(&r.trajectory, o));
+            minrise = minrise.min(h);
+            maxspread = maxspread.max(sp);
+            if !(h >= 0.15 && sp < 0.02) {
+                fail += 1;
+            }
+        }
+        total_fail += fail;
+        lines.push(format!(
+            "lift {o} {off}: min rise {:.3} max spread {:.2} cm fail {fail}",
+            minrise,
+            maxspread * 100.0
+        ));
+    }
+    for (o, off) in [
+        (O::Dumbbell, "-10"),
+        (O::Dumbbell, "+10"),
+        (O::Spindle, "0"),
+        (O::Mallet, "+10"),
+    ] {
+        let (mut maxrise, mut fail) = (0f32, 0);
+        for &s in &seeds {
+            let h = rise(
+                &run(
+                    o,
+                    s,
+                    &format!("touch-object({off}) close-gripper lift-arm(+20)"),
+                )[2],
+            );
+            maxrise = maxrise.max(h);
+            if h >= 0.02 {
+                fail += 1;
+            }
+        }
+        total_fail += fail;
+        lines.push(format!(
+            "no-lift {o} {off}: max rise {maxrise:.3} fail {fail}"
+        ));
+    }
+    for (o, off) in [(O::HFrame, "-10"), (O::HFrame, "+10"), (O::PiFrame, "-10")] {
+        let (mut minslide, mut maxspread, mut fail) = (f32::MAX, 0f32, 0);
+        for &s in &seeds {
+            for turn in ["+20", "-20"] {
+                let r = run(
+                    o,
+                    s,
+                    &format!("touch-object({off}) open-gripper rotate-arm({turn})"),
+                );
+                let (d, sp) = (slide(&r[2]), hand_frame_spread(&r[2].trajectory, o));
+                minslide = minslide.min(d);
+                maxspread = maxspread.max(sp);
+                if !(d > 0.05 && sp < 0.02) {
+                    fail += 1;
+                }
+            }
+        }
+        total_fail += fail;
+        lines.push(format!(
+            "open {o} {off}: min slide {minslide:.3} max spread {:.2} cm fail {fail}",
+            maxspread * 100.0
+        ));
+    }
+    {
+        let (mut maxspread, mut fail) = (0f32, 0);
+        for &s in &seeds {
+            let r = run(
+                O::Stick,
+                s,
+                "touch-object(0) close-gripper lift-arm(+20) rotate-arm(+20) rotate-wrist(+20) pitch-wrist(-20) rotate-arm(-20) rotate-wrist(-20) pitch-wrist(+20)",
+            );
+            let mut bad = false;
+            for st in &r[3..9] {
+                let sp = hand_frame_spread(&st.trajectory, O::Stick);
+                maxspread = maxspread.max(sp);
+                if sp >= 0.01 || st.last().truth.object_position[2] <= 0.15 {
+                    bad = true;
+                }
+            }
+            if bad {
+                fail += 1;
+            }
+        }
+        total_fail += fail;
+        lines.push(format!(
+            "held stick shake: max spread {:.2} cm fail {fail}",
+            maxspread * 100.0
+        ));
+    }
+    {
+        let (mut maxf, mut fail) = (0f32, 0);
+        for (o, off) in [
+            (O::Stick, "0"),
+            (O::HFrame, "+10"),
+            (O::Dumbbell, "+10"),
+            (O::Beam, "0"),
+            (O::Spindle, "0"),
+        ] {
+            for &s in &seeds {
+                let t = run(o, s, &format!("touch-object({off})"))[0].last().truth;
+                let f: f32 = t.touch.sensors.iter().sum::<f32>()
+                    + t.touch.tips.iter().sum::<f32>()
+                    + t.touch.edges;
+                maxf = maxf.max(f);
+                if f >= 8.0 {
+                    fail += 1;
+                }
+            }
+        }
+        total_fail += fail;
+        lines.push(format!("touch: max hand force {maxf:.1} N fail {fail}"));
+    }
+    {
+        let (mut maxtilt, mut fail) = (0f32, 0);
+        for o in O::ALL {
+            if o.spec().rests_on_end {
+                continue;
+            }
+            for &s in &seeds {
+                let c = World::new(o, s.0, 0, s.1).unwrap().object_corners();
+                let t = (c[4][2] - c[5][2]).abs();
+                maxtilt = maxtilt.max(t);
+                if t >= 0.002 {
+                    fail += 1;
+                }
+            }
+        }
+        total_fail += fail;
+        lines.push(format!(
+            "settle: max tilt {:.2} mm fail {fail}",
+            maxtilt * 1000.0
+        ));
+    }
+    for l in lines {
+        println!("{l}");
+    }
+    println!("total failures: {total_fail} over {n} seeds");
+}
