@@ -76,8 +76,13 @@ fn main() {
     let dumbbell = steps_per_second(&mut holding(ObjectKind::Dumbbell));
     println!("engine: {}", scene::ENGINE);
     println!(
-        "settings: {} solver iterations, {} stabilization, dt {}",
+        "settings: {} solver iteration{}, {} stabilization, dt {}",
         scene::SOLVER_ITERATIONS,
+        if scene::SOLVER_ITERATIONS == 1 {
+            ""
+        } else {
+            "s"
+        },
         scene::STABILIZATION_ITERATIONS,
         scene::DT
     );
