@@ -62,7 +62,7 @@ pub struct Provenance {
 pub fn solver_text(spec: &affordance_proto::v1::Spec) -> String {
     match &spec.solver {
         Some(s) => format!(
-            "{}, {} iteration{}, {} stabilization iteration{}, contacts at {} Hz and with the table at {} Hz (damping ratio {}), allowed error {} mm, contact recycling {}",
+            "{}, {} iteration{}, {} stabilization iteration{}, contacts at {} Hz and with the table at {} Hz (damping ratio {}), allowed error {} mm, prediction distance {} mm, contact recycling {}",
             s.engine,
             s.iterations,
             plural(s.iterations),
@@ -72,6 +72,7 @@ pub fn solver_text(spec: &affordance_proto::v1::Spec) -> String {
             s.table_contact_frequency_hz,
             s.contact_damping_ratio,
             s.allowed_error_m * 1000.0,
+            s.prediction_distance_m * 1000.0,
             if s.contact_recycling { "on" } else { "off" }
         ),
         None => "not published by the server".to_string(),

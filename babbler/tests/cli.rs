@@ -108,7 +108,7 @@ fn learning_the_dumbbell_finds_a_grasp_at_its_middle() {
     assert!(
         solver.starts_with(
             "rapier3d 0.36, 1 iteration, 0 stabilization iterations, contacts at 60 Hz and with the table at 30 Hz"
-        ) && solver.contains("allowed error 0.5 mm"),
+        ) && solver.contains("allowed error 0.5 mm, prediction distance 5 mm"),
         "{solver}"
     );
     let found = sequences(&table);
@@ -518,8 +518,10 @@ fn killed_at_any_moment_a_run_leaves_whole_tables_and_resumes_without_loss() {
             "learn",
             "--object",
             "stick",
+            // Long enough that the kills below land before it finishes
+            // (8 minutes did, until the world ran faster).
             "--sim-minutes",
-            "8",
+            "20",
             "--seed",
             "4",
             "--retests",

@@ -396,6 +396,7 @@ impl Client {
                 x.set_item("table_contact_frequency_hz", v.table_contact_frequency_hz)?;
                 x.set_item("contact_damping_ratio", v.contact_damping_ratio)?;
                 x.set_item("allowed_error_m", v.allowed_error_m)?;
+                x.set_item("prediction_distance_m", v.prediction_distance_m)?;
                 x.set_item("contact_recycling", v.contact_recycling)?;
                 Some(x)
             }

@@ -83,6 +83,7 @@ def test_the_spaces_come_from_the_servers_spec(stick):
     assert spec["solver"]["contact_frequency_hz"] == 60.0
     assert spec["solver"]["table_contact_frequency_hz"] == 30.0
     assert spec["solver"]["allowed_error_m"] == 0.0005
+    assert spec["solver"]["prediction_distance_m"] == 0.005
 
 
 def test_same_seed_same_observations_and_different_seeds_differ():

@@ -675,6 +675,7 @@ fn solver_spec(s: &affordance_world::scene::SolverSettings) -> v1::SolverSpec {
         stabilization_iterations: s.stabilization_iterations,
         contact_frequency_hz: decimal(s.contact_frequency_hz),
         table_contact_frequency_hz: decimal(s.table_contact_frequency_hz),
+        prediction_distance_m: decimal(s.prediction_distance_m),
         contact_damping_ratio: decimal(s.contact_damping_ratio),
         allowed_error_m: decimal(s.allowed_error_m),
         contact_recycling: s.contact_recycling,
@@ -701,6 +702,7 @@ mod tests {
         assert_eq!(solver.table_contact_frequency_hz, 30.0);
         assert_eq!(solver.contact_damping_ratio, 10.0);
         assert_eq!(solver.allowed_error_m, 0.0005);
+        assert_eq!(solver.prediction_distance_m, 0.005);
         assert!(!solver.contact_recycling);
         assert_eq!(spec().dt, 0.005);
     }

@@ -385,7 +385,7 @@ fn the_same_seed_and_actions_give_bit_identical_observations() {
     );
 }
 
-const GOLDEN_DIGEST: u64 = 0x9f7f_16be_1ca2_6a3f;
+const GOLDEN_DIGEST: u64 = 0x0a27_ca74_963e_400b;
 
 #[test]
 fn a_parameter_out_of_range_is_refused_and_nothing_runs() {

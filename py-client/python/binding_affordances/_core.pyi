@@ -91,6 +91,7 @@ class SpecSolver(TypedDict):
     table_contact_frequency_hz: float
     contact_damping_ratio: float
     allowed_error_m: float
+    prediction_distance_m: float
     contact_recycling: bool
 
 @type_check_only
