@@ -51,8 +51,9 @@ pub struct Provenance {
     #[serde(default)]
     pub server_version: String,
     /// The server's solver as its `Spec` publishes it: engine, iterations,
-    /// stabilization iterations, contact frequency and damping, allowed
-    /// error, contact recycling.
+    /// stabilization iterations, contact frequency between moving bodies and
+    /// with the table, damping, allowed error, prediction distance, contact
+    /// recycling.
     pub solver: String,
     /// The servers used.
     pub servers: Vec<String>,

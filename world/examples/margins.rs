@@ -1,4 +1,5 @@
-//! The physics tests' criteria (world/tests/physics.rs) over more starts than
+//! The lift, no-lift, opening, held-stick, touch-force and settling criteria
+//! of the physics tests (world/tests/physics.rs) over more starts than
 //! the tests run: `SEEDS` random placements (default 16) and eight
 //! placements at the edges of the band. For each case it prints the worst
 //! value found (least rise, largest hand-frame spread, largest force on a
@@ -207,5 +208,8 @@ fn main() {
     for l in lines {
         println!("{l}");
     }
-    println!("total failures: {total_fail} over {n} seeds");
+    println!(
+        "total failures: {total_fail} over {} starts ({n} seeds and 8 placements at the band's edges)",
+        seeds.len()
+    );
 }

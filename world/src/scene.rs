@@ -15,8 +15,9 @@ pub const DT: f32 = 0.005;
 pub const GRAVITY: f32 = 9.81;
 
 /// Constraint solver iterations per step. rapier makes each one a substep
-/// and recomputes the arm's multibody dynamics in each, which is two thirds
-/// of a step's cost: one substep runs about 1.6 times as fast as two. With
+/// and recomputes the arm's multibody dynamics in each, two thirds of a
+/// step's cost at two iterations: one substep runs 1.5–1.8 times as fast as
+/// two (bench/README.md). With
 /// the contact and grip settings below it keeps every grasp the physics
 /// tests pin (bench/README.md gives the margins over 48 placements).
 pub const SOLVER_ITERATIONS: usize = 1;
@@ -31,7 +32,8 @@ pub const ALLOWED_PENETRATION: f32 = 0.0005;
 /// the object in the solver, each contact row against the arm costing a
 /// solve of its multibody. 5 mm is about what the hand moves in a step at
 /// its fastest (h0's move home, high above the table) and 25 times what it
-/// moves in a touch's last centimetres; the main job runs about 14 % faster.
+/// moves in a touch's last centimetres; the main job takes about 14 % less
+/// time (0.86×).
 pub const PREDICTION_DISTANCE: f32 = 0.005;
 
 /// Natural frequency of the contact constraints between moving bodies (Hz):
@@ -44,7 +46,8 @@ pub const CONTACT_FREQUENCY: f32 = 60.0;
 /// half of rapier's default: at one substep its 60 Hz rocked the spindle
 /// off its flange (a 2.4 cm tilt) instead of letting it settle level.
 pub const TABLE_CONTACT_FREQUENCY: f32 = 30.0;
-/// Damping ratio of every contact constraint (rapier's default).
+/// Damping ratio of every contact constraint, between moving bodies and with
+/// the table (rapier's default).
 pub const CONTACT_DAMPING_RATIO: f32 = 10.0;
 
 /// Arm joint motors: stiffness and damping of rapier's acceleration-based
@@ -150,8 +153,8 @@ pub fn integration_parameters() -> IntegrationParameters {
         // Recycled contacts keep stale points while a pair drifts a little:
         // that doubled the slip of a held object.
         contact_recycling: false,
-        // rapier allows 5 mm of penetration by default, as much as a finger
-        // sinks into a 2.5 cm bar; this scene is measured in millimetres.
+        // rapier's default slop is 5 mm, deeper than a finger sinks into a
+        // bar; this scene is measured in millimetres.
         normalized_allowed_linear_error: ALLOWED_PENETRATION,
         normalized_prediction_distance: PREDICTION_DISTANCE,
         // Contacts stiffer than rapier's 30 Hz default: at 60 Hz the fingers
@@ -488,6 +491,11 @@ mod tests {
         assert_eq!(s.contact_frequency_hz, CONTACT_FREQUENCY);
         assert_eq!(s.table_contact_frequency_hz, TABLE_CONTACT_FREQUENCY);
         assert_eq!(s.contact_damping_ratio, CONTACT_DAMPING_RATIO);
+        let p = integration_parameters();
+        assert_eq!(
+            p.static_contact_softness.damping_ratio,
+            CONTACT_DAMPING_RATIO
+        );
         assert_eq!(s.allowed_error_m, ALLOWED_PENETRATION);
         assert!(!s.contact_recycling);
         assert_eq!(s.prediction_distance_m, PREDICTION_DISTANCE);

@@ -47,8 +47,8 @@ const RESET_LIFT_SPEED: f32 = 0.25;
 /// Speeds of the Cartesian moves (m/s): transfer, approach, last centimetres.
 const LIFT_SPEED: f32 = 0.12;
 const APPROACH_SPEED: f32 = 0.10;
-/// (The last centimetres at 4 cm/s: at one substep, 5 cm/s left a touch on
-/// the dumbbell's end block pressing with up to 8.6 N.)
+/// The last centimetres go at 4 cm/s: at one substep, 5 cm/s left a touch on
+/// the dumbbell's end block pressing with up to 8.6 N.
 const CONTACT_SPEED: f32 = 0.04;
 /// Height above the object's top at which a touch starts its slow descent (m).
 const SLOW_ZONE: f32 = 0.02;

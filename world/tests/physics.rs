@@ -125,7 +125,7 @@ fn the_mallet_is_lifted_by_its_handle_not_by_its_head() {
     assert_lifted(ObjectKind::Mallet, "0");
     assert_not_lifted(ObjectKind::Mallet, "+10");
     // Held at its handle's far end (−10, 17–22 cm from the centre of mass)
-    // the 20 N grip still holds it level: the mallet does not turn in the hand.
+    // the 26 N grip still holds it level: the mallet does not turn in the hand.
     assert_lifted(ObjectKind::Mallet, "-10");
 }
 
