@@ -24,34 +24,19 @@ fn run(o: O, seed: Start, seq: &str) -> Vec<StepResult> {
         .map(|b| w.step(b).unwrap())
         .collect()
 }
-fn rise(r: &StepResult) -> f32 {
-    r.last().truth.object_position[2] - r.trajectory[0].truth.object_position[2]
-}
-fn slide(r: &StepResult) -> f32 {
-    let a = r.trajectory[0].truth.object_position;
-    let b = r.last().truth.object_position;
-    ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt()
-}
 fn main() {
     let n: u64 = std::env::var("SEEDS").map_or(16, |v| v.parse().unwrap());
     let [near, far] = PLACEMENT_DISTANCE.map(f64::from);
-    let b = PLACEMENT_BEARING as f64;
-    let at = |r: f64, bearing: f64, yaw: f64| Placement {
-        x: r * bearing.cos(),
-        y: r * bearing.sin(),
-        yaw,
-    };
+    let b = f64::from(PLACEMENT_BEARING);
+    let at = Placement::polar;
     let mut seeds: Vec<Start> = (1..=n).map(|s| (s, None)).collect();
-    for p in [
-        at(near, -b, -b),
-        at(far, b, b),
-        at(far, -b, -b + std::f64::consts::FRAC_PI_2),
-        at(near, b, b + std::f64::consts::PI),
+    // The band's corners, as the tests run them, and four more of its edges.
+    for p in Placement::band_corners().into_iter().chain([
         at(near, 0.0, 0.0),
         at(far, 0.0, std::f64::consts::FRAC_PI_2),
         at(near, -b, -b + std::f64::consts::FRAC_PI_2),
         at(far, b, b + std::f64::consts::PI),
-    ] {
+    ]) {
         seeds.push((0, Some(p)));
     }
     let mut lines = vec![];
@@ -73,7 +58,7 @@ fn main() {
                 s,
                 &format!("touch-object({off}) close-gripper lift-arm(+20)"),
             )[2];
-            let (h, sp) = (rise(r), hand_frame_spread(&r.trajectory, o));
+            let (h, sp) = (r.object_rise(), hand_frame_spread(&r.trajectory, o));
             minrise = minrise.min(h);
             maxspread = maxspread.max(sp);
             if !(h >= 0.15 && sp < 0.02) {
@@ -95,13 +80,12 @@ fn main() {
     ] {
         let (mut maxrise, mut fail) = (0f32, 0);
         for &s in &seeds {
-            let h = rise(
-                &run(
-                    o,
-                    s,
-                    &format!("touch-object({off}) close-gripper lift-arm(+20)"),
-                )[2],
-            );
+            let h = run(
+                o,
+                s,
+                &format!("touch-object({off}) close-gripper lift-arm(+20)"),
+            )[2]
+            .object_rise();
             maxrise = maxrise.max(h);
             if h >= 0.02 {
                 fail += 1;
@@ -121,7 +105,7 @@ fn main() {
                     s,
                     &format!("touch-object({off}) open-gripper rotate-arm({turn})"),
                 );
-                let (d, sp) = (slide(&r[2]), hand_frame_spread(&r[2].trajectory, o));
+                let (d, sp) = (r[2].object_slide(), hand_frame_spread(&r[2].trajectory, o));
                 minslide = minslide.min(d);
                 maxspread = maxspread.max(sp);
                 if !(d > 0.05 && sp < 0.02) {

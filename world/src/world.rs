@@ -117,6 +117,33 @@ pub struct Placement {
     pub yaw: f64,
 }
 
+impl Placement {
+    /// The placement `r` metres from the waist axis at `bearing` (rad from
+    /// straight ahead), the main axis at `yaw`.
+    pub fn polar(r: f64, bearing: f64, yaw: f64) -> Placement {
+        Placement {
+            x: r * bearing.cos(),
+            y: r * bearing.sin(),
+            yaw,
+        }
+    }
+
+    /// The corners of the random placement band: nearest and farthest, both
+    /// edges of the bearing range, with the main axis along the radius (so
+    /// that offsets ±10 cm reach 0.17 and 0.45 m from the waist axis) or
+    /// across it.
+    pub fn band_corners() -> [Placement; 4] {
+        let [near, far] = PLACEMENT_DISTANCE.map(f64::from);
+        let b = f64::from(PLACEMENT_BEARING);
+        [
+            Placement::polar(near, -b, -b),
+            Placement::polar(far, b, b),
+            Placement::polar(far, -b, -b + core::f64::consts::FRAC_PI_2),
+            Placement::polar(near, b, b + core::f64::consts::PI),
+        ]
+    }
+}
+
 /// A request the world refuses.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum WorldError {
@@ -226,6 +253,20 @@ impl StepResult {
         self.trajectory
             .last()
             .expect("a trajectory has at least two samples")
+    }
+
+    /// How far the object's origin rose from the first sample to the last
+    /// (m, negative if it fell).
+    pub fn object_rise(&self) -> f32 {
+        self.last().truth.object_position[2] - self.trajectory[0].truth.object_position[2]
+    }
+
+    /// How far the object's origin moved on the table from the first sample
+    /// to the last, horizontally (m).
+    pub fn object_slide(&self) -> f32 {
+        let a = self.trajectory[0].truth.object_position;
+        let b = self.last().truth.object_position;
+        ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt()
     }
 }
 

@@ -5,36 +5,16 @@
 //! placement band, and judges the object's motion in the world and relative
 //! to the hand (I1 in the hand frame, from the simulator's own poses).
 
-use affordance_world::world::{PLACEMENT_BEARING, PLACEMENT_DISTANCE};
 use affordance_world::{
     ObjectKind, Outcome, Placement, StepResult, World, hand_frame_spread, parse_sequence,
 };
 
 const SEEDS: [u64; 4] = [1, 2, 3, 4];
 
-/// The corners of the placement band: nearest and farthest, both edges of
-/// the bearing range, with the main axis pointing along the radius (so that
-/// offsets ±10 reach 0.17 and 0.45 m) or across it.
-fn band_corners() -> Vec<Placement> {
-    let [near, far] = PLACEMENT_DISTANCE.map(f64::from);
-    let b = PLACEMENT_BEARING as f64;
-    let at = |r: f64, bearing: f64, yaw: f64| Placement {
-        x: r * bearing.cos(),
-        y: r * bearing.sin(),
-        yaw,
-    };
-    vec![
-        at(near, -b, -b),
-        at(far, b, b),
-        at(far, -b, -b + std::f64::consts::FRAC_PI_2),
-        at(near, b, b + std::f64::consts::PI),
-    ]
-}
-
 /// Every starting condition a case runs from: random seeds, then the band's corners.
 fn placements() -> Vec<(u64, Option<Placement>)> {
     let mut all: Vec<_> = SEEDS.iter().map(|&s| (s, None)).collect();
-    all.extend(band_corners().into_iter().map(|p| (0, Some(p))));
+    all.extend(Placement::band_corners().into_iter().map(|p| (0, Some(p))));
     all
 }
 
@@ -49,18 +29,6 @@ fn run(object: ObjectKind, start: (u64, Option<Placement>), sequence: &str) -> V
         .collect()
 }
 
-/// How far the object rose during a behavior (m).
-fn rise(r: &StepResult) -> f32 {
-    r.last().truth.object_position[2] - r.trajectory[0].truth.object_position[2]
-}
-
-/// How far the object's origin moved on the table during a behavior (m).
-fn slide(r: &StepResult) -> f32 {
-    let a = r.trajectory[0].truth.object_position;
-    let b = r.last().truth.object_position;
-    ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt()
-}
-
 fn spread(r: &StepResult, object: ObjectKind) -> f32 {
     hand_frame_spread(&r.trajectory, object)
 }
@@ -73,7 +41,7 @@ fn grasp_and_lift(object: ObjectKind, offset: &str) -> Vec<((u64, Option<Placeme
         .into_iter()
         .map(|start| {
             let lift = &run(object, start, &seq)[2];
-            (start, rise(lift), spread(lift, object))
+            (start, lift.object_rise(), spread(lift, object))
         })
         .collect()
 }
@@ -158,12 +126,12 @@ fn the_beam_is_pushed_along_by_a_finger_beside_it() {
         for seq in &variants {
             let r = run(ObjectKind::Beam, start, seq);
             let push = r.last().unwrap();
-            assert!(rise(push) < 0.02, "the beam rose from {start:?}");
+            assert!(push.object_rise() < 0.02, "the beam rose from {start:?}");
             // Pushed, not held: the beam follows the wrist loosely (its
             // corners spread 2–3.5 cm in the hand frame, about the paper's
             // ε), so it does not count as bound every time.
             if spread(push, ObjectKind::Beam) < 0.035 {
-                best = best.max(slide(push));
+                best = best.max(push.object_slide());
             }
         }
         assert!(
@@ -184,7 +152,7 @@ fn assert_binds_by_opening(object: ObjectKind, offset: &str) {
                 Outcome::Touched,
                 "{object}: open-gripper met no leg"
             );
-            let (d, s) = (slide(&r[2]), spread(&r[2], object));
+            let (d, s) = (r[2].object_slide(), spread(&r[2], object));
             assert!(
                 d > 0.05 && s < 0.02,
                 "{object} at {offset}, rotate-arm({turn}) from {start:?}: moved {d:.3} m, spread {s:.4} m"
@@ -263,7 +231,7 @@ fn touch_object_stops_at_the_first_contact_without_pressing() {
                 end.grip_point
             );
             assert!(
-                rise(touch).abs() < 0.01,
+                touch.object_rise().abs() < 0.01,
                 "{object}: the touch moved the object"
             );
         }
