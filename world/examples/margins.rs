@@ -14,7 +14,10 @@ use affordance_world::{
     ObjectKind as O, Placement, StepResult, World, hand_frame_spread, parse_sequence,
 };
 
+/// A start: a seed, and a placement or none (the seed's own).
 type Start = (u64, Option<Placement>);
+
+/// h0 then `seq` from `seed`: the results of `seq`'s behaviors.
 fn run(o: O, seed: Start, seq: &str) -> Vec<StepResult> {
     let mut w = World::new(o, seed.0, 0, seed.1).unwrap();
     w.step_action(0).unwrap();
@@ -24,6 +27,13 @@ fn run(o: O, seed: Start, seq: &str) -> Vec<StepResult> {
         .map(|b| w.step(b).unwrap())
         .collect()
 }
+
+/// h0, touch-object(`offset`), close-gripper, lift-arm(+20): the lift.
+fn grasp_and_lift(o: O, start: Start, offset: &str) -> StepResult {
+    let seq = format!("touch-object({offset}) close-gripper lift-arm(+20)");
+    run(o, start, &seq).swap_remove(2)
+}
+
 fn main() {
     let n: u64 = std::env::var("SEEDS").map_or(16, |v| v.parse().unwrap());
     let [near, far] = PLACEMENT_DISTANCE.map(f64::from);
@@ -53,11 +63,7 @@ fn main() {
     ] {
         let (mut minrise, mut maxspread, mut fail) = (f32::MAX, 0f32, 0);
         for &s in &seeds {
-            let r = &run(
-                o,
-                s,
-                &format!("touch-object({off}) close-gripper lift-arm(+20)"),
-            )[2];
+            let r = grasp_and_lift(o, s, off);
             let (h, sp) = (r.object_rise(), hand_frame_spread(&r.trajectory, o));
             minrise = minrise.min(h);
             maxspread = maxspread.max(sp);
@@ -80,12 +86,7 @@ fn main() {
     ] {
         let (mut maxrise, mut fail) = (0f32, 0);
         for &s in &seeds {
-            let h = run(
-                o,
-                s,
-                &format!("touch-object({off}) close-gripper lift-arm(+20)"),
-            )[2]
-            .object_rise();
+            let h = grasp_and_lift(o, s, off).object_rise();
             maxrise = maxrise.max(h);
             if h >= 0.02 {
                 fail += 1;
@@ -155,10 +156,11 @@ fn main() {
             (O::Spindle, "0"),
         ] {
             for &s in &seeds {
-                let t = run(o, s, &format!("touch-object({off})"))[0].last().truth;
-                let f: f32 = t.touch.sensors.iter().sum::<f32>()
-                    + t.touch.tips.iter().sum::<f32>()
-                    + t.touch.edges;
+                let f = run(o, s, &format!("touch-object({off})"))[0]
+                    .last()
+                    .truth
+                    .touch
+                    .total();
                 maxf = maxf.max(f);
                 if f >= 8.0 {
                     fail += 1;

@@ -185,6 +185,12 @@ pub struct Touch {
 }
 
 impl Touch {
+    /// The contact force on the whole hand: the five sensors, both
+    /// fingertips and the edges (N).
+    pub fn total(&self) -> f32 {
+        self.channels().iter().sum()
+    }
+
     /// Every channel a touch trigger watches, in one array.
     fn channels(&self) -> [f32; 8] {
         let s = self.sensors;

@@ -217,9 +217,7 @@ fn touch_object_stops_at_the_first_contact_without_pressing() {
             let touch = &r[0];
             assert_eq!(touch.outcome, Outcome::Touched, "{object} from {start:?}");
             let end = touch.last().truth;
-            let hand_force: f32 = end.touch.sensors.iter().sum::<f32>()
-                + end.touch.tips.iter().sum::<f32>()
-                + end.touch.edges;
+            let hand_force = end.touch.total();
             assert!(
                 hand_force < 8.0,
                 "{object} at {offset} from {start:?}: the hand presses with {hand_force:.1} N"
@@ -417,8 +415,7 @@ fn an_object_carried_behind_the_robot_is_out_of_reach() {
 
 /// The contact force on the whole hand at the end of a behavior (N).
 fn hand_force(r: &StepResult) -> f32 {
-    let t = r.last().truth.touch;
-    t.sensors.iter().chain(&t.tips).sum::<f32>() + t.edges
+    r.last().truth.touch.total()
 }
 
 /// Asserts that h0 let go and went home: COMPLETED, the start posture and
