@@ -87,9 +87,16 @@ pub struct ObjectRun {
 }
 
 /// Each object's seed, from the user's seed and the object (SplitMix64's
-/// finaliser over the two).
+/// finaliser over the two). The object counts by its place among the seven,
+/// a user object by its name (FNV-1a).
 pub fn object_seed(seed: u64, object: ObjectKind) -> u64 {
-    let mut z = seed ^ (object as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    let id = match object.builtin_index() {
+        Some(i) => i as u64 + 1,
+        None => object.name().bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        }),
+    };
+    let mut z = seed ^ id.wrapping_mul(0x9e37_79b9_7f4a_7c15);
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)

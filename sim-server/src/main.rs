@@ -47,6 +47,11 @@ struct Cli {
     /// (a Step's frames, and a response kept for a retry).
     #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=4095))]
     frame_budget_mib: u32,
+    /// An objects file (TOML, SPEC §2): user-defined objects offered beside
+    /// the seven. Repeatable. A file with an error stops the server (exit
+    /// 2) before it serves.
+    #[arg(long = "objects", value_name = "FILE")]
+    objects: Vec<PathBuf>,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -97,7 +102,17 @@ fn main() -> ExitCode {
                 return ExitCode::from(2);
             }
         },
-        None => runtime.block_on(run(cli)),
+        None => {
+            // Before serving: a bad file must not leave half a catalogue up.
+            let catalogue = match affordance_world::load_objects_files(&cli.objects) {
+                Ok(c) => c,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            runtime.block_on(run(cli, catalogue))
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -108,7 +123,7 @@ fn main() -> ExitCode {
     }
 }
 
-async fn run(cli: Cli) -> anyhow::Result<()> {
+async fn run(cli: Cli, catalogue: affordance_world::Catalogue) -> anyhow::Result<()> {
     let tls = match (&cli.tls_cert, &cli.tls_key) {
         (Some(cert), Some(key)) => Some((
             std::fs::read(cert)
@@ -125,6 +140,7 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
         max_connections: cli.max_connections as usize,
         shutdown_timeout: Duration::from_secs(cli.shutdown_timeout),
         frame_budget_mib: cli.frame_budget_mib as usize,
+        catalogue,
         ..Default::default()
     };
     let listener = tokio::net::TcpListener::bind(cli.listen)
@@ -135,7 +151,8 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
         tracing::warn!(%addr, token = config.token.is_some(), tls = config.tls.is_some(),
             "listening beyond loopback: the server is reachable from the network");
     }
-    tracing::info!(%addr, max_sessions = config.max_sessions, idle_timeout_s = cli.idle_timeout,
+    let user_objects = config.catalogue.objects().len() - affordance_world::ObjectKind::ALL.len();
+    tracing::info!(%addr, max_sessions = config.max_sessions, idle_timeout_s = cli.idle_timeout, user_objects,
         token = config.token.is_some(), tls = config.tls.is_some(), "sim-server serving");
     serve(listener, config, shutdown_signal()).await?;
     tracing::info!("sim-server stopped");

@@ -22,6 +22,8 @@ use tonic::transport::server::{Connected, TcpConnectInfo};
 use tonic::transport::{Identity, Server, ServerTlsConfig};
 use tonic::{Request, Status};
 
+use affordance_world::Catalogue;
+
 use crate::service::{DEFAULT_FRAME_BUDGET_MIB, SimulatorService};
 use crate::sessions::Sessions;
 
@@ -49,6 +51,8 @@ pub struct ServerConfig {
     pub frame_budget_mib: usize,
     /// A connection from which no byte has come for this long is closed.
     pub connection_silence: Duration,
+    /// The objects sessions may hold: the seven, and user objects.
+    pub catalogue: Catalogue,
 }
 
 impl Default for ServerConfig {
@@ -62,6 +66,7 @@ impl Default for ServerConfig {
             shutdown_timeout: Duration::from_secs(10),
             frame_budget_mib: DEFAULT_FRAME_BUDGET_MIB,
             connection_silence: CONNECTION_SILENCE,
+            catalogue: Catalogue::paper(),
         }
     }
 }
@@ -314,7 +319,8 @@ pub async fn serve(
     });
 
     let service =
-        SimulatorService::with_frame_budget(Arc::clone(&sessions), config.frame_budget_mib);
+        SimulatorService::with_frame_budget(Arc::clone(&sessions), config.frame_budget_mib)
+            .with_catalogue(config.catalogue.clone());
     let simulator = SimulatorServer::new(service).max_decoding_message_size(MAX_REQUEST_BYTES);
     let check = TokenCheck {
         expected: config.token.as_deref().map(Arc::from),

@@ -18,7 +18,7 @@ use tonic::{Request, Response, Status};
 
 use crate::sessions::{Memo, SessionError, Sessions};
 use affordance_world::behavior::{ACTIONS, BEHAVIORS, Behavior, BehaviorKind};
-use affordance_world::catalogue::{CATALOGUE, ObjectKind, UnknownObject};
+use affordance_world::catalogue::{Catalogue, ObjectKind, UnknownObject};
 use affordance_world::observation::{CAMERA_POSITION, LAYOUT, Observation, flat_bounds};
 use affordance_world::render::{
     Camera, CameraView, DEFAULT_HEIGHT, DEFAULT_WIDTH, Image, RenderError, frame_capacity,
@@ -114,6 +114,7 @@ impl From<Fault> for Status {
 /// The `Simulator` service over a session registry.
 pub struct SimulatorService {
     sessions: Arc<Sessions>,
+    catalogue: Catalogue,
     spec: v1::Spec,
     frames: FrameBudget,
 }
@@ -132,9 +133,18 @@ impl SimulatorService {
     pub fn with_frame_budget(sessions: Arc<Sessions>, budget_mib: usize) -> Self {
         SimulatorService {
             sessions,
+            catalogue: Catalogue::paper(),
             spec: spec(),
             frames: FrameBudget::new(budget_mib),
         }
+    }
+
+    /// The same service offering `catalogue`'s objects (the seven and the
+    /// user objects of its objects files).
+    pub fn with_catalogue(mut self, catalogue: Catalogue) -> Self {
+        self.spec = spec_with(&catalogue);
+        self.catalogue = catalogue;
+        self
     }
 }
 
@@ -366,7 +376,7 @@ impl Simulator for SimulatorService {
         request: Request<v1::CreateSessionRequest>,
     ) -> Result<Response<v1::CreateSessionResponse>, Status> {
         let req = request.into_inner();
-        let object: ObjectKind = req.object.parse().map_err(Fault::from)?;
+        let object = self.catalogue.find(&req.object).map_err(Fault::from)?;
         if req.request_id == 0 {
             return Ok(Response::new(self.create(object, &req).await?));
         }
@@ -416,7 +426,7 @@ impl Simulator for SimulatorService {
         let object = if req.object.is_empty() {
             None
         } else {
-            Some(req.object.parse::<ObjectKind>().map_err(Fault::from)?)
+            Some(self.catalogue.find(&req.object).map_err(Fault::from)?)
         };
         let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
         let place = placement(req.placement);
@@ -602,8 +612,36 @@ fn decimal(x: f32) -> f64 {
     x.to_string().parse().unwrap_or(f64::from(x))
 }
 
-/// The published specification, built from the world's tables.
+/// The published specification of a server with the paper's seven objects.
 pub fn spec() -> v1::Spec {
+    spec_with(&Catalogue::paper())
+}
+
+/// An object as the specification lists it.
+fn object_spec(o: ObjectKind) -> v1::ObjectSpec {
+    // To the micrometre, so that 0.3 m reads 30 cm.
+    let cm = |m: f32| (decimal(m) * 1e8).round() / 1e6;
+    v1::ObjectSpec {
+        name: o.name().to_string(),
+        color: o.spec().color.to_vec(),
+        corner_count: o.corner_count() as u32,
+        boxes: o
+            .boxes()
+            .iter()
+            .map(|b| v1::ObjectBox {
+                size_cm: b.size.iter().map(|&x| cm(x)).collect(),
+                at_cm: b.centre.iter().map(|&x| cm(x)).collect(),
+            })
+            .collect(),
+        user_defined: o.builtin_index().is_none(),
+        density: decimal(o.spec().density),
+        friction: decimal(o.spec().friction),
+    }
+}
+
+/// The published specification of a server offering `catalogue`, built from
+/// the world's tables.
+pub fn spec_with(catalogue: &Catalogue) -> v1::Spec {
     let proto_behavior = |b: &Behavior| v1::Behavior {
         kind: b.kind.proto_number(),
         parameter: b.parameter,
@@ -632,13 +670,10 @@ pub fn spec() -> v1::Spec {
                 summary: b.summary.to_string(),
             })
             .collect(),
-        objects: CATALOGUE
+        objects: catalogue
+            .objects()
             .iter()
-            .map(|o| v1::ObjectSpec {
-                name: o.name.to_string(),
-                color: o.color.to_vec(),
-                corner_count: o.kind.corner_count() as u32,
-            })
+            .map(|&o| object_spec(o))
             .collect(),
         layout: LAYOUT
             .iter()

@@ -155,3 +155,73 @@ fn health_says_at_once_what_to_do_about_a_ca_certificate_used_as_the_servers_own
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// An objects file in a fresh folder.
+fn objects_file(name: &str, text: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    std::fs::write(&path, text).unwrap();
+    (dir, path)
+}
+
+#[test]
+fn a_bad_objects_file_stops_the_server_before_it_serves_and_names_the_field() {
+    let good = "[[object]]\nname = \"t-bar\"\ncolor = [0.9, 0.5, 0.1]\n\
+                [[object.box]]\nsize = [30, 2.5, 2.5]\nat = [0, 0]\n\
+                [[object.box]]\nsize = [2.5, 12.5, 2.5]\nat = [13.75, 0]\n";
+    let cases = [
+        (good.replace("color", "colour"), "\"t-bar\"", "colour"),
+        (
+            good.replace("[0.9, 0.5, 0.1]", "[0.9, 2, 0.1]"),
+            "\"t-bar\"",
+            "color",
+        ),
+        (
+            good.replace("at = [13.75, 0]", "at = [20, 0]"),
+            "\"t-bar\"",
+            "box[2]",
+        ),
+        (good.replace("\"t-bar\"", "\"all\""), "#1", "name"),
+        // Longer than the table is deep: it cannot rest in the band.
+        (
+            good.replace("[30, 2.5, 2.5]", "[99, 2.5, 2.5]"),
+            "\"t-bar\"",
+            "placement band",
+        ),
+    ];
+    for (text, object, field) in cases {
+        let (_dir, path) = objects_file("mine.toml", &text);
+        let out = Command::new(BIN)
+            .args(["--listen", "127.0.0.1:0", "--objects"])
+            .arg(&path)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("mine.toml"), "{err}");
+        assert!(err.contains(&format!("object {object}")), "{err}");
+        assert!(err.contains(field), "{err}");
+        assert!(!err.contains("serving"), "{err}");
+    }
+    let out = Command::new(BIN)
+        .args([
+            "--listen",
+            "127.0.0.1:0",
+            "--objects",
+            "/nonexistent/objects.toml",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be read"));
+}
+
+#[test]
+fn a_good_objects_file_is_served() {
+    let text = "[[object]]\nname = \"thick-stick\"\ncolor = [0.5, 0.5, 0.5]\n\
+                [[object.box]]\nsize = [30, 4, 4]\nat = [0, 0]\n";
+    let (_dir, path) = objects_file("thick.toml", text);
+    let (mut child, _addr) = start("", &["--objects", path.to_str().unwrap()]);
+    let _ = child.kill();
+    let _ = child.wait();
+}

@@ -18,7 +18,7 @@ fn main() {
         "object", "walks", "completed", "blocked", "timed-out", "held", "h0 s"
     );
     for object in ObjectKind::ALL {
-        let mut rng = ChaCha8Rng::seed_from_u64(object as u64);
+        let mut rng = ChaCha8Rng::seed_from_u64(object.builtin_index().unwrap_or(0) as u64);
         let (mut completed, mut blocked, mut timed_out, mut held) = (0, 0, 0, 0);
         let mut h0_time = 0.0;
         let mut failures = Vec::new();

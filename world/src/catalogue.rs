@@ -1,4 +1,5 @@
-//! The seven objects of the paper, as one table of boxes.
+//! The seven objects of the paper, as one table of boxes, and the objects a
+//! user adds from a file ([`crate::objects_file`]).
 //!
 //! Every object is a rigid body made of wooden boxes. Its frame has `u` along
 //! the main (long) axis, `v` across it on the table, `w` up; the frame's origin
@@ -7,7 +8,9 @@
 //! corners in the order of [`BOX_CORNER_SIGNS`].
 
 use std::fmt;
+use std::hash::{Hash, Hasher};
 use std::str::FromStr;
+use std::sync::Mutex;
 
 /// Density of every object, kg/m³ (wood).
 pub const WOOD_DENSITY: f32 = 500.0;
@@ -27,7 +30,8 @@ pub struct ObjectBox {
     pub size: [f32; 3],
 }
 
-const fn cm_box(name: &'static str, centre_cm: [f32; 3], size_cm: [f32; 3]) -> ObjectBox {
+/// A box given in centimetres.
+pub const fn cm_box(name: &'static str, centre_cm: [f32; 3], size_cm: [f32; 3]) -> ObjectBox {
     ObjectBox {
         name,
         centre: [
@@ -53,30 +57,72 @@ pub const BOX_CORNER_SIGNS: [[f32; 3]; 8] = [
 
 const BAR: ObjectBox = cm_box("bar", [0.0, 0.0, 0.0], [30.0, 2.5, 2.5]);
 
-/// The seven objects.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum ObjectKind {
+/// An object a world can hold: one of the paper's seven (the associated
+/// constants) or one a user defined in an objects file. A small copyable
+/// handle on its [`ObjectSpec`]; two handles are equal when they name the
+/// same definition.
+#[derive(Clone, Copy)]
+pub struct ObjectKind(&'static ObjectSpec);
+
+#[allow(non_upper_case_globals)]
+impl ObjectKind {
     /// A plain bar, graspable anywhere along it.
-    Stick,
+    pub const Stick: ObjectKind = ObjectKind(&CATALOGUE[0]);
     /// A bar with a square flange at its middle.
-    Spindle,
+    pub const Spindle: ObjectKind = ObjectKind(&CATALOGUE[1]);
     /// A handle with a heavy head at one end.
-    Mallet,
+    pub const Mallet: ObjectKind = ObjectKind(&CATALOGUE[2]);
     /// A bar with a block at each end.
-    Dumbbell,
+    pub const Dumbbell: ObjectKind = ObjectKind(&CATALOGUE[3]);
     /// A box too wide for the gripper.
-    Beam,
+    pub const Beam: ObjectKind = ObjectKind(&CATALOGUE[4]);
     /// Two parallel legs joined by a crossbar at their middle.
-    HFrame,
+    pub const HFrame: ObjectKind = ObjectKind(&CATALOGUE[5]);
     /// Two parallel legs joined by a bar at one end.
-    PiFrame,
+    pub const PiFrame: ObjectKind = ObjectKind(&CATALOGUE[6]);
+}
+
+impl PartialEq for ObjectKind {
+    fn eq(&self, other: &Self) -> bool {
+        std::ptr::eq(self.0, other.0)
+    }
+}
+
+impl Eq for ObjectKind {}
+
+impl Hash for ObjectKind {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        self.0.name.hash(state);
+    }
+}
+
+impl PartialOrd for ObjectKind {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// The paper's seven first, in its order, then user objects by name; two
+/// definitions under one name (from two files loaded in one process) by
+/// where they live.
+impl Ord for ObjectKind {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        let key = |k: &ObjectKind| (k.builtin_index().unwrap_or(usize::MAX), k.0.name);
+        key(self)
+            .cmp(&key(other))
+            .then_with(|| (self.0 as *const ObjectSpec).cmp(&(other.0 as *const ObjectSpec)))
+    }
+}
+
+impl fmt::Debug for ObjectKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "ObjectKind({})", self.0.name)
+    }
 }
 
 /// Everything the catalogue says about one object.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObjectSpec {
-    /// The object.
-    pub kind: ObjectKind,
     /// The name users type (`stick`, `h-frame`, ...).
     pub name: &'static str,
     /// Colour, RGB in 0..1 (observation components o29–o31).
@@ -91,28 +137,33 @@ pub struct ObjectSpec {
     /// centre of mass lies 0.4 mm outside the flange edge, and it rocks
     /// back onto the flange.
     pub rests_on_end: bool,
+    /// Density, kg/m³.
+    pub density: f32,
+    /// Friction coefficient.
+    pub friction: f32,
 }
 
 /// The catalogue, in the paper's order.
-pub const CATALOGUE: [ObjectSpec; 7] = [
+pub static CATALOGUE: [ObjectSpec; 7] = [
     ObjectSpec {
-        kind: ObjectKind::Stick,
         name: "stick",
         color: [0.85, 0.15, 0.15],
         boxes: &[BAR],
         note: "graspable at -10, 0, +10",
         rests_on_end: false,
+        density: WOOD_DENSITY,
+        friction: WOOD_FRICTION,
     },
     ObjectSpec {
-        kind: ObjectKind::Spindle,
         name: "spindle",
         color: [0.15, 0.65, 0.2],
         boxes: &[BAR, cm_box("flange", [0.0, 0.0, 0.0], [2.0, 9.0, 9.0])],
         note: "graspable at -10 and +10, not at 0",
         rests_on_end: false,
+        density: WOOD_DENSITY,
+        friction: WOOD_FRICTION,
     },
     ObjectSpec {
-        kind: ObjectKind::Mallet,
         name: "mallet",
         color: [0.2, 0.35, 0.9],
         boxes: &[
@@ -121,9 +172,10 @@ pub const CATALOGUE: [ObjectSpec; 7] = [
         ],
         note: "graspable at 0, near its centre of mass; not at +10 (the head)",
         rests_on_end: true,
+        density: WOOD_DENSITY,
+        friction: WOOD_FRICTION,
     },
     ObjectSpec {
-        kind: ObjectKind::Dumbbell,
         name: "dumbbell",
         color: [0.95, 0.75, 0.1],
         boxes: &[
@@ -133,17 +185,19 @@ pub const CATALOGUE: [ObjectSpec; 7] = [
         ],
         note: "graspable only at 0",
         rests_on_end: false,
+        density: WOOD_DENSITY,
+        friction: WOOD_FRICTION,
     },
     ObjectSpec {
-        kind: ObjectKind::Beam,
         name: "beam",
         color: [0.6, 0.35, 0.15],
         boxes: &[cm_box("beam", [0.0, 0.0, 0.0], [30.0, 10.0, 5.0])],
         note: "too wide for the gripper; can be pushed along",
         rests_on_end: false,
+        density: WOOD_DENSITY,
+        friction: WOOD_FRICTION,
     },
     ObjectSpec {
-        kind: ObjectKind::HFrame,
         name: "h-frame",
         color: [0.6, 0.2, 0.8],
         boxes: &[
@@ -153,9 +207,10 @@ pub const CATALOGUE: [ObjectSpec; 7] = [
         ],
         note: "binds by opening the gripper between the legs",
         rests_on_end: false,
+        density: WOOD_DENSITY,
+        friction: WOOD_FRICTION,
     },
     ObjectSpec {
-        kind: ObjectKind::PiFrame,
         name: "pi-frame",
         color: [0.1, 0.75, 0.8],
         boxes: &[
@@ -165,6 +220,8 @@ pub const CATALOGUE: [ObjectSpec; 7] = [
         ],
         note: "binds by opening the gripper between the legs",
         rests_on_end: false,
+        density: WOOD_DENSITY,
+        friction: WOOD_FRICTION,
     },
 ];
 
@@ -180,14 +237,56 @@ impl ObjectKind {
         ObjectKind::PiFrame,
     ];
 
-    /// The object's catalogue entry.
+    /// The object's definition.
     pub fn spec(self) -> &'static ObjectSpec {
-        &CATALOGUE[self as usize]
+        self.0
     }
 
     /// The name users type.
     pub fn name(self) -> &'static str {
         self.spec().name
+    }
+
+    /// Where the object is in the paper's catalogue; `None` for a user
+    /// object.
+    pub fn builtin_index(self) -> Option<usize> {
+        CATALOGUE.iter().position(|s| std::ptr::eq(s, self.0))
+    }
+
+    /// A handle on a user object's definition (with no note and resting
+    /// level): the same handle for every equal definition in this process,
+    /// so that loading one file twice gives equal objects. Definitions live
+    /// as long as the process; each distinct one is kept once.
+    pub fn intern(
+        name: &str,
+        color: [f32; 3],
+        boxes: &[ObjectBox],
+        density: f32,
+        friction: f32,
+    ) -> ObjectKind {
+        static USER: Mutex<Vec<&'static ObjectSpec>> = Mutex::new(Vec::new());
+        let mut user = USER.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        let same = |k: &ObjectSpec| {
+            k.name == name
+                && k.color == color
+                && k.boxes == boxes
+                && k.density == density
+                && k.friction == friction
+        };
+        if let Some(known) = user.iter().find(|k| same(k)) {
+            return ObjectKind(known);
+        }
+        let leaked: &'static ObjectSpec = Box::leak(Box::new(ObjectSpec {
+            name: Box::leak(name.to_owned().into_boxed_str()),
+            color,
+            boxes: Box::leak(boxes.to_vec().into_boxed_slice()),
+            note: "user object",
+            rests_on_end: false,
+            density,
+            friction,
+        }));
+        user.push(leaked);
+        ObjectKind(leaked)
     }
 
     /// The boxes, in corner order.
@@ -220,7 +319,7 @@ impl ObjectKind {
     pub fn mass(self) -> f32 {
         self.boxes()
             .iter()
-            .map(|b| b.size[0] * b.size[1] * b.size[2] * WOOD_DENSITY)
+            .map(|b| b.size[0] * b.size[1] * b.size[2] * self.spec().density)
             .sum()
     }
 
@@ -247,26 +346,74 @@ impl fmt::Display for ObjectKind {
 
 /// An object name that is not in the catalogue.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error(
-    "unknown object {given}: expected one of stick, spindle, mallet, dumbbell, beam, h-frame, pi-frame"
-)]
+#[error("unknown object {given}: expected one of {known}")]
 pub struct UnknownObject {
     /// What was given, quoted and cut to a short prefix.
     pub given: String,
+    /// The names that are known, comma-separated.
+    pub known: String,
 }
 
+/// The objects one server offers: the paper's seven, in its order, then the
+/// user objects of its objects files, in file order.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Catalogue {
+    objects: Vec<ObjectKind>,
+}
+
+impl Default for Catalogue {
+    fn default() -> Self {
+        Catalogue::paper()
+    }
+}
+
+impl Catalogue {
+    /// The paper's seven.
+    pub fn paper() -> Catalogue {
+        Catalogue {
+            objects: ObjectKind::ALL.to_vec(),
+        }
+    }
+
+    /// The seven and `user` after them. The caller has checked that the
+    /// names are unique ([`crate::objects_file`] does).
+    pub fn with_user(user: impl IntoIterator<Item = ObjectKind>) -> Catalogue {
+        let mut c = Catalogue::paper();
+        c.objects.extend(user);
+        c
+    }
+
+    /// Every object, the seven first.
+    pub fn objects(&self) -> &[ObjectKind] {
+        &self.objects
+    }
+
+    /// The object a user named (case and surrounding blanks aside).
+    pub fn find(&self, name: &str) -> Result<ObjectKind, UnknownObject> {
+        let wanted = name.trim().to_ascii_lowercase();
+        self.objects
+            .iter()
+            .copied()
+            .find(|o| o.name() == wanted)
+            .ok_or_else(|| UnknownObject {
+                given: crate::text::excerpt(name),
+                known: self
+                    .objects
+                    .iter()
+                    .map(|o| o.name())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    }
+}
+
+/// One of the paper's seven, by name (a user object needs its server's
+/// [`Catalogue`]).
 impl FromStr for ObjectKind {
     type Err = UnknownObject;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let wanted = s.trim().to_ascii_lowercase();
-        CATALOGUE
-            .iter()
-            .find(|o| o.name == wanted)
-            .map(|o| o.kind)
-            .ok_or_else(|| UnknownObject {
-                given: crate::text::excerpt(s),
-            })
+        Catalogue::paper().find(s)
     }
 }
 
@@ -285,7 +432,10 @@ mod tests {
     fn names_round_trip_and_unknown_names_are_refused() {
         for o in ObjectKind::ALL {
             assert_eq!(o.name().parse::<ObjectKind>().unwrap(), o);
-            assert_eq!(CATALOGUE[o as usize].kind, o);
+            assert_eq!(
+                o.builtin_index().map(|i| ObjectKind(&CATALOGUE[i])),
+                Some(o)
+            );
         }
         let err = "hammer".parse::<ObjectKind>().unwrap_err();
         assert!(err.to_string().contains("h-frame"), "{err}");

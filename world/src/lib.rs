@@ -14,6 +14,7 @@
 pub mod behavior;
 pub mod catalogue;
 pub mod math;
+pub mod objects_file;
 pub mod observation;
 pub mod render;
 pub mod robot;
@@ -22,7 +23,8 @@ pub mod text;
 pub mod world;
 
 pub use behavior::{ACTIONS, Behavior, BehaviorError, BehaviorKind, parse_sequence};
-pub use catalogue::{CATALOGUE, ObjectKind};
+pub use catalogue::{CATALOGUE, Catalogue, ObjectKind};
+pub use objects_file::{ObjectsFileError, load_objects_files, parse_objects};
 pub use observation::{FLAT_LEN, Observation};
 pub use render::{Camera, CameraView, Image, RenderError};
 pub use world::{

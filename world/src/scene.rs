@@ -3,7 +3,7 @@
 
 use rapier3d::prelude::*;
 
-use crate::catalogue::{ObjectKind, WOOD_DENSITY, WOOD_FRICTION};
+use crate::catalogue::ObjectKind;
 use crate::robot::{
     ArmPose, ELBOW, FINGER_SIZE, FOREARM, JOINTS, LEFT_FINGER, Link, PALM_OFFSET, RIGHT_FINGER,
     SHOULDER, SHOULDER_HEIGHT, UPPER_ARM, WAIST, WRIST_PITCH, WRIST_ROLL,
@@ -453,8 +453,8 @@ pub fn add_object(s: &mut PhysicsSets, kind: ObjectKind, pose: Pose) -> ObjectHa
         s.colliders.insert_with_parent(
             ColliderBuilder::cuboid(b.size[0] / 2.0, b.size[1] / 2.0, b.size[2] / 2.0)
                 .translation(Vector::from(b.centre))
-                .density(WOOD_DENSITY)
-                .friction(WOOD_FRICTION)
+                .density(kind.spec().density)
+                .friction(kind.spec().friction)
                 .collision_groups(groups(G_OBJECT, G_TABLE | G_ARM | G_HAND)),
             body,
             &mut s.bodies,

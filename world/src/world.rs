@@ -515,6 +515,11 @@ impl World {
             .collect()
     }
 
+    /// The hand's contact forces after the last physics step.
+    pub fn touch(&self) -> Touch {
+        self.touch
+    }
+
     /// Whether the object is out of the reachable zone or off the table.
     pub fn object_out_of_reach(&self) -> bool {
         let p = self.bodies()[self.object.body].translation();
@@ -1062,7 +1067,8 @@ impl World {
             .map_or(0.0, |l| l.joint.coords()[axis as usize])
     }
 
-    fn object_speed(&self) -> f32 {
+    /// The object's speed: linear (m/s) plus a tenth of angular (rad/s).
+    pub fn object_speed(&self) -> f32 {
         let b = &self.bodies()[self.object.body];
         b.linvel().length() + 0.1 * b.angvel().length()
     }
