@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Instant;
 
-use affordance_world::{ObjectKind, parse_sequence};
+use affordance_world::{Catalogue, ObjectKind, parse_sequence};
 use anyhow::{Context, bail};
 use babbler::client::Target;
 use babbler::experiment::{self, ObjectRun, Plan, Progress, SettingsMismatch};
@@ -39,6 +39,11 @@ struct Global {
     /// PEM certificate of the CA that signed the servers' TLS certificates.
     #[arg(long, global = true)]
     ca_cert: Option<PathBuf>,
+    /// An objects file (TOML; repeatable): user-defined objects for the
+    /// embedded server, beside the seven. Not with --server: load them on
+    /// that server (`sim-server --objects`).
+    #[arg(long = "objects", global = true, value_name = "FILE")]
+    objects: Vec<PathBuf>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -54,7 +59,8 @@ enum Command {
 
 #[derive(Args, Debug)]
 struct LearnArgs {
-    /// An object name, or `all`.
+    /// An object name (the seven's, or one of --objects), or `all` (every
+    /// object the server offers).
     #[arg(long)]
     object: String,
     /// Simulated minutes of babbling and tests per object.
@@ -204,17 +210,26 @@ fn main() -> ExitCode {
     }
 }
 
-fn parse_object(name: &str) -> anyhow::Result<ObjectKind> {
-    name.parse()
-        .map_err(|e: affordance_world::catalogue::UnknownObject| Usage(e.to_string()).into())
+fn parse_object(catalogue: &Catalogue, name: &str) -> anyhow::Result<ObjectKind> {
+    catalogue
+        .find(name)
+        .map_err(|e| Usage(e.to_string()).into())
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
+    if !cli.global.objects.is_empty() && !cli.global.servers.is_empty() {
+        bail!(Usage(
+            "--objects is for the embedded server: with --server, load the file on that server (sim-server --objects FILE)".into()
+        ));
+    }
+    // A bad file is a mistake in what was typed: exit 2, naming the field.
+    let catalogue = affordance_world::load_objects_files(&cli.global.objects)
+        .map_err(|e| Usage(e.to_string()))?;
     // Check what was typed before starting anything.
     match &cli.command {
         Command::Learn(a) => {
             if a.object != "all" {
-                parse_object(&a.object)?;
+                parse_object(&catalogue, &a.object)?;
             }
             if !(a.sim_minutes.is_finite() && a.sim_minutes > 0.0 && a.sim_minutes <= 100_000.0) {
                 bail!(Usage(format!(
@@ -232,7 +247,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Run(a) => {
             a.detection.check()?;
-            parse_object(&a.object)?;
+            parse_object(&catalogue, &a.object)?;
             parse_sequence(&a.sequence).map_err(|e| Usage(format!("the sequence: {e}")))?;
         }
         Command::Verify(a) => {
@@ -244,7 +259,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 .check()?;
             }
             if let Some(o) = &a.object {
-                parse_object(o)?;
+                parse_object(&catalogue, o)?;
             }
         }
     }
@@ -272,6 +287,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     let urls = if cli.global.servers.is_empty() {
         let config = sim_server::server::ServerConfig {
             max_sessions: 64,
+            catalogue: catalogue.clone(),
             ..Default::default()
         };
         let server = sim_server::server::Loopback::start_on(&server_rt, config)
@@ -292,17 +308,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         })
         .collect();
     match cli.command {
-        Command::Learn(a) => learn(&connections, a),
-        Command::Run(a) => run_sequence(&connections[0], a),
-        Command::Verify(a) => verify(&connections[0], a),
+        Command::Learn(a) => learn(&connections, &catalogue, a),
+        Command::Run(a) => run_sequence(&connections[0], &catalogue, a),
+        Command::Verify(a) => verify(&connections[0], &catalogue, a),
     }
 }
 
-fn learn(connections: &[Target], a: LearnArgs) -> anyhow::Result<()> {
+fn learn(connections: &[Target], catalogue: &Catalogue, a: LearnArgs) -> anyhow::Result<()> {
     let objects: Vec<ObjectKind> = if a.object == "all" {
-        ObjectKind::ALL.to_vec()
+        catalogue.objects().to_vec()
     } else {
-        vec![parse_object(&a.object)?]
+        vec![parse_object(catalogue, &a.object)?]
     };
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let bars = MultiProgress::new();
@@ -434,8 +450,8 @@ impl Progress for Bar {
     }
 }
 
-fn run_sequence(conn: &Target, a: RunArgs) -> anyhow::Result<()> {
-    let object = parse_object(&a.object)?;
+fn run_sequence(conn: &Target, catalogue: &Catalogue, a: RunArgs) -> anyhow::Result<()> {
+    let object = parse_object(catalogue, &a.object)?;
     let sequence = parse_sequence(&a.sequence).map_err(|e| Usage(e.to_string()))?;
     let (mut env, perception, _) = experiment::open_session(
         conn,
@@ -512,7 +528,7 @@ fn run_sequence(conn: &Target, a: RunArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn verify(conn: &Target, a: VerifyArgs) -> anyhow::Result<()> {
+fn verify(conn: &Target, catalogue: &Catalogue, a: VerifyArgs) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(&a.table)
         .with_context(|| format!("reading {}", a.table.display()))?;
     let saved: TableJson = serde_json::from_str(&text).map_err(|e| {
@@ -521,7 +537,7 @@ fn verify(conn: &Target, a: VerifyArgs) -> anyhow::Result<()> {
             a.table.display()
         ))
     })?;
-    let object = parse_object(a.object.as_deref().unwrap_or(&saved.object))?;
+    let object = parse_object(catalogue, a.object.as_deref().unwrap_or(&saved.object))?;
     // Judged as the table was made, unless told otherwise.
     let p = &saved.provenance;
     let detection = experiment::Detection {

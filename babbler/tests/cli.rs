@@ -572,3 +572,90 @@ fn killed_at_any_moment_a_run_leaves_whole_tables_and_resumes_without_loss() {
         assert!(last.contains(s), "the finished run lost {s:?}");
     }
 }
+
+const T_BAR: &str = "[[object]]\nname = \"t-bar\"\ncolor = [0.9, 0.5, 0.1]\n\
+                     [[object.box]]\nsize = [30, 2.5, 2.5]\nat = [0, 0]\n\
+                     [[object.box]]\nsize = [2.5, 12.5, 2.5]\nat = [13.75, 0]\n";
+
+#[test]
+fn objects_from_a_file_are_learned_by_the_embedded_server() {
+    let dir = temp_dir("objects");
+    let file = dir.join("objects.toml");
+    std::fs::write(&file, T_BAR).unwrap();
+    let out = dir.join("tables");
+    succeeds(
+        babbler()
+            .arg("--objects")
+            .arg(&file)
+            .args([
+                "learn",
+                "--object",
+                "t-bar",
+                "--sim-minutes",
+                "0.5",
+                "--seed",
+                "2",
+                "--out",
+            ])
+            .arg(&out),
+    );
+    let table: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("t-bar.json")).unwrap()).unwrap();
+    assert_eq!(table["object"], "t-bar");
+    assert!(table["sim_seconds"].as_f64().unwrap() >= 30.0, "{table}");
+    // `run` knows it too; without the file, nothing does.
+    let run = succeeds(babbler().arg("--objects").arg(&file).args([
+        "run",
+        "--object",
+        "t-bar",
+        "--seed",
+        "1",
+        "--json",
+        "touch-object(0) close-gripper",
+    ]));
+    let json: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(json["object"], "t-bar");
+    let without = babbler()
+        .args(["run", "--object", "t-bar", "--seed", "1", "close-gripper"])
+        .output()
+        .unwrap();
+    assert_eq!(without.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&without.stderr).contains("unknown object"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_objects_file_or_one_with_a_remote_server_exits_2() {
+    let dir = temp_dir("bad-objects");
+    let file = dir.join("bad.toml");
+    std::fs::write(&file, T_BAR.replace("color", "colour")).unwrap();
+    let bad = babbler()
+        .arg("--objects")
+        .arg(&file)
+        .args(["learn", "--object", "t-bar", "--sim-minutes", "0.5"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("bad.toml") && err.contains("\"t-bar\"") && err.contains("colour"),
+        "{err}"
+    );
+    std::fs::write(&file, T_BAR).unwrap();
+    let remote = babbler()
+        .arg("--objects")
+        .arg(&file)
+        .args([
+            "--server",
+            "http://127.0.0.1:9",
+            "learn",
+            "--object",
+            "t-bar",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&remote.stderr);
+    assert_eq!(remote.status.code(), Some(2), "{err}");
+    assert!(err.contains("sim-server --objects"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
