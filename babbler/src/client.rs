@@ -146,6 +146,26 @@ pub struct GrpcEnv {
     requests: u64,
 }
 
+/// The specification of the server at `conn` (retried while it is down or
+/// restarting, as every call is).
+pub fn fetch_spec(conn: &Target) -> Result<v1::Spec, EnvError> {
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| EnvError::Other(format!("cannot start a runtime: {e}")))?;
+    let client = {
+        let _inside = rt.enter();
+        conn.client("--token")?
+    };
+    let quiet = |_: &str| {};
+    rt.block_on(with_retry("GetSpec", &conn.url, &quiet, || {
+        let mut c = client.clone();
+        async move { c.get_spec(v1::GetSpecRequest {}).await }
+    }))
+    .map(|r| r.into_inner())
+    .map_err(|s| env_error("GetSpec", &conn.url, s))
+}
+
 impl GrpcEnv {
     /// Creates a session for `object` on the server.
     pub fn new(

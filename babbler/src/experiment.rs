@@ -9,7 +9,8 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use affordance_world::{ACTIONS, Behavior, ObjectKind};
+use affordance_world::catalogue::ObjectBox;
+use affordance_world::{ACTIONS, Behavior, Catalogue, ObjectKind};
 use anyhow::{Context, bail};
 
 use crate::budget::Counts;
@@ -100,6 +101,57 @@ pub fn object_seed(seed: u64, object: ObjectKind) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)
+}
+
+/// The objects a server offers, from its specification: the seven by name,
+/// and each user object rebuilt from the boxes it publishes (so that a
+/// learner on a remote server knows what the Spec says, and nothing else).
+pub fn catalogue_from_spec(spec: &affordance_proto::v1::Spec) -> Result<Catalogue, String> {
+    let paper = Catalogue::paper();
+    let mut user = Vec::new();
+    for o in &spec.objects {
+        if !o.user_defined {
+            paper
+                .find(&o.name)
+                .map_err(|_| format!("the server lists {:?} as one of the seven", o.name))?;
+            continue;
+        }
+        let bad = |what: &str| format!("the server's object {:?} has {what}", o.name);
+        let color: [f32; 3] = o
+            .color
+            .as_slice()
+            .try_into()
+            .map_err(|_| bad("a colour that is not RGB"))?;
+        if o.boxes.is_empty() || o.boxes.len() > affordance_world::objects_file::MAX_BOXES {
+            return Err(bad("no boxes, or more than 3"));
+        }
+        let boxes = o
+            .boxes
+            .iter()
+            .zip(affordance_world::objects_file::BOX_NAMES)
+            .map(|(b, name)| {
+                let m = |v: &[f64]| -> Result<[f32; 3], String> {
+                    let v: [f64; 3] = v
+                        .try_into()
+                        .map_err(|_| bad("a box without 3 sizes or coordinates"))?;
+                    Ok(v.map(|x| (x / 100.0) as f32))
+                };
+                Ok(ObjectBox {
+                    name,
+                    centre: m(&b.at_cm)?,
+                    size: m(&b.size_cm)?,
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        user.push(ObjectKind::intern(
+            &o.name,
+            color,
+            &boxes,
+            o.density as f32,
+            o.friction as f32,
+        ));
+    }
+    Ok(Catalogue::with_user(user))
 }
 
 /// Opens a session for `object` and reads the server's layout for

@@ -216,6 +216,36 @@ fn parse_object(catalogue: &Catalogue, name: &str) -> anyhow::Result<ObjectKind>
         .map_err(|e| Usage(e.to_string()).into())
 }
 
+/// A name checked before anything starts: against the seven and the files
+/// of --objects for the embedded server; for remote servers only a name
+/// that no server could offer (the servers' own lists are read later).
+fn check_object(catalogue: &Catalogue, remote: bool, name: &str) -> anyhow::Result<()> {
+    if remote {
+        return Ok(());
+    }
+    parse_object(catalogue, name).map(|_| ())
+}
+
+/// The objects the servers offer, from their specifications: the seven and
+/// what their objects files define. Every server must offer the same.
+fn remote_catalogue(connections: &[Target]) -> anyhow::Result<Catalogue> {
+    let mut first: Option<(Catalogue, &str)> = None;
+    for conn in connections {
+        let spec = babbler::client::fetch_spec(conn)?;
+        let catalogue = babbler::experiment::catalogue_from_spec(&spec)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", conn.url))?;
+        match &first {
+            None => first = Some((catalogue, &conn.url)),
+            Some((c, url)) if *c != catalogue => bail!(Usage(format!(
+                "{url} and {} offer different objects: give servers loaded with the same objects files",
+                conn.url
+            ))),
+            Some(_) => {}
+        }
+    }
+    Ok(first.map(|(c, _)| c).unwrap_or_default())
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
     if !cli.global.objects.is_empty() && !cli.global.servers.is_empty() {
         bail!(Usage(
@@ -225,11 +255,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     // A bad file is a mistake in what was typed: exit 2, naming the field.
     let catalogue = affordance_world::load_objects_files(&cli.global.objects)
         .map_err(|e| Usage(e.to_string()))?;
+    let remote = !cli.global.servers.is_empty();
     // Check what was typed before starting anything.
     match &cli.command {
         Command::Learn(a) => {
             if a.object != "all" {
-                parse_object(&catalogue, &a.object)?;
+                check_object(&catalogue, remote, &a.object)?;
             }
             if !(a.sim_minutes.is_finite() && a.sim_minutes > 0.0 && a.sim_minutes <= 100_000.0) {
                 bail!(Usage(format!(
@@ -247,7 +278,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Run(a) => {
             a.detection.check()?;
-            parse_object(&catalogue, &a.object)?;
+            check_object(&catalogue, remote, &a.object)?;
             parse_sequence(&a.sequence).map_err(|e| Usage(format!("the sequence: {e}")))?;
         }
         Command::Verify(a) => {
@@ -259,7 +290,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 .check()?;
             }
             if let Some(o) = &a.object {
-                parse_object(&catalogue, o)?;
+                check_object(&catalogue, remote, o)?;
             }
         }
     }
@@ -307,6 +338,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             ca_option: "--ca-cert",
         })
         .collect();
+    // A remote server's objects are what it lists; the seven need no call.
+    let known = |name: &str| name != "all" && catalogue.find(name).is_ok();
+    let named = match &cli.command {
+        Command::Learn(a) => Some(a.object.as_str()),
+        Command::Run(a) => Some(a.object.as_str()),
+        // The table's object, read later, may be any the server offers.
+        Command::Verify(a) => Some(a.object.as_deref().unwrap_or("all")),
+    };
+    let catalogue = match named {
+        Some(name) if remote && !known(name) => remote_catalogue(&connections)?,
+        _ => catalogue,
+    };
     match cli.command {
         Command::Learn(a) => learn(&connections, &catalogue, a),
         Command::Run(a) => run_sequence(&connections[0], &catalogue, a),

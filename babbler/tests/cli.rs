@@ -659,3 +659,47 @@ fn a_bad_objects_file_or_one_with_a_remote_server_exits_2() {
     assert!(err.contains("sim-server --objects"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_remote_servers_user_objects_are_read_from_its_spec() {
+    let dir = temp_dir("remote-objects");
+    let file = dir.join("objects.toml");
+    std::fs::write(&file, T_BAR).unwrap();
+    let rt = tokio::runtime::Runtime::new().unwrap();
+    let config = sim_server::server::ServerConfig {
+        catalogue: affordance_world::load_objects_files(&[&file]).unwrap(),
+        ..Default::default()
+    };
+    let server = sim_server::server::Loopback::start_on(&rt, config).unwrap();
+    let out = dir.join("tables");
+    succeeds(
+        babbler()
+            .args(["--server", &server.url()])
+            .args([
+                "learn",
+                "--object",
+                "t-bar",
+                "--sim-minutes",
+                "0.3",
+                "--seed",
+                "5",
+                "--out",
+            ])
+            .arg(&out),
+    );
+    let table = read_json(&out.join("t-bar.json"));
+    assert_eq!(table["object"], "t-bar");
+    let unknown = babbler()
+        .args(["--server", &server.url()])
+        .args(["run", "--object", "u-bar", "--seed", "1", "h0"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&unknown.stderr);
+    assert_eq!(unknown.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("unknown object") && err.contains("t-bar"),
+        "{err}"
+    );
+    drop(server);
+    let _ = std::fs::remove_dir_all(&dir);
+}

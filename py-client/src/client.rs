@@ -35,10 +35,14 @@ fn runtime() -> Result<Runtime, Failure> {
 /// talks to it, and a notebook may sit idle for hours (the runtime, and so
 /// the client's answers to pings, with it): its sessions never expire and
 /// its connection is never closed for silence.
-fn embedded_server(rt: &Runtime) -> Result<(String, Loopback), Failure> {
+fn embedded_server(
+    rt: &Runtime,
+    catalogue: affordance_world::Catalogue,
+) -> Result<(String, Loopback), Failure> {
     let config = sim_server::server::ServerConfig {
         idle_timeout: Duration::MAX,
         connection_silence: Duration::MAX,
+        catalogue,
         ..Default::default()
     };
     let server = Loopback::start_on(rt, config).map_err(|e| {
@@ -205,7 +209,8 @@ impl Client {
     /// Connects to the server at `address`, or starts one embedded in this
     /// process when `address` is None, and reads its specification. Every
     /// Step is judged by the detection rule `detect` (`"paper"` or
-    /// `"follow"`) with `i2_threshold` for the rule `follow`.
+    /// `"follow"`) with `i2_threshold` for the rule `follow`. An embedded
+    /// server also offers the user objects of the objects files `objects`.
     #[new]
     #[pyo3(signature = (
         address = None,
@@ -213,7 +218,9 @@ impl Client {
         ca_cert = None,
         detect = "paper",
         i2_threshold = DEFAULT_I2_THRESHOLD,
+        objects = None,
     ))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         address: Option<String>,
@@ -221,13 +228,21 @@ impl Client {
         ca_cert: Option<Vec<u8>>,
         detect: &str,
         i2_threshold: f64,
+        objects: Option<Vec<std::path::PathBuf>>,
     ) -> PyResult<Self> {
+        let objects = objects.unwrap_or_default();
         let (detect, i2_threshold) = detection(detect, i2_threshold)?;
         let rt = runtime()?;
         let (url, stop, embedded) = match address {
             Some(a) => {
                 affordance_proto::connect::parse_server_url(&a)
                     .map_err(|e| Failure::invalid(format!("address: {e}")))?;
+                if !objects.is_empty() {
+                    return Err(Failure::invalid(
+                        "objects is for the embedded server: load the file on the server at address (sim-server --objects FILE)",
+                    )
+                    .into());
+                }
                 (a, None, false)
             }
             None => {
@@ -237,7 +252,11 @@ impl Client {
                     )
                     .into());
                 }
-                let (url, server) = embedded_server(&rt)?;
+                // Each object is placed and settled once: without the GIL.
+                let catalogue = py
+                    .detach(|| affordance_world::load_objects_files(&objects))
+                    .map_err(|e| Failure::invalid(e.to_string()))?;
+                let (url, server) = embedded_server(&rt, catalogue)?;
                 (url, Some(server), true)
             }
         };
@@ -356,6 +375,17 @@ impl Client {
             x.set_item("name", &o.name)?;
             x.set_item("color", o.color.clone())?;
             x.set_item("corner_count", o.corner_count)?;
+            let boxes = PyList::empty(py);
+            for b in &o.boxes {
+                let bx = PyDict::new(py);
+                bx.set_item("size_cm", b.size_cm.clone())?;
+                bx.set_item("at_cm", b.at_cm.clone())?;
+                boxes.append(bx)?;
+            }
+            x.set_item("boxes", boxes)?;
+            x.set_item("user_defined", o.user_defined)?;
+            x.set_item("density", o.density)?;
+            x.set_item("friction", o.friction)?;
             objects.append(x)?;
         }
         d.set_item("objects", objects)?;
@@ -638,7 +668,7 @@ pub fn bench_rust_steps(
         let (url, _server) = match address {
             Some(a) => (a, None),
             None => {
-                let (url, server) = embedded_server(&server_rt)?;
+                let (url, server) = embedded_server(&server_rt, Default::default())?;
                 (url, Some(server))
             }
         };

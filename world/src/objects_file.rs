@@ -61,7 +61,7 @@ const BOX_FIELDS: &str = "size, at";
 
 /// Names of user boxes, in file order (the catalogue's boxes have names; a
 /// user's box is its position).
-const BOX_NAMES: [&str; MAX_BOXES] = ["box 1", "box 2", "box 3"];
+pub const BOX_NAMES: [&str; MAX_BOXES] = ["box 1", "box 2", "box 3"];
 
 /// The objects defined in `text` (the contents of `file`), checked against
 /// one another and against `taken` (the names already in the catalogue: the

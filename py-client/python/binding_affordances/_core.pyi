@@ -56,6 +56,15 @@ class SpecBehavior(TypedDict):
     summary: str
 
 @type_check_only
+class SpecObjectBox(TypedDict):
+    """One box of an object, in the object frame (u along the main axis, v across, w up)."""
+
+    #: Full size along u, v, w (cm).
+    size_cm: list[float]
+    #: Centre: u, v, w (cm).
+    at_cm: list[float]
+
+@type_check_only
 class SpecObject(TypedDict):
     """One object of ``Spec["objects"]``."""
 
@@ -63,6 +72,13 @@ class SpecObject(TypedDict):
     #: R, G, B in 0..1.
     color: list[float]
     corner_count: int
+    #: The boxes, in corner order.
+    boxes: list[SpecObjectBox]
+    #: Whether an objects file defined it (not one of the paper's seven).
+    user_defined: bool
+    #: kg/m³.
+    density: float
+    friction: float
 
 @type_check_only
 class SpecLayoutBlock(TypedDict):
@@ -169,9 +185,11 @@ class Client:
         # DEFAULT_I2_THRESHOLD (0.5): the signature the core publishes names
         # no value for it.
         i2_threshold: float = ...,
+        objects: list[str] | None = None,
     ) -> Client:
         """Connect to ``address`` (``http://host:port`` or ``https://…``), or start an
-        embedded server when it is None; reads the server's specification.
+        embedded server when it is None, offering the user objects of the objects
+        files ``objects`` too; reads the server's specification.
 
         Every ``step`` is judged by the detection rule ``detect`` (``"paper"`` or
         ``"follow"``); ``"follow"`` also needs I2 below ``i2_threshold`` (finite, > 0).

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, SupportsFloat
 
 import gymnasium
@@ -155,7 +156,8 @@ class BindingAffordancesEnv(gymnasium.Env):
 
     | argument             | default    | meaning                                                        |
     |----------------------|------------|----------------------------------------------------------------|
-    | `object`             | `"stick"`  | one of the seven names, or `"random"` (drawn each episode)     |
+    | `object`             | `"stick"`  | one of the server's objects (the seven, and those of `objects`), or `"random"` (drawn each episode) |
+    | `objects`            | `None`     | an objects file (TOML, a path) or a list of them: user-defined objects for the embedded server |
     | `address`            | `None`     | `None`: a server embedded in this process; else a URL such as `"http://host:50051"` or `"https://…"` |
     | `token`              | `None`     | bearer token of a server started with `--token`                |
     | `ca_cert`            | `None`     | for `https://`: the CA certificate to trust (a path, or PEM bytes) |
@@ -207,6 +209,7 @@ class BindingAffordancesEnv(gymnasium.Env):
         render_size: tuple[int, int] = (320, 240),
         detect: str = "paper",
         i2_threshold: float = DEFAULT_I2_THRESHOLD,
+        objects: str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | None = None,
     ) -> None:
         if obs_mode not in _OBS_MODES:
             raise InvalidArgumentError(
@@ -253,6 +256,7 @@ class BindingAffordancesEnv(gymnasium.Env):
             ca_cert=_read_ca_cert(ca_cert),
             detect=detect,
             i2_threshold=float(i2_threshold),
+            objects=_objects_files(objects),
         )
         spec: Spec = self._client.spec()
         self.spec_from_server: Spec = spec
@@ -448,6 +452,25 @@ class BindingAffordancesEnv(gymnasium.Env):
             out[name] = values[off : off + n].reshape(shape)
         out["corner_mask"] = (np.arange(self._corner_slots) < corner_count).astype(np.int8)
         return out
+
+
+def _objects_files(
+    objects: str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | None,
+) -> list[str] | None:
+    if objects is None:
+        return None
+    if isinstance(objects, (str, os.PathLike)):
+        objects = [objects]
+    if isinstance(objects, (bytes, bytearray)) or not isinstance(objects, Sequence):
+        raise InvalidArgumentError(
+            f"objects={objects!r}: give the path of an objects file, or a list of paths"
+        )
+    files = []
+    for f in objects:
+        if not isinstance(f, (str, os.PathLike)):
+            raise InvalidArgumentError(f"objects: {f!r} is not a path")
+        files.append(os.fspath(f))
+    return files
 
 
 def _read_ca_cert(ca_cert: str | bytes | os.PathLike[str] | None) -> bytes | None:
