@@ -144,6 +144,8 @@ pub struct GrpcEnv {
     notify: Box<dyn Fn(&str) + Send>,
     /// The last Step's or Reset's request id.
     requests: u64,
+    /// The first observation of the first session, and its corner count.
+    first: (Vec<f32>, usize),
 }
 
 /// The specification of the server at `conn` (retried while it is down or
@@ -196,6 +198,7 @@ impl GrpcEnv {
             last: 0.0,
             notify,
             requests: 0,
+            first: (Vec::new(), 0),
         };
         env.open()?;
         Ok(env)
@@ -226,9 +229,20 @@ impl GrpcEnv {
             .map_err(|s| env_error("CreateSession", &self.url, s))?
             .into_inner();
         self.offset += self.last;
+        if self.first.0.is_empty()
+            && let Some(o) = &r.observation
+        {
+            self.first = (o.values.clone(), o.corner_count as usize);
+        }
         self.last = r.observation.map(|o| o.sim_time).unwrap_or(0.0);
         self.session = r.session_id;
         Ok(())
+    }
+
+    /// The first observation of the first session (the object as placed)
+    /// and its corner count.
+    pub fn first_observation(&self) -> (&[f32], usize) {
+        (&self.first.0, self.first.1)
     }
 
     /// The server's specification.

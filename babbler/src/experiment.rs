@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use affordance_world::catalogue::ObjectBox;
-use affordance_world::{ACTIONS, Behavior, Catalogue, ObjectKind};
+use affordance_world::{ACTIONS, Behavior, Catalogue, ObjectKind, parse_sequence};
 use anyhow::{Context, bail};
 
 use crate::budget::Counts;
@@ -21,6 +21,7 @@ use crate::report::markdown_report;
 use crate::results::{
     Provenance, RepeatSummary, RunReport, StepReport, TableJson, per_frame, solver_text,
 };
+use crate::shape::Shape;
 use crate::table::Table;
 
 /// A checkpoint (or table) made with other settings than the ones given:
@@ -75,6 +76,9 @@ pub struct Plan {
     pub resume: bool,
     /// Runs per object (`run-<r>/` each when more than one).
     pub repeat: u32,
+    /// A folder of familiar objects' tables to carry entries over from
+    /// before babbling (`--prior`).
+    pub prior: Option<PathBuf>,
 }
 
 /// One object's finished run.
@@ -248,7 +252,10 @@ pub fn learn_object(
         server_version: spec.version.clone(),
         solver: solver_text(&spec),
         servers,
+        prior: plan.prior.as_ref().map(|p| p.display().to_string()),
     };
+    let (values, corners) = env.first_observation();
+    let shape = Shape::from_observation(&perception.layout, values, corners);
 
     // Resume from a checkpoint: its entries and what it had used.
     let (mut table, counts) = match (plan.resume, std::fs::read_to_string(&json_path)) {
@@ -308,7 +315,31 @@ pub fn learn_object(
     let mut learner = Learner::new(config, &perception, counts);
     let mut checkpoint_error = None;
     let mut last_checkpoint = 0u64;
-    learner.learn(&mut env, &mut table, &mut |event, table, counts| {
+    let prior = match (&plan.prior, &shape) {
+        (Some(dir), Some(shape)) => {
+            let (familiar, without) =
+                crate::prior::read_prior(dir, name).map_err(anyhow::Error::msg)?;
+            if !without.is_empty() {
+                progress.notice(&format!(
+                    "{name}: --prior passes over tables without a shape: {}",
+                    without.join(", ")
+                ));
+            }
+            crate::prior::predict(shape, &familiar)
+                .into_iter()
+                .map(|p| {
+                    parse_sequence(&p.sequence.join(" "))
+                        .map(|s| (s, p.from))
+                        .map_err(|e| anyhow::anyhow!("{e}"))
+                })
+                .collect::<anyhow::Result<Vec<_>>>()?
+        }
+        (Some(_), None) => {
+            bail!("{name}: the first observation shows no object to relate to --prior")
+        }
+        _ => Vec::new(),
+    };
+    let mut on_event = |event: &Event, table: &Table, counts: &Counts| {
         progress.position(done_before + counts.used);
         progress.status(format!(
             "{} behaviors, {} entries",
@@ -319,7 +350,7 @@ pub fn learn_object(
             matches!(event, Event::Entry) || counts.behaviors >= last_checkpoint + CHECKPOINT_EVERY;
         if due {
             last_checkpoint = counts.behaviors;
-            let json = TableJson::new(
+            let mut json = TableJson::new(
                 name,
                 table,
                 counts,
@@ -327,6 +358,7 @@ pub fn learn_object(
                 false,
                 provenance.clone(),
             );
+            json.shape = shape.clone();
             if let Err(e) = write_atomic(
                 &json_path,
                 &serde_json::to_string_pretty(&json).unwrap_or_default(),
@@ -334,13 +366,19 @@ pub fn learn_object(
                 checkpoint_error = Some(e);
             }
         }
-    })?;
+    };
+    if !prior.is_empty() {
+        progress.status(format!("testing {} carried-over entries", prior.len()));
+        learner.carry_over(&mut env, &mut table, &prior, &mut on_event)?;
+    }
+    learner.learn(&mut env, &mut table, &mut on_event)?;
     if let Some(e) = checkpoint_error {
         return Err(e);
     }
     progress.status(format!("re-testing {} candidates", table.len()));
     let retesting = learner.retest(&mut env, &mut table)?;
-    let json = TableJson::new(name, &table, &learner.counts, &retesting, true, provenance);
+    let mut json = TableJson::new(name, &table, &learner.counts, &retesting, true, provenance);
+    json.shape = shape;
     write_atomic(&json_path, &serde_json::to_string_pretty(&json)?)?;
     write_atomic(&out.join(format!("{name}.csv")), &json.csv())?;
     let message = format!(

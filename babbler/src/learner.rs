@@ -307,6 +307,78 @@ impl<'a> Learner<'a> {
         Ok(())
     }
 
+    /// Tests sequences carried over from familiar objects before babbling
+    /// (`prior`: each sequence and the object whose table holds it), in
+    /// order, from h0 and fresh placements as candidates are re-tested, but
+    /// on the budget's clock: once, and when that run binds, `retests`
+    /// times in all. Each enters `table` with its rate and where it came
+    /// from (a reliable one is an entry, found when its first run bound); a
+    /// sequence already in the table (a resumed run) is not tested again.
+    pub fn carry_over(
+        &mut self,
+        env: &mut dyn Env,
+        table: &mut Table,
+        prior: &[(Vec<Behavior>, String)],
+        on_event: &mut dyn FnMut(&Event, &Table, &Counts),
+    ) -> Result<(), EnvError> {
+        for (sequence, from) in prior {
+            if table.entries.iter().any(|e| &e.sequence == sequence) {
+                continue;
+            }
+            let (mut bound, mut valid) = (0u32, 0u32);
+            let mut first: Option<(Judgement, f64)> = None;
+            let mut last: Option<Judgement> = None;
+            for run in 0..self.config.retests.max(1) {
+                // A sequence whose first run does not bind is not pursued.
+                if run == 1 && bound == 0 {
+                    break;
+                }
+                for _attempt in 0..=MAX_REDRAWS {
+                    if self.counts.used >= self.config.budget {
+                        break;
+                    }
+                    self.new_placement(env)?;
+                    let (d, _) = self.step(env, ACTIONS[0], Phase::Test)?;
+                    if !d.usable_after(ACTIONS[0]) {
+                        continue;
+                    }
+                    let lost = self.counts.sessions_lost;
+                    self.counts.tests += 1;
+                    let result = self.run_from_here(env, sequence)?;
+                    if self.counts.sessions_lost != lost {
+                        continue;
+                    }
+                    valid += 1;
+                    if let Some(j) = result {
+                        if j.bound() {
+                            bound += 1;
+                            first.get_or_insert((j.clone(), self.counts.used));
+                        }
+                        last = Some(j);
+                    }
+                    on_event(&Event::Progress, table, &self.counts);
+                    break;
+                }
+            }
+            if valid == 0 {
+                continue;
+            }
+            let (j, at) = match (first, last) {
+                (Some(f), _) => f,
+                (None, Some(l)) => (l, self.counts.used),
+                (None, None) => continue,
+            };
+            table.record(sequence, &j, at);
+            if let Some(e) = table.entries.iter_mut().find(|e| &e.sequence == sequence) {
+                e.reproduction = Some((bound, valid));
+                e.from_prior = Some(from.clone());
+                e.times_found = 0;
+            }
+            on_event(&Event::Entry, table, &self.counts);
+        }
+        Ok(())
+    }
+
     /// Re-tests every candidate not yet re-tested `retests` times from h0
     /// and fresh placements, and records its reproduction rate. A re-test
     /// whose setup fails (h0 not completed, or the fresh placement out of

@@ -14,8 +14,10 @@ pub mod learner;
 pub mod perception;
 #[cfg(feature = "cli")]
 pub mod plots;
+pub mod prior;
 pub mod report;
 pub mod results;
+pub mod shape;
 pub mod table;
 #[cfg(feature = "cli")]
 pub mod video;

@@ -55,6 +55,9 @@ enum Command {
     Run(RunArgs),
     /// Re-run a learned table's sequences and report which still bind.
     Verify(VerifyArgs),
+    /// Without running a behavior: the entries of familiar objects' tables
+    /// expected to bind on an object, from its shape as first seen.
+    Predict(PredictArgs),
 }
 
 #[derive(Args, Debug)]
@@ -104,6 +107,27 @@ struct LearnArgs {
     /// time; I1 arm against wrist) and embed them in report.md.
     #[arg(long)]
     plots: bool,
+    /// A folder of familiar objects' tables (as learn writes them): their
+    /// entries that the object's shape predicts are tested first, on the
+    /// budget, and enter the table marked with where they came from.
+    #[arg(long, value_name = "DIR")]
+    prior: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct PredictArgs {
+    /// The new object.
+    #[arg(long)]
+    object: String,
+    /// A folder of familiar objects' tables (as learn writes them).
+    #[arg(long, value_name = "DIR")]
+    prior: PathBuf,
+    /// Seed of the placement the object is seen at.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print JSON on stdout instead of text.
+    #[arg(long)]
+    json: bool,
 }
 
 /// How perception decides that a behavior bound the object.
@@ -275,11 +299,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 )));
             }
             a.detection.check()?;
+            if let Some(dir) = &a.prior {
+                babbler::prior::read_prior(dir, &a.object).map_err(Usage)?;
+            }
         }
         Command::Run(a) => {
             a.detection.check()?;
             check_object(&catalogue, remote, &a.object)?;
             parse_sequence(&a.sequence).map_err(|e| Usage(format!("the sequence: {e}")))?;
+        }
+        Command::Predict(a) => {
+            check_object(&catalogue, remote, &a.object)?;
+            babbler::prior::read_prior(&a.prior, &a.object).map_err(Usage)?;
         }
         Command::Verify(a) => {
             if let Some(t) = a.i2_threshold {
@@ -345,6 +376,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(a) => Some(a.object.as_str()),
         // The table's object, read later, may be any the server offers.
         Command::Verify(a) => Some(a.object.as_deref().unwrap_or("all")),
+        Command::Predict(a) => Some(a.object.as_str()),
     };
     let catalogue = match named {
         Some(name) if remote && !known(name) => remote_catalogue(&connections)?,
@@ -354,6 +386,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Learn(a) => learn(&connections, &catalogue, a),
         Command::Run(a) => run_sequence(&connections[0], &catalogue, a),
         Command::Verify(a) => verify(&connections[0], &catalogue, a),
+        Command::Predict(a) => predict(&connections[0], &catalogue, a),
     }
 }
 
@@ -380,6 +413,7 @@ fn learn(connections: &[Target], catalogue: &Catalogue, a: LearnArgs) -> anyhow:
         out: a.out.clone(),
         resume: a.resume,
         repeat: a.repeat,
+        prior: a.prior.clone(),
     });
     let started = Instant::now();
     let handles: Vec<_> = objects
@@ -491,6 +525,60 @@ impl Progress for Bar {
     fn finish(&self, message: String) {
         self.0.finish_with_message(message);
     }
+}
+
+fn predict(conn: &Target, catalogue: &Catalogue, a: PredictArgs) -> anyhow::Result<()> {
+    let object = parse_object(catalogue, &a.object)?;
+    let (familiar, without) = babbler::prior::read_prior(&a.prior, object.name()).map_err(Usage)?;
+    let (env, perception, _) = experiment::open_session(
+        conn,
+        object.name(),
+        a.seed,
+        0,
+        experiment::Detection {
+            detect: Default::default(),
+            i2_threshold: babbler::perception::DEFAULT_I2_THRESHOLD,
+        },
+        Box::new(|m: &str| eprintln!("{m}")),
+    )?;
+    let (values, corners) = env.first_observation();
+    let shape = babbler::shape::Shape::from_observation(&perception.layout, values, corners)
+        .context("the first observation shows no object")?;
+    env.close();
+    let predictions = babbler::prior::predict(&shape, &familiar);
+    if a.json {
+        let out = serde_json::json!({
+            "object": object.name(),
+            "prior": a.prior.display().to_string(),
+            "threshold": babbler::prior::PREDICT_THRESHOLD,
+            "passed_over": without,
+            "predictions": predictions,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!(
+        "{}: {} entries expected to bind (likeness where the entry acts >= {})",
+        object.name(),
+        predictions.len(),
+        babbler::prior::PREDICT_THRESHOLD
+    );
+    for p in &predictions {
+        println!(
+            "  {:<45} from {:<10} alike there {:.2}, overall {:.2}",
+            p.sequence.join(" "),
+            p.from,
+            p.similarity,
+            p.object_similarity
+        );
+    }
+    if !without.is_empty() {
+        println!(
+            "passed over (tables without a shape): {}",
+            without.join(", ")
+        );
+    }
+    Ok(())
 }
 
 fn run_sequence(conn: &Target, catalogue: &Catalogue, a: RunArgs) -> anyhow::Result<()> {

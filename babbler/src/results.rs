@@ -9,6 +9,7 @@ use affordance_world::parse_sequence;
 use serde::{Deserialize, Serialize};
 
 use crate::budget::{Counts, RetestReport, Spending};
+use crate::shape::Shape;
 use crate::table::{DEFAULT_MIN_REPRODUCTION, Entry, Table, round};
 
 /// How a table was made.
@@ -57,6 +58,9 @@ pub struct Provenance {
     pub solver: String,
     /// The servers used.
     pub servers: Vec<String>,
+    /// The folder of familiar objects' tables carried over (`--prior`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prior: Option<String>,
 }
 
 /// The solver of `spec` in words, as [`Provenance::solver`] records it.
@@ -120,6 +124,9 @@ pub struct EntryJson {
     pub times_found: u32,
     /// Simulated seconds into the budget when first found.
     pub found_at_sim_seconds: f64,
+    /// The familiar object it was carried over from (`learn --prior`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from_prior: Option<String>,
 }
 
 impl EntryJson {
@@ -149,6 +156,7 @@ impl EntryJson {
             retests: e.reproduction.map(|(_, n)| n).unwrap_or(0),
             times_found: e.times_found,
             found_at_sim_seconds: e.found_at,
+            from_prior: e.from_prior.clone(),
         }
     }
 
@@ -180,6 +188,7 @@ impl EntryJson {
             reproduction: self
                 .reproduction_rate
                 .map(|r| ((r * f64::from(self.retests)).round() as u32, self.retests)),
+            from_prior: self.from_prior.clone(),
         })
     }
 }
@@ -234,6 +243,9 @@ pub struct TableJson {
     /// What the re-tests cost, apart from the budget.
     #[serde(default)]
     pub retesting: RetestReport,
+    /// The object's shape as the learner saw it in its first observation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shape: Option<Shape>,
     /// How it was made.
     pub provenance: Provenance,
 }
@@ -275,6 +287,7 @@ impl TableJson {
             wrist_at_most_arm: table.count_at_most("wrist", "arm"),
             spending: counts.spending.clone(),
             retesting: retesting.clone(),
+            shape: None,
             provenance,
         }
     }
@@ -501,6 +514,7 @@ mod tests {
             server_version: "x".into(),
             solver: "s".into(),
             servers: vec![],
+            prior: None,
         }
     }
 

@@ -35,6 +35,9 @@ pub struct Entry {
     pub found_at: f64,
     /// Re-tests that bound, of those run.
     pub reproduction: Option<(u32, u32)>,
+    /// The familiar object whose table it was carried over from (tested
+    /// before babbling), if it was.
+    pub from_prior: Option<String>,
 }
 
 impl Entry {
@@ -117,6 +120,7 @@ impl Table {
                 times_found: 1,
                 found_at: at,
                 reproduction: None,
+                from_prior: None,
             });
         }
     }
