@@ -72,11 +72,21 @@ fn plot(
     what: &'static str,
     draw: impl FnOnce(&Area) -> DrawResult,
 ) -> Result<(), PlotError> {
+    plot_sized(path, what, PLOT_SIZE, draw)
+}
+
+/// [`plot`] on a bitmap of `size`.
+fn plot_sized(
+    path: &Path,
+    what: &'static str,
+    size: (u32, u32),
+    draw: impl FnOnce(&Area) -> DrawResult,
+) -> Result<(), PlotError> {
     fonts();
-    let (width, height) = PLOT_SIZE;
+    let (width, height) = size;
     let mut rgb = vec![255u8; (width * height * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut rgb, PLOT_SIZE).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
         root.fill(&WHITE)
             .map_err(|e| e.into())
             .and_then(|()| draw(&root))
@@ -154,6 +164,88 @@ pub fn entries_over_time(tables: &[TableJson], path: &Path) -> Result<(), PlotEr
             .border_style(BLACK)
             .label_font(("sans-serif", 15))
             .draw()?;
+        Ok(())
+    })
+}
+
+/// One series of [`entries_by_condition`]: its label and, per run, the
+/// minutes at which the run's reliable entries were found.
+pub type Series = (String, Vec<Vec<f64>>);
+/// One panel of [`entries_by_condition`]: the object and its series.
+pub type Panel = (String, Vec<Series>);
+
+/// Reliable entries found against simulated minutes, one panel per object
+/// (`panels`: its name and its series), each series (a label and, per run,
+/// the minutes at which its reliable entries were found) drawn as a thin
+/// line per run and its median over runs as a thick one, to `path`.
+pub fn entries_by_condition(
+    panels: &[Panel],
+    minutes: f64,
+    path: &Path,
+) -> Result<(), PlotError> {
+    let columns = 3usize.min(panels.len().max(1));
+    let rows = panels.len().div_ceil(columns).max(1);
+    let size = (420 * columns as u32, 320 * rows as u32 + 40);
+    plot_sized(path, "entries by condition", size, |root| {
+        let root = root.titled(
+            "Reliable entries found against simulated minutes (thick: median of the runs)",
+            ("sans-serif", 20),
+        )?;
+        let areas = root.split_evenly((rows, columns));
+        for ((object, series), area) in panels.iter().zip(areas.iter()) {
+            let count_at = |found: &[f64], t: f64| found.iter().filter(|m| **m <= t).count();
+            let most = series
+                .iter()
+                .flat_map(|(_, runs)| runs.iter().map(Vec::len))
+                .max()
+                .unwrap_or(0)
+                .max(1);
+            let top = i32::try_from(most + most.div_ceil(10)).unwrap_or(i32::MAX);
+            let mut chart = ChartBuilder::on(area)
+                .caption(object, ("sans-serif", 18))
+                .margin(8)
+                .x_label_area_size(34)
+                .y_label_area_size(40)
+                .build_cartesian_2d(0.0..minutes, 0..top)?;
+            chart
+                .configure_mesh()
+                .x_desc("simulated minutes")
+                .y_desc("reliable entries")
+                .label_style(("sans-serif", 12))
+                .axis_desc_style(("sans-serif", 13))
+                .draw()?;
+            let grid: Vec<f64> = (0..=(minutes * 10.0) as usize)
+                .map(|i| i as f64 / 10.0)
+                .collect();
+            for (i, (label, runs)) in series.iter().enumerate() {
+                let color = series_color(i);
+                for run in runs {
+                    let points = grid
+                        .iter()
+                        .map(|&t| (t, i32::try_from(count_at(run, t)).unwrap_or(0)));
+                    chart.draw_series(LineSeries::new(points, color.mix(0.25).stroke_width(1)))?;
+                }
+                let median = grid.iter().map(|&t| {
+                    let mut counts: Vec<usize> = runs.iter().map(|r| count_at(r, t)).collect();
+                    counts.sort_unstable();
+                    let m = counts.get(counts.len() / 2).copied().unwrap_or(0);
+                    (t, i32::try_from(m).unwrap_or(0))
+                });
+                chart
+                    .draw_series(LineSeries::new(median, color.stroke_width(3)))?
+                    .label(label.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(3))
+                    });
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 12))
+                .draw()?;
+        }
         Ok(())
     })
 }

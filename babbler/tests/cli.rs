@@ -703,3 +703,155 @@ fn a_remote_servers_user_objects_are_read_from_its_spec() {
     drop(server);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A complete table of a familiar object with `entries`, as learn writes
+/// it, with the shape of a 30 × 2.5 × 2.5 cm bar.
+fn familiar_stick(entries: &[&[&str]]) -> serde_json::Value {
+    let entries: Vec<serde_json::Value> = entries
+        .iter()
+        .map(|seq| {
+            serde_json::json!({"sequence": seq, "invariant_cm": {"arm": 1.0, "wrist": 0.1},
+                "reproduction_rate": 1.0, "retests": 5, "times_found": 1,
+                "found_at_sim_seconds": 5.0})
+        })
+        .collect();
+    serde_json::json!({
+        "object": "stick", "seed": 1, "sim_seconds": 1800.0, "retest_sim_seconds": 0.0,
+        "behaviors_run": 3, "tests_run": 1, "restarts": 0, "complete": true,
+        "entries": entries,
+        "behavior_counts": {}, "shared_by_all": [], "wrist_frame_detects_all": true,
+        "wrist_at_most_arm": 1,
+        "shape": {"boxes_cm": [[-15.0, 15.0, -1.25, 1.25, -1.25, 1.25]]},
+        "provenance": {"version": "0.1.0", "seed": 1, "base_seed": 0, "budget_sim_seconds": 1800.0,
+            "max_len": 4, "retests": 5, "epsilon_cm": 2.0, "moved_threshold_cm": 1.0,
+            "sample_every": 10, "dt": 0.005, "solver": "s", "servers": []}
+    })
+}
+
+const HAMMER: &str = "[[object]]\nname = \"hammer\"\ncolor = [0.3, 0.3, 0.6]\n\
+                      [[object.box]]\nsize = [30, 2.5, 2.5]\nat = [0, 0]\n\
+                      [[object.box]]\nsize = [4, 10, 4]\nat = [13, 0]\n";
+
+#[test]
+fn predict_carries_over_the_grasps_where_the_new_object_is_alike() {
+    let dir = temp_dir("predict");
+    let prior = dir.join("prior");
+    std::fs::create_dir_all(&prior).unwrap();
+    let grasp = |at: &'static str| -> [&'static str; 3] { [at, "close-gripper", "lift-arm(+20)"] };
+    let table = familiar_stick(&[
+        &grasp("touch-object(-10)"),
+        &grasp("touch-object(0)"),
+        &grasp("touch-object(+10)"),
+    ]);
+    std::fs::write(prior.join("stick.json"), table.to_string()).unwrap();
+    let file = dir.join("objects.toml");
+    std::fs::write(&file, HAMMER).unwrap();
+    let out = succeeds(
+        babbler()
+            .arg("--objects")
+            .arg(&file)
+            .args(["predict", "--object", "hammer", "--json", "--prior"])
+            .arg(&prior),
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["object"], "hammer");
+    let predicted: Vec<String> = json["predictions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            assert_eq!(p["from"], "stick");
+            assert!(p["similarity"].as_f64().unwrap() >= 0.5);
+            p["sequence"][0].as_str().unwrap().to_string()
+        })
+        .collect();
+    // The hammer's head is at +10: only the other two grasps carry over.
+    assert_eq!(predicted, ["touch-object(-10)", "touch-object(0)"]);
+    // Without a folder of tables, a usage error.
+    let none = babbler()
+        .args(["predict", "--object", "stick", "--prior"])
+        .arg(dir.join("nowhere"))
+        .output()
+        .unwrap();
+    assert_eq!(none.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn learn_with_a_prior_tests_the_carried_over_entries_first_on_the_budget() {
+    let dir = temp_dir("prior");
+    let prior = dir.join("prior");
+    std::fs::create_dir_all(&prior).unwrap();
+    let table = familiar_stick(&[&["touch-object(0)", "close-gripper", "lift-arm(+20)"]]);
+    std::fs::write(prior.join("stick.json"), table.to_string()).unwrap();
+    let file = dir.join("objects.toml");
+    std::fs::write(&file, HAMMER).unwrap();
+    let out = dir.join("tables");
+    succeeds(
+        babbler()
+            .arg("--objects")
+            .arg(&file)
+            .args([
+                "learn",
+                "--object",
+                "hammer",
+                "--sim-minutes",
+                "1",
+                "--seed",
+                "3",
+            ])
+            .args(["--retests", "3", "--out"])
+            .arg(&out)
+            .arg("--prior")
+            .arg(&prior),
+    );
+    let t = read_json(&out.join("hammer.json"));
+    let carried: Vec<&serde_json::Value> = t["entries"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain(t["candidates"].as_array().unwrap())
+        .filter(|e| e["from_prior"] == "stick")
+        .collect();
+    assert_eq!(carried.len(), 1, "{t}");
+    let e = carried[0];
+    assert_eq!(e["sequence"][0], "touch-object(0)");
+    // Tested before babbling: found within the first minute, rated.
+    assert!(e["found_at_sim_seconds"].as_f64().unwrap() < 60.0, "{e}");
+    assert!(e["retests"].as_u64().unwrap() >= 1, "{e}");
+    assert_eq!(t["provenance"]["prior"], prior.display().to_string());
+    assert_eq!(t["shape"]["boxes_cm"].as_array().unwrap().len(), 2);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn verify_on_a_deformed_variant_reports_which_entries_still_bind() {
+    let dir = temp_dir("variant");
+    let table = familiar_stick(&[&["touch-object(0)", "close-gripper", "lift-arm(+20)"]]);
+    let path = dir.join("stick.json");
+    std::fs::write(&path, table.to_string()).unwrap();
+    // The stick made 6 cm wide: wider than the gripper's 4 cm opening.
+    let file = dir.join("variants.toml");
+    std::fs::write(
+        &file,
+        "[[object]]\nname = \"wide-stick\"\ncolor = [0.8, 0.2, 0.2]\n\
+         [[object.box]]\nsize = [30, 6, 2.5]\nat = [0, 0]\n",
+    )
+    .unwrap();
+    let verify = |object: &str| {
+        let out = succeeds(
+            babbler()
+                .arg("--objects")
+                .arg(&file)
+                .args(["verify", "--tries", "2", "--object", object, "--table"])
+                .arg(&path),
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let same = verify("stick");
+    assert!(same.contains("binds 2/2"), "{same}");
+    let wide = verify("wide-stick");
+    assert!(wide.contains("binds 0/2"), "{wide}");
+    assert!(wide.contains("0 of 1 entries still bind"), "{wide}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

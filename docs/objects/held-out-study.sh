@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# The held-out study of carrying affordances over (README, "Objects the paper
+# did not have"): the paper's seven learned for 30 simulated minutes (seed 0)
+# are the familiar objects; each object of docs/objects/held-out.toml is
+# learned from scratch and with --prior, over --repeat runs with the same
+# seeds, and its predictions are printed; then the summary, its table and
+# its plot are written.
+# Usage: bash docs/objects/held-out-study.sh   (OUT=dir REPEAT=n to change)
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+OUT=${OUT:-docs/results/held-out}
+REPEAT=${REPEAT:-10}
+OBJECTS=docs/objects/held-out.toml
+cargo build --release -q -p babbler --bin babbler --example held_out_study
+B=target/release/babbler
+mkdir -p "$OUT/predict"
+"$B" learn --object all --seed 0 --out "$OUT/familiar" > /dev/null
+names=$(grep '^name = ' "$OBJECTS" | sed 's/name = "\(.*\)"/\1/')
+for o in $names; do
+    "$B" --objects "$OBJECTS" predict --object "$o" --prior "$OUT/familiar" --json > "$OUT/predict/$o.json"
+done
+# Two learners at a time (one per core), each object's runs in turn.
+for o in $names; do
+    echo "$o scratch"
+    echo "$o with-prior"
+done | xargs -P 2 -L 1 sh -c '
+    object=$4 condition=$5
+    extra=""
+    if [ "$condition" = with-prior ]; then extra="--prior $1/familiar"; fi
+    # shellcheck disable=SC2086
+    "$2" --objects "$3" learn --object "$object" --repeat "$0" --seed 0 \
+        --out "$1/$condition/$object" $extra > /dev/null 2>&1
+    echo "  $object ($condition): done" >&2
+' "$REPEAT" "$OUT" "$B" "$OBJECTS"
+target/release/examples/held_out_study "$OUT"
