@@ -27,11 +27,19 @@ struct Condition {
     first_reliable_s: Vec<Option<f64>>,
     /// The median of those (runs without one count as later than any).
     median_first_reliable_s: Option<f64>,
-    /// Per clock of [`AT`]: the median of the runs' reliable entries found
-    /// by then, and the least and most.
-    entries_by: BTreeMap<String, [f64; 3]>,
+    /// Per clock of [`AT`]: the runs' reliable entries found by then.
+    entries_by: Vec<EntriesBy>,
     /// With the prior: per run, the predictions that became reliable entries.
     predictions_reliable: Vec<usize>,
+}
+
+/// Reliable entries found by a clock, over the runs.
+#[derive(Serialize)]
+struct EntriesBy {
+    minutes: f64,
+    median: f64,
+    least: f64,
+    most: f64,
 }
 
 #[derive(Serialize)]
@@ -65,7 +73,14 @@ fn runs(dir: &Path, object: &str) -> anyhow::Result<Vec<TableJson>> {
             break;
         }
         let text = std::fs::read_to_string(&path)?;
-        out.push(serde_json::from_str(&text).with_context(|| path.display().to_string())?);
+        let table: TableJson =
+            serde_json::from_str(&text).with_context(|| path.display().to_string())?;
+        anyhow::ensure!(
+            table.complete,
+            "{}: the run is not finished",
+            path.display()
+        );
+        out.push(table);
     }
     Ok(out)
 }
@@ -129,12 +144,14 @@ fn main() -> anyhow::Result<()> {
                         .iter()
                         .map(|f| f.iter().filter(|x| **x <= t).count() as f64)
                         .collect();
-                    let lo = counts.iter().copied().fold(f64::INFINITY, f64::min);
-                    let hi = counts.iter().copied().fold(0.0, f64::max);
-                    (
-                        format!("{}", t / 60.0),
-                        [median(counts).unwrap_or(0.0), lo.min(hi), hi],
-                    )
+                    let most = counts.iter().copied().fold(0.0, f64::max);
+                    let least = counts.iter().copied().fold(most, f64::min);
+                    EntriesBy {
+                        minutes: t / 60.0,
+                        median: median(counts).unwrap_or(0.0),
+                        least,
+                        most,
+                    }
                 })
                 .collect();
             let predictions_reliable: Vec<usize> = if condition == "with-prior" {
@@ -204,8 +221,8 @@ fn markdown(studies: &[ObjectStudy]) -> String {
         let c = |k: &str| &o.conditions[k];
         let by = |k: &str| {
             c(k).entries_by
-                .values()
-                .map(|v| format!("{:.0}", v[0]))
+                .iter()
+                .map(|v| format!("{}", v.median))
                 .collect::<Vec<_>>()
                 .join(" / ")
         };

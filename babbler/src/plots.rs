@@ -178,11 +178,7 @@ pub type Panel = (String, Vec<Series>);
 /// (`panels`: its name and its series), each series (a label and, per run,
 /// the minutes at which its reliable entries were found) drawn as a thin
 /// line per run and its median over runs as a thick one, to `path`.
-pub fn entries_by_condition(
-    panels: &[Panel],
-    minutes: f64,
-    path: &Path,
-) -> Result<(), PlotError> {
+pub fn entries_by_condition(panels: &[Panel], minutes: f64, path: &Path) -> Result<(), PlotError> {
     let columns = 3usize.min(panels.len().max(1));
     let rows = panels.len().div_ceil(columns).max(1);
     let size = (420 * columns as u32, 320 * rows as u32 + 40);
