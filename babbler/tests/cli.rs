@@ -767,6 +767,25 @@ fn predict_carries_over_the_grasps_where_the_new_object_is_alike() {
         .collect();
     // The hammer's head is at +10: only the other two grasps carry over.
     assert_eq!(predicted, ["touch-object(-10)", "touch-object(0)"]);
+    // verify measures the prediction.
+    let predictions = dir.join("hammer-predictions.json");
+    std::fs::write(&predictions, &out.stdout).unwrap();
+    let measured = succeeds(
+        babbler()
+            .arg("--objects")
+            .arg(&file)
+            .args(["verify", "--tries", "2", "--table"])
+            .arg(&predictions),
+    );
+    let text = String::from_utf8_lossy(&measured.stdout);
+    assert!(
+        text.contains("touch-object(0) close-gripper lift-arm(+20)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("hammer: ") && text.contains("of 2 entries still bind"),
+        "{text}"
+    );
     // Without a folder of tables, a usage error.
     let none = babbler()
         .args(["predict", "--object", "stick", "--prior"])

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Twins of the paper's seven (docs/objects/twins.toml: the same boxes under
+# other names), learned as the paper's are in docs/results/repeat-paper
+# (30 simulated minutes, --repeat 10, seed 0), and the paper's findings
+# counted on them; the twins' seeds derive from their names, so the runs are
+# other runs of the same objects.
+# Usage: bash docs/objects/twins-study.sh   (OUT=dir REPEAT=n to change)
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+OUT=${OUT:-docs/results/twins}
+REPEAT=${REPEAT:-10}
+OBJECTS=docs/objects/twins.toml
+cargo build --release -q -p babbler --bin babbler --example twin_findings
+B=target/release/babbler
+names=$(grep '^name = ' "$OBJECTS" | sed 's/name = "\(.*\)"/\1/')
+mkdir -p "$OUT"
+for o in $names; do echo "$o"; done | xargs -P 2 -L 1 sh -c '
+    "$2" --objects "$3" learn --object "$4" --repeat "$0" --seed 0 --out "$1/$4" > /dev/null 2>&1
+    echo "  $4: done" >&2
+' "$REPEAT" "$OUT" "$B" "$OBJECTS"
+target/release/examples/twin_findings "$OUT" docs/results/repeat-paper/findings.json
