@@ -65,10 +65,17 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
     })
 }
 
+/// The runs of `object` in `dir`: `run-<r>/<object>.json`, or with a single
+/// run (`--repeat 1`), `<object>.json`.
 fn runs(dir: &Path, object: &str) -> anyhow::Result<Vec<TableJson>> {
     let mut out = Vec::new();
     for r in 0.. {
-        let path = dir.join(format!("run-{r}")).join(format!("{object}.json"));
+        let mut path = dir.join(format!("run-{r}")).join(format!("{object}.json"));
+        if r == 0 && !path.exists() {
+            path = dir.join(format!("{object}.json"));
+        } else if r > 0 && !dir.join("run-0").exists() {
+            break;
+        }
         if !path.exists() {
             break;
         }

@@ -28,10 +28,16 @@ fn main() -> anyhow::Result<()> {
         let twin = format!("twin-{}", f.object);
         let mut tables = Vec::new();
         for r in 0.. {
-            let path = dir
+            let mut path = dir
                 .join(&twin)
                 .join(format!("run-{r}"))
                 .join(format!("{twin}.json"));
+            // A single run (--repeat 1) is not in run-0/.
+            if r == 0 && !path.exists() {
+                path = dir.join(&twin).join(format!("{twin}.json"));
+            } else if r > 0 && !dir.join(&twin).join("run-0").exists() {
+                break;
+            }
             if !path.exists() {
                 break;
             }

@@ -114,6 +114,12 @@ pub fn catalogue_from_spec(spec: &affordance_proto::v1::Spec) -> Result<Catalogu
     let paper = Catalogue::paper();
     let mut user = Vec::new();
     for o in &spec.objects {
+        if o.user_defined && (paper.find(&o.name).is_ok() || o.name == "all") {
+            return Err(format!(
+                "the server lists a user object named {:?}, a name that is taken",
+                o.name
+            ));
+        }
         if !o.user_defined {
             paper
                 .find(&o.name)
@@ -278,10 +284,11 @@ pub fn learn_object(
                 && p.excursion == provenance.excursion
                 && p.seed == provenance.seed
                 && p.sample_every == provenance.sample_every
-                && p.budget_sim_seconds == provenance.budget_sim_seconds;
+                && p.budget_sim_seconds == provenance.budget_sim_seconds
+                && p.prior == provenance.prior;
             if !same {
                 bail!(SettingsMismatch(format!(
-                    "{}: the checkpoint was made with other settings (seed {}, --detect {}, --i2-threshold {}, --max-len {}, --excursion {}, --sample-every {}, {} simulated s); resume with the same ones, or start afresh in another --out",
+                    "{}: the checkpoint was made with other settings (seed {}, --detect {}, --i2-threshold {}, --max-len {}, --excursion {}, --sample-every {}, {} simulated s, --prior {}); resume with the same ones, or start afresh in another --out",
                     json_path.display(),
                     p.seed,
                     p.detect,
@@ -289,7 +296,8 @@ pub fn learn_object(
                     p.max_len,
                     p.excursion,
                     p.sample_every,
-                    p.budget_sim_seconds
+                    p.budget_sim_seconds,
+                    p.prior.as_deref().unwrap_or("none")
                 )));
             }
             progress.notice(&format!(
@@ -543,6 +551,69 @@ pub fn verify(
         min_reproduction: table.min_reproduction,
         redrawn: report.redrawn,
     })
+}
+
+/// An affordance map: for every value of `sweep`, `tries` runs of that
+/// behavior and then `then` on `object`, from h0 and fresh placements (setups
+/// that fail drawn again), as candidates are re-tested; the rate at which
+/// the last behavior bound. Also the object's shape as first seen.
+#[allow(clippy::too_many_arguments)]
+pub fn map(
+    conn: &Target,
+    object: ObjectKind,
+    seed: u64,
+    sweep: &crate::map::Sweep,
+    then: &[Behavior],
+    tries: u32,
+    detection: Detection,
+    notify: Box<dyn Fn(&str) + Send>,
+) -> anyhow::Result<(Vec<crate::map::MapPoint>, Option<Shape>)> {
+    let (mut env, perception, _) = open_session(conn, object.name(), seed, 10, detection, notify)?;
+    let (values, corners) = env.first_observation();
+    let shape = Shape::from_observation(&perception.layout, values, corners);
+    let frames = perception.layout.frame_names();
+    let mut table = Table::new(frames.clone());
+    for b in sweep.behaviors().map_err(anyhow::Error::msg)? {
+        table.entries.push(crate::table::Entry {
+            sequence: std::iter::once(b).chain(then.iter().copied()).collect(),
+            invariants: vec![0.0; frames.len()],
+            i2: vec![None; frames.len()],
+            frame_moved: vec![false; frames.len()],
+            binding_frame: None,
+            times_found: 0,
+            found_at: 0.0,
+            reproduction: None,
+            from_prior: None,
+        });
+    }
+    let config = LearnerConfig {
+        seed,
+        budget: 0.0,
+        max_len: then.len() + 1,
+        retests: tries,
+        excursion: 0,
+    };
+    let mut learner = Learner::new(config, &perception, Counts::default());
+    learner.retest(&mut env, &mut table)?;
+    env.close();
+    let points = sweep
+        .values
+        .iter()
+        .zip(&table.entries)
+        .map(|(&parameter, e)| {
+            let (bound, tries) = e.reproduction.unwrap_or((0, 0));
+            crate::map::MapPoint {
+                parameter,
+                rate: if tries == 0 {
+                    0.0
+                } else {
+                    (f64::from(bound) / f64::from(tries) * 1000.0).round() / 1000.0
+                },
+                tries,
+            }
+        })
+        .collect();
+    Ok((points, shape))
 }
 
 /// After `learn`: the files over all objects and runs in `plan.out` —

@@ -369,8 +369,13 @@ impl<'a> Learner<'a> {
                 (None, None) => continue,
             };
             table.record(sequence, &j, at);
+            // Rated here only when its runs are all done: one that did not
+            // bind, or `retests` runs. One the budget cut short, or any
+            // with no re-tests asked, is left to `retest` as babbled
+            // candidates are.
+            let rated = self.config.retests > 0 && (bound == 0 || valid >= self.config.retests);
             if let Some(e) = table.entries.iter_mut().find(|e| &e.sequence == sequence) {
-                e.reproduction = Some((bound, valid));
+                e.reproduction = rated.then_some((bound, valid));
                 e.from_prior = Some(from.clone());
                 e.times_found = 0;
             }

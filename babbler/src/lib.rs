@@ -11,6 +11,7 @@ pub mod client;
 pub mod experiment;
 pub mod findings;
 pub mod learner;
+pub mod map;
 pub mod perception;
 #[cfg(feature = "cli")]
 pub mod plots;

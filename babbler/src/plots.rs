@@ -196,13 +196,13 @@ pub fn entries_by_condition(panels: &[Panel], minutes: f64, path: &Path) -> Resu
                 .max()
                 .unwrap_or(0)
                 .max(1);
-            let top = i32::try_from(most + most.div_ceil(10)).unwrap_or(i32::MAX);
+            let top = (most + most.div_ceil(10)) as f64;
             let mut chart = ChartBuilder::on(area)
                 .caption(object, ("sans-serif", 18))
                 .margin(8)
                 .x_label_area_size(34)
                 .y_label_area_size(40)
-                .build_cartesian_2d(0.0..minutes, 0..top)?;
+                .build_cartesian_2d(0.0..minutes, 0.0..top)?;
             chart
                 .configure_mesh()
                 .x_desc("simulated minutes")
@@ -216,16 +216,21 @@ pub fn entries_by_condition(panels: &[Panel], minutes: f64, path: &Path) -> Resu
             for (i, (label, runs)) in series.iter().enumerate() {
                 let color = series_color(i);
                 for run in runs {
-                    let points = grid
-                        .iter()
-                        .map(|&t| (t, i32::try_from(count_at(run, t)).unwrap_or(0)));
+                    let points = grid.iter().map(|&t| (t, count_at(run, t) as f64));
                     chart.draw_series(LineSeries::new(points, color.mix(0.25).stroke_width(1)))?;
                 }
+                // The median as the study's table has it: the mean of the
+                // middle two of an even count.
                 let median = grid.iter().map(|&t| {
                     let mut counts: Vec<usize> = runs.iter().map(|r| count_at(r, t)).collect();
                     counts.sort_unstable();
-                    let m = counts.get(counts.len() / 2).copied().unwrap_or(0);
-                    (t, i32::try_from(m).unwrap_or(0))
+                    let n = counts.len();
+                    let m = match n {
+                        0 => 0.0,
+                        _ if n % 2 == 1 => counts[n / 2] as f64,
+                        _ => (counts[n / 2 - 1] + counts[n / 2]) as f64 / 2.0,
+                    };
+                    (t, m)
                 });
                 chart
                     .draw_series(LineSeries::new(median, color.stroke_width(3)))?
@@ -242,6 +247,85 @@ pub fn entries_by_condition(panels: &[Panel], minutes: f64, path: &Path) -> Resu
                 .label_font(("sans-serif", 12))
                 .draw()?;
         }
+        Ok(())
+    })
+}
+
+/// An affordance map: the binding rate against the swept parameter, the
+/// reliability threshold dashed, and beneath it the object's outline seen
+/// from above along its main axis (its boxes as the learner saw them, `v`
+/// up), the parameter's axis being the object's `u` in cm, to `path`.
+pub fn affordance_map(
+    title: &str,
+    points: &[crate::map::MapPoint],
+    shape: Option<&crate::shape::Shape>,
+    threshold: f64,
+    path: &Path,
+) -> Result<(), PlotError> {
+    plot(path, "affordance map", |root| {
+        let (lo, hi) = points.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+            (lo.min(p.parameter), hi.max(p.parameter))
+        });
+        let (lo, hi) = if lo < hi {
+            (lo - 1.0, hi + 1.0)
+        } else {
+            (-16.0, 16.0)
+        };
+        // The outline's band: y from -0.45 to -0.05, v scaled into it.
+        let (band_lo, band_hi) = (-0.45, -0.05);
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 20))
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(52)
+            .build_cartesian_2d(lo..hi, band_lo..1.05)?;
+        chart
+            .configure_mesh()
+            .x_desc("parameter (for touch-object: cm along the object's main axis)")
+            .y_desc("binding rate")
+            .y_labels(6)
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 17))
+            .draw()?;
+        if let Some(shape) = shape {
+            let v_extent = shape
+                .boxes_cm
+                .iter()
+                .flat_map(|b| [b[2].abs(), b[3].abs()])
+                .fold(1.0, f64::max);
+            let mid = (band_lo + band_hi) / 2.0;
+            let scale = (band_hi - band_lo) / 2.0 / v_extent;
+            let grey = RGBColor(120, 120, 120);
+            chart.draw_series(shape.boxes_cm.iter().map(|b| {
+                Rectangle::new(
+                    [(b[0], mid + b[2] * scale), (b[1], mid + b[3] * scale)],
+                    grey.mix(0.35).filled(),
+                )
+            }))?;
+            chart.draw_series(shape.boxes_cm.iter().map(|b| {
+                Rectangle::new(
+                    [(b[0], mid + b[2] * scale), (b[1], mid + b[3] * scale)],
+                    grey.stroke_width(1),
+                )
+            }))?;
+        }
+        chart.draw_series(DashedLineSeries::new(
+            vec![(lo, threshold), (hi, threshold)],
+            6,
+            4,
+            RGBColor(150, 150, 150).stroke_width(1),
+        ))?;
+        let color = series_color(0);
+        let line: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|p| p.tries > 0)
+            .map(|p| (p.parameter, p.rate))
+            .collect();
+        chart.draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))?;
+        chart.draw_series(
+            line.iter()
+                .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
+        )?;
         Ok(())
     })
 }

@@ -19,17 +19,20 @@ names=$(grep '^name = ' "$OBJECTS" | sed 's/name = "\(.*\)"/\1/')
 for o in $names; do
     "$B" --objects "$OBJECTS" predict --object "$o" --prior "$OUT/familiar" --json > "$OUT/predict/$o.json"
 done
-# Two learners at a time (one per core), each object's runs in turn.
+# Two learners at a time (one per core), each object's runs in turn; a
+# learner that fails stops the study (exit 255 stops xargs), its log kept.
 for o in $names; do
     echo "$o scratch"
     echo "$o with-prior"
-done | xargs -P 2 -L 1 sh -c '
+done | xargs -P 2 -L 1 bash -c '
     object=$4 condition=$5
-    extra=""
-    if [ "$condition" = with-prior ]; then extra="--prior $1/familiar"; fi
-    # shellcheck disable=SC2086
+    log="$1/$condition-$object.log"
+    extra=()
+    if [ "$condition" = with-prior ]; then extra=(--prior "$1/familiar"); fi
     "$2" --objects "$3" learn --object "$object" --repeat "$0" --seed 0 \
-        --out "$1/$condition/$object" $extra > /dev/null 2>&1
+        --out "$1/$condition/$object" "${extra[@]}" > "$log" 2>&1 \
+        || { echo "  $object ($condition) failed: see $log" >&2; exit 255; }
+    rm -f "$log"
     echo "  $object ($condition): done" >&2
 ' "$REPEAT" "$OUT" "$B" "$OBJECTS"
 target/release/examples/held_out_study "$OUT"

@@ -14,8 +14,12 @@ cargo build --release -q -p babbler --bin babbler --example twin_findings
 B=target/release/babbler
 names=$(grep '^name = ' "$OBJECTS" | sed 's/name = "\(.*\)"/\1/')
 mkdir -p "$OUT"
-for o in $names; do echo "$o"; done | xargs -P 2 -L 1 sh -c '
-    "$2" --objects "$3" learn --object "$4" --repeat "$0" --seed 0 --out "$1/$4" > /dev/null 2>&1
+# A learner that fails stops the study (exit 255 stops xargs), its log kept.
+for o in $names; do echo "$o"; done | xargs -P 2 -L 1 bash -c '
+    log="$1/$4.log"
+    "$2" --objects "$3" learn --object "$4" --repeat "$0" --seed 0 --out "$1/$4" > "$log" 2>&1 \
+        || { echo "  $4 failed: see $log" >&2; exit 255; }
+    rm -f "$log"
     echo "  $4: done" >&2
 ' "$REPEAT" "$OUT" "$B" "$OBJECTS"
 target/release/examples/twin_findings "$OUT" docs/results/repeat-paper/findings.json

@@ -28,9 +28,12 @@ use crate::world::{Placement, World};
 pub const MAX_BOXES: usize = 3;
 /// The longest name (characters).
 pub const MAX_NAME_LEN: usize = 32;
-/// The largest box side (cm): the table is 100 cm deep and the reach band
-/// 28 cm wide; anything longer cannot rest where objects are placed.
+/// The largest box side (cm): the table is 100 cm deep, and objects are
+/// placed 27–35 cm from the waist axis within a reachable zone of 15–47 cm;
+/// anything this long cannot rest where objects are placed.
 pub const MAX_SIDE_CM: f64 = 100.0;
+/// The smallest box side (cm).
+pub const MIN_SIDE_CM: f64 = 0.1;
 /// Boxes closer than this (cm) count as touching.
 const TOUCH_TOLERANCE_CM: f64 = 1e-6;
 /// How far (m) a placed object may move as it settles and still count as
@@ -91,7 +94,14 @@ pub fn parse_objects(
         }
     }
     let entries = match doc.get("object") {
-        Some(toml::Value::Array(a)) => a.as_slice(),
+        Some(toml::Value::Array(a)) if !a.is_empty() => a.as_slice(),
+        Some(toml::Value::Array(_)) => {
+            return Err(fail(
+                None,
+                "object",
+                "the file defines no object: add an [[object]] table".into(),
+            ));
+        }
         Some(_) => {
             return Err(fail(
                 None,
@@ -173,7 +183,8 @@ fn parse_object(
         match table.get(field) {
             None => Ok(default),
             Some(v) => match number(v) {
-                Some(x) if x > 0.0 && (x as f32).is_finite() => Ok(x as f32),
+                // Positive as the physics holds it (f32), not only as written.
+                Some(x) if (x as f32) > 0.0 && (x as f32).is_finite() => Ok(x as f32),
                 _ => Err(err(field, "must be a positive, finite number".into())),
             },
         }
@@ -228,10 +239,12 @@ fn parse_object(
                 ));
             }
         };
-        if size.iter().any(|s| *s <= 0.0 || *s > MAX_SIDE_CM) {
+        if size.iter().any(|s| *s < MIN_SIDE_CM || *s > MAX_SIDE_CM) {
             return Err(err(
                 &field(".size"),
-                format!("{size:?}: each side must be positive and at most {MAX_SIDE_CM} cm"),
+                format!(
+                    "{size:?}: each side must be positive, from {MIN_SIDE_CM} to {MAX_SIDE_CM} cm"
+                ),
             ));
         }
         let at = match bt.get("at") {
@@ -303,6 +316,12 @@ fn check_name(s: &str) -> Result<(), String> {
     }
     if s == "all" {
         return Err("\"all\" means every object on the command line: choose another name".into());
+    }
+    if s == "random" {
+        return Err(
+            "\"random\" means an object drawn each episode in the Python env: choose another name"
+                .into(),
+        );
     }
     Ok(())
 }
@@ -577,6 +596,27 @@ at = [13.75, 0]
         let e = error(&four);
         assert_eq!(e.field, "box");
         assert!(e.to_string().contains("1 to 3"), "{e}");
+        for (text, field, says) in [
+            ("object = []\n".to_string(), "object", "no object"),
+            (T_BAR.replace("\"t-bar\"", "\"random\""), "name", "random"),
+            (
+                T_BAR.replace("[30, 2.5, 2.5]", "[30, 1e-50, 2.5]"),
+                "box[1].size",
+                "from 0.1",
+            ),
+            (
+                T_BAR.replace(
+                    "color = [0.9, 0.5, 0.1]",
+                    "color = [0.9, 0.5, 0.1]\ndensity = 1e-50",
+                ),
+                "density",
+                "positive",
+            ),
+        ] {
+            let e = error(&text);
+            assert_eq!(e.field, field, "{e}");
+            assert!(e.to_string().contains(says), "{e} should say {says}");
+        }
         let twice = format!("{T_BAR}{T_BAR}");
         let e = error(&twice);
         assert_eq!(
