@@ -1,4 +1,4 @@
-//! The held-out study's summary (`docs/objects/held-out-study.sh` runs the
+//! The held-out study's summary (`docs/studies/held-out.sh` runs the
 //! learners, then this): for each held-out object, from scratch and with
 //! `--prior`, over the runs: the simulated time to the first reliable
 //! binding (the budget's clock when the candidate that later proved

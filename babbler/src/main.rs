@@ -58,6 +58,9 @@ enum Command {
     /// Without running a behavior: the entries of familiar objects' tables
     /// expected to bind on an object, from its shape as first seen.
     Predict(PredictArgs),
+    /// An affordance map: the binding rate at every value of one behavior's
+    /// parameter, followed by a fixed sequence.
+    Map(MapArgs),
 }
 
 #[derive(Args, Debug)]
@@ -112,6 +115,36 @@ struct LearnArgs {
     /// budget, and enter the table marked with where they came from.
     #[arg(long, value_name = "DIR")]
     prior: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct MapArgs {
+    /// The object.
+    #[arg(long)]
+    object: String,
+    /// The parameter swept: `name(A..B step S)`, e.g.
+    /// `touch-object(-15..15 step 1)`.
+    #[arg(long)]
+    sweep: String,
+    /// The behaviors after the swept one, e.g. `close-gripper lift-arm(+20)`;
+    /// the last is judged.
+    #[arg(long)]
+    then: String,
+    /// Tries at every value, from h0 and fresh placements.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=100))]
+    tries: u32,
+    /// Seed of the placements.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    #[command(flatten)]
+    detection: Detection,
+    /// Print JSON on stdout instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Also draw the map as PNG: the rate against the parameter, the
+    /// object's outline beneath.
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -309,6 +342,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             check_object(&catalogue, remote, &a.object)?;
             parse_sequence(&a.sequence).map_err(|e| Usage(format!("the sequence: {e}")))?;
         }
+        Command::Map(a) => {
+            check_object(&catalogue, remote, &a.object)?;
+            a.detection.check()?;
+            babbler::map::parse_sweep(&a.sweep).map_err(|e| Usage(format!("--sweep {e}")))?;
+            parse_sequence(&a.then).map_err(|e| Usage(format!("--then: {e}")))?;
+        }
         Command::Predict(a) => {
             check_object(&catalogue, remote, &a.object)?;
             babbler::prior::read_prior(&a.prior, &a.object).map_err(Usage)?;
@@ -378,6 +417,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         // The table's object, read later, may be any the server offers.
         Command::Verify(a) => Some(a.object.as_deref().unwrap_or("all")),
         Command::Predict(a) => Some(a.object.as_str()),
+        Command::Map(a) => Some(a.object.as_str()),
     };
     let catalogue = match named {
         Some(name) if remote && !known(name) => remote_catalogue(&connections)?,
@@ -388,6 +428,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(a) => run_sequence(&connections[0], &catalogue, a),
         Command::Verify(a) => verify(&connections[0], &catalogue, a),
         Command::Predict(a) => predict(&connections[0], &catalogue, a),
+        Command::Map(a) => map(&connections[0], &catalogue, a),
     }
 }
 
@@ -526,6 +567,72 @@ impl Progress for Bar {
     fn finish(&self, message: String) {
         self.0.finish_with_message(message);
     }
+}
+
+fn map(conn: &Target, catalogue: &Catalogue, a: MapArgs) -> anyhow::Result<()> {
+    let object = parse_object(catalogue, &a.object)?;
+    let sweep = babbler::map::parse_sweep(&a.sweep).map_err(|e| Usage(format!("--sweep {e}")))?;
+    let then = parse_sequence(&a.then).map_err(|e| Usage(format!("--then: {e}")))?;
+    let (points, shape) = experiment::map(
+        conn,
+        object,
+        a.seed,
+        &sweep,
+        &then,
+        a.tries,
+        a.detection.settings(),
+        Box::new(|m: &str| eprintln!("{m}")),
+    )?;
+    let threshold = babbler::table::DEFAULT_MIN_REPRODUCTION;
+    let intervals = babbler::map::intervals(&points, threshold);
+    let behavior = sweep.kind.spec().name;
+    let then_text = affordance_world::behavior::format_sequence(&then);
+    if let Some(path) = &a.plot {
+        let title = format!(
+            "{object}: {behavior}(x) {then_text}, {} tries each",
+            a.tries
+        );
+        babbler::plots::affordance_map(&title, &points, shape.as_ref(), threshold, path)?;
+    }
+    if a.json {
+        let out = serde_json::json!({
+            "object": object.name(),
+            "behavior": behavior,
+            "then": then.iter().map(|b| b.to_string()).collect::<Vec<_>>(),
+            "seed": a.seed,
+            "tries": a.tries,
+            "detect": a.detection.detect.name(),
+            "threshold": threshold,
+            "intervals": intervals,
+            "shape": shape,
+            "points": points,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!(
+        "{object}: {behavior}(x) then {then_text}, {} tries at each x",
+        a.tries
+    );
+    for p in &points {
+        println!(
+            "  {:>7}  {:>5.0}% of {}",
+            p.parameter,
+            p.rate * 100.0,
+            p.tries
+        );
+    }
+    let shown: Vec<String> = intervals.iter().map(|[a, b]| format!("{a}..{b}")).collect();
+    println!(
+        "binds at least {:.0}% of the time at: {}",
+        threshold * 100.0,
+        if shown.is_empty() {
+            "nowhere".to_string()
+        } else {
+            shown.join(", ")
+        }
+    );
+    Ok(())
 }
 
 fn predict(conn: &Target, catalogue: &Catalogue, a: PredictArgs) -> anyhow::Result<()> {

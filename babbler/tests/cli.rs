@@ -874,3 +874,45 @@ fn verify_on_a_deformed_variant_reports_which_entries_still_bind() {
     assert!(wide.contains("0 of 1 entries still bind"), "{wide}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn map_measures_the_binding_rate_along_a_short_sweep() {
+    let out = succeeds(babbler().args([
+        "map",
+        "--object",
+        "stick",
+        "--sweep",
+        "touch-object(-1..1 step 1)",
+        "--then",
+        "close-gripper lift-arm(+20)",
+        "--tries",
+        "2",
+        "--json",
+    ]));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["object"], "stick");
+    assert_eq!(json["behavior"], "touch-object");
+    let points = json["points"].as_array().unwrap();
+    let at: Vec<f64> = points
+        .iter()
+        .map(|p| p["parameter"].as_f64().unwrap())
+        .collect();
+    assert_eq!(at, [-1.0, 0.0, 1.0]);
+    for p in points {
+        assert_eq!(p["tries"], 2, "{p}");
+        assert_eq!(p["rate"], 1.0, "the stick's middle is graspable: {p}");
+    }
+    assert_eq!(json["intervals"], serde_json::json!([[-1.0, 1.0]]));
+    assert_eq!(json["shape"]["boxes_cm"].as_array().unwrap().len(), 1);
+    for (sweep, then) in [
+        ("touch-object(-20..0)", "close-gripper"),
+        ("close-gripper(0..1)", "close-gripper"),
+        ("touch-object(0..1)", "fly"),
+    ] {
+        let bad = babbler()
+            .args(["map", "--object", "stick", "--sweep", sweep, "--then", then])
+            .output()
+            .unwrap();
+        assert_eq!(bad.status.code(), Some(2), "{sweep} {then}");
+    }
+}

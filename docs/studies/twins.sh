@@ -4,7 +4,7 @@
 # (30 simulated minutes, --repeat 10, seed 0), and the paper's findings
 # counted on them; the twins' seeds derive from their names, so the runs are
 # other runs of the same objects.
-# Usage: bash docs/objects/twins-study.sh   (OUT=dir REPEAT=n to change)
+# Usage: bash docs/studies/twins.sh   (OUT=dir REPEAT=n to change)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 OUT=${OUT:-docs/results/twins}

@@ -5,7 +5,7 @@
 # learned from scratch and with --prior, over --repeat runs with the same
 # seeds, and its predictions are printed; then the summary, its table and
 # its plot are written.
-# Usage: bash docs/objects/held-out-study.sh   (OUT=dir REPEAT=n to change)
+# Usage: bash docs/studies/held-out.sh   (OUT=dir REPEAT=n to change)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 OUT=${OUT:-docs/results/held-out}
