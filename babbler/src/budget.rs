@@ -76,6 +76,26 @@ pub struct Counts {
     pub first_binding: Option<u64>,
     /// Where the budget went.
     pub spending: Spending,
+    /// What the `prerequisite` strategy did (zero under `random`).
+    pub prerequisite: PrerequisiteReport,
+}
+
+/// What the `prerequisite` strategy did: how often an excursion started
+/// with an opening pair of the candidates so far, which, and the bias at
+/// the last excursion.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PrerequisiteReport {
+    /// Excursions from h0.
+    pub excursions: u64,
+    /// Of those, the ones with candidates to open with.
+    #[serde(default)]
+    pub with_evidence: u64,
+    /// Of those, the ones the strategy started.
+    pub biased: u64,
+    /// The probability of starting one at the last excursion.
+    pub bias: f64,
+    /// How often each opening pair started one.
+    pub openings: BTreeMap<String, u64>,
 }
 
 /// What re-testing cost, apart from the budget.

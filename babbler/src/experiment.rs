@@ -15,7 +15,7 @@ use anyhow::{Context, bail};
 
 use crate::budget::Counts;
 use crate::client::{GrpcEnv, Target, outcome_of};
-use crate::learner::{Event, Learner, LearnerConfig};
+use crate::learner::{Event, Learner, LearnerConfig, Strategy};
 use crate::perception::{Detect, Layout, Perception};
 use crate::report::markdown_report;
 use crate::results::{
@@ -79,6 +79,8 @@ pub struct Plan {
     /// A folder of familiar objects' tables to carry entries over from
     /// before babbling (`--prior`).
     pub prior: Option<PathBuf>,
+    /// How the walk chooses its behaviors.
+    pub strategy: Strategy,
 }
 
 /// One object's finished run.
@@ -259,6 +261,7 @@ pub fn learn_object(
         solver: solver_text(&spec),
         servers,
         prior: plan.prior.as_ref().map(|p| p.display().to_string()),
+        strategy: plan.strategy.name().to_string(),
     };
     let (values, corners) = env.first_observation();
     let shape = Shape::from_observation(&perception.layout, values, corners);
@@ -285,10 +288,11 @@ pub fn learn_object(
                 && p.seed == provenance.seed
                 && p.sample_every == provenance.sample_every
                 && p.budget_sim_seconds == provenance.budget_sim_seconds
-                && p.prior == provenance.prior;
+                && p.prior == provenance.prior
+                && p.strategy == provenance.strategy;
             if !same {
                 bail!(SettingsMismatch(format!(
-                    "{}: the checkpoint was made with other settings (seed {}, --detect {}, --i2-threshold {}, --max-len {}, --excursion {}, --sample-every {}, {} simulated s, --prior {}); resume with the same ones, or start afresh in another --out",
+                    "{}: the checkpoint was made with other settings (seed {}, --detect {}, --i2-threshold {}, --max-len {}, --excursion {}, --sample-every {}, {} simulated s, --prior {}, --strategy {}); resume with the same ones, or start afresh in another --out",
                     json_path.display(),
                     p.seed,
                     p.detect,
@@ -297,7 +301,8 @@ pub fn learn_object(
                     p.excursion,
                     p.sample_every,
                     p.budget_sim_seconds,
-                    p.prior.as_deref().unwrap_or("none")
+                    p.prior.as_deref().unwrap_or("none"),
+                    p.strategy
                 )));
             }
             progress.notice(&format!(
@@ -319,6 +324,7 @@ pub fn learn_object(
         max_len: plan.max_len,
         retests: plan.retests,
         excursion: plan.excursion,
+        strategy: plan.strategy,
     };
     let mut learner = Learner::new(config, &perception, counts);
     let mut checkpoint_error = None;
@@ -528,6 +534,7 @@ pub fn verify(
         max_len: p.max_len,
         retests: tries,
         excursion: p.excursion,
+        strategy: Strategy::Random,
     };
     let mut learner = Learner::new(config, &perception, Counts::default());
     let report = learner.retest(&mut env, &mut table)?;
@@ -592,6 +599,7 @@ pub fn map(
         max_len: then.len() + 1,
         retests: tries,
         excursion: 0,
+        strategy: Strategy::Random,
     };
     let mut learner = Learner::new(config, &perception, Counts::default());
     learner.retest(&mut env, &mut table)?;

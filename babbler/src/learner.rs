@@ -93,6 +93,73 @@ pub struct LearnerConfig {
     /// last h0 without a binding, the walk starts a new sequence from h0
     /// (0: never; the walk then runs until a binding or a lost object).
     pub excursion: usize,
+    /// How the walk chooses its behaviors.
+    pub strategy: Strategy,
+}
+
+/// How the random walk chooses its behaviors (`learn --strategy`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Strategy {
+    /// The paper's: every exploratory behavior drawn uniformly.
+    #[default]
+    Random,
+    /// The pairs of behaviors that the candidates found so far start with
+    /// (touch-object then close-gripper, touch-object then open-gripper)
+    /// start an excursion from h0 with a probability that grows with the
+    /// evidence: n / (n + [`PREREQUISITE_PRIOR`]) for n such candidates;
+    /// the rest of the walk is the paper's.
+    Prerequisite,
+}
+
+/// The weight of "no evidence" in [`Strategy::Prerequisite`]'s bias: with n
+/// candidates, an excursion starts with one of their pairs with probability
+/// n / (n + this).
+pub const PREREQUISITE_PRIOR: f64 = 5.0;
+
+impl Strategy {
+    /// The name typed on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Strategy::Random => "random",
+            Strategy::Prerequisite => "prerequisite",
+        }
+    }
+}
+
+impl std::str::FromStr for Strategy {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "random" => Ok(Strategy::Random),
+            "prerequisite" => Ok(Strategy::Prerequisite),
+            _ => Err(format!(
+                "unknown strategy {s:?}: expected random or prerequisite"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for Strategy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The opening pairs of `table`'s candidates (their first two behaviors)
+/// and how many candidates open with each, most common first.
+pub fn opening_pairs(table: &Table) -> Vec<([Behavior; 2], usize)> {
+    let mut pairs: Vec<([Behavior; 2], usize)> = Vec::new();
+    for e in &table.entries {
+        if let [a, b, ..] = e.sequence[..] {
+            match pairs.iter_mut().find(|(p, _)| *p == [a, b]) {
+                Some((_, n)) => *n += 1,
+                None => pairs.push(([a, b], 1)),
+            }
+        }
+    }
+    pairs.sort_by_key(|p| std::cmp::Reverse(p.1));
+    pairs
 }
 
 /// The default longest excursion (exploratory behaviors after h0).
@@ -228,6 +295,8 @@ impl<'a> Learner<'a> {
     ) -> Result<(), EnvError> {
         let mut history: Vec<Behavior> = Vec::new();
         let mut need_reset = true;
+        // Behaviors the strategy chose to come next, first last.
+        let mut queued: Vec<Behavior> = Vec::new();
         while self.counts.used < self.config.budget {
             // The paper's robot babbles "sequences of exploratory behaviors",
             // each from h0: a long walk without h0 piles up the wrist's roll
@@ -238,7 +307,11 @@ impl<'a> Learner<'a> {
             if need_reset {
                 let (d, _) = self.step(env, ACTIONS[0], Phase::Babbling)?;
                 history.clear();
+                queued.clear();
                 need_reset = false;
+                if self.config.strategy == Strategy::Prerequisite {
+                    queued = self.opening(table);
+                }
                 if !d.usable_after(ACTIONS[0]) {
                     if !d.session_lost {
                         self.new_placement(env)?;
@@ -247,8 +320,10 @@ impl<'a> Learner<'a> {
                 }
                 continue;
             }
-            let index = self.rng.random_range(FIRST_EXPLORATORY..ACTIONS.len());
-            let b = ACTIONS[index];
+            let b = match queued.pop() {
+                Some(b) => b,
+                None => ACTIONS[self.rng.random_range(FIRST_EXPLORATORY..ACTIONS.len())],
+            };
             let (d, j) = self.step(env, b, Phase::Babbling)?;
             history.push(b);
             on_event(&Event::Progress, table, &self.counts);
@@ -305,6 +380,39 @@ impl<'a> Learner<'a> {
             }
         }
         Ok(())
+    }
+
+    /// [`Strategy::Prerequisite`] at the start of an excursion: an opening
+    /// pair of the candidates so far (drawn by how many open with it), with
+    /// probability n / (n + [`PREREQUISITE_PRIOR`]); else nothing. Returned
+    /// in reverse, to be popped.
+    fn opening(&mut self, table: &Table) -> Vec<Behavior> {
+        let pairs = opening_pairs(table);
+        let n: usize = pairs.iter().map(|(_, k)| k).sum();
+        let bias = n as f64 / (n as f64 + PREREQUISITE_PRIOR);
+        let p = &mut self.counts.prerequisite;
+        p.excursions += 1;
+        p.bias = bias;
+        if n == 0 {
+            return Vec::new();
+        }
+        p.with_evidence += 1;
+        if self.rng.random::<f64>() >= bias {
+            return Vec::new();
+        }
+        let mut pick = self.rng.random_range(0..n);
+        for (pair, k) in pairs {
+            if pick < k {
+                let p = &mut self.counts.prerequisite;
+                p.biased += 1;
+                *p.openings
+                    .entry(format!("{} {}", pair[0], pair[1]))
+                    .or_insert(0) += 1;
+                return vec![pair[1], pair[0]];
+            }
+            pick -= k;
+        }
+        Vec::new()
     }
 
     /// Tests sequences carried over from familiar objects before babbling
@@ -582,6 +690,58 @@ mod tests {
     }
 
     #[test]
+    fn the_prerequisite_strategy_starts_excursions_with_the_candidates_opening_pairs() {
+        let perception = toy_perception();
+        let run = |strategy| {
+            let config = LearnerConfig {
+                seed: 5,
+                budget: 20_000.0,
+                max_len: 4,
+                retests: 3,
+                excursion: DEFAULT_EXCURSION,
+                strategy,
+            };
+            let mut env = Toy::new(0);
+            let mut learner = Learner::new(config, &perception, Counts::default());
+            let mut table = Table::new(vec!["wrist".into()]);
+            learner
+                .learn(&mut env, &mut table, &mut |_, _, _| {})
+                .unwrap();
+            (learner.counts, table)
+        };
+        let (random, random_table) = run(Strategy::Random);
+        let (counts, table) = run(Strategy::Prerequisite);
+        let p = &counts.prerequisite;
+        // One candidate, so the bias is 1 / (1 + 5) once it is found.
+        assert_eq!(table.entries.len(), 1);
+        assert!(
+            (p.bias - 1.0 / (1.0 + PREREQUISITE_PRIOR)).abs() < 1e-12,
+            "{p:?}"
+        );
+        // Its opening pair, and only it, started excursions: about a sixth
+        // of those after it was found.
+        assert_eq!(
+            p.openings.keys().collect::<Vec<_>>(),
+            ["touch-object(0) close-gripper"]
+        );
+        assert!(
+            p.with_evidence > 500 && p.with_evidence < p.excursions,
+            "{p:?}"
+        );
+        let share = p.biased as f64 / p.with_evidence as f64;
+        assert!(share > 0.12 && share < 0.22, "{p:?}");
+        // Each such excursion is one binding lift away: found more often.
+        let found = |t: &Table| t.entries[0].times_found;
+        assert!(
+            found(&table) > found(&random_table),
+            "{} vs {}",
+            found(&table),
+            found(&random_table)
+        );
+        assert_eq!(random.prerequisite.excursions, 0);
+    }
+
+    #[test]
     fn the_learner_finds_the_shortest_reproducing_sequence_and_counts_repeats() {
         let perception = toy_perception();
         let config = LearnerConfig {
@@ -590,6 +750,7 @@ mod tests {
             max_len: 4,
             retests: 3,
             excursion: DEFAULT_EXCURSION,
+            strategy: Strategy::Random,
         };
         let mut env = Toy::new(0);
         let mut learner = Learner::new(config, &perception, Counts::default());
@@ -598,6 +759,7 @@ mod tests {
             .learn(&mut env, &mut table, &mut |_, _, _| {})
             .unwrap();
         assert!(learner.counts.used >= 20_000.0);
+        assert_eq!(learner.counts.prerequisite, Default::default());
         let texts: Vec<String> = table.entries.iter().map(|e| e.text()).collect();
         // Every binding needs the grasp before the lift: the shortest
         // reproducing sequence is exactly those three.
@@ -630,6 +792,7 @@ mod tests {
             max_len: 4,
             retests: 4,
             excursion: 0,
+            strategy: Strategy::Random,
         };
         // Every fifth h0 fails: the learner places the object anew each
         // time, and still finds the grasp.

@@ -115,6 +115,11 @@ struct LearnArgs {
     /// budget, and enter the table marked with where they came from.
     #[arg(long, value_name = "DIR")]
     prior: Option<PathBuf>,
+    /// How the walk chooses its behaviors: `random` (the paper's) or
+    /// `prerequisite` (excursions start more often with the pairs of
+    /// behaviors the candidates so far open with, as the evidence grows).
+    #[arg(long, default_value = "random")]
+    strategy: babbler::learner::Strategy,
 }
 
 #[derive(Args, Debug)]
@@ -456,6 +461,7 @@ fn learn(connections: &[Target], catalogue: &Catalogue, a: LearnArgs) -> anyhow:
         resume: a.resume,
         repeat: a.repeat,
         prior: a.prior.clone(),
+        strategy: a.strategy,
     });
     let started = Instant::now();
     let handles: Vec<_> = objects

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use affordance_world::parse_sequence;
 use serde::{Deserialize, Serialize};
 
-use crate::budget::{Counts, RetestReport, Spending};
+use crate::budget::{Counts, PrerequisiteReport, RetestReport, Spending};
 use crate::shape::Shape;
 use crate::table::{DEFAULT_MIN_REPRODUCTION, Entry, Table, round};
 
@@ -61,6 +61,13 @@ pub struct Provenance {
     /// The folder of familiar objects' tables carried over (`--prior`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prior: Option<String>,
+    /// How the walk chose its behaviors (`--strategy`).
+    #[serde(default = "default_strategy")]
+    pub strategy: String,
+}
+
+fn default_strategy() -> String {
+    crate::learner::Strategy::Random.name().to_string()
 }
 
 /// The solver of `spec` in words, as [`Provenance::solver`] records it.
@@ -246,6 +253,9 @@ pub struct TableJson {
     /// The object's shape as the learner saw it in its first observation.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shape: Option<Shape>,
+    /// What the `prerequisite` strategy did (absent under `random`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prerequisite: Option<PrerequisiteReport>,
     /// How it was made.
     pub provenance: Provenance,
 }
@@ -288,6 +298,8 @@ impl TableJson {
             spending: counts.spending.clone(),
             retesting: retesting.clone(),
             shape: None,
+            prerequisite: (provenance.strategy == "prerequisite")
+                .then(|| counts.prerequisite.clone()),
             provenance,
         }
     }
@@ -324,6 +336,7 @@ impl TableJson {
             sessions_lost: self.sessions_lost,
             first_binding: self.first_binding_behaviors,
             spending: self.spending.clone(),
+            prerequisite: self.prerequisite.clone().unwrap_or_default(),
         };
         Ok((table, counts))
     }
@@ -515,6 +528,7 @@ mod tests {
             solver: "s".into(),
             servers: vec![],
             prior: None,
+            strategy: "random".into(),
         }
     }
 
@@ -534,6 +548,7 @@ mod tests {
             sessions_lost: 1,
             first_binding: Some(17),
             spending: Spending::default(),
+            prerequisite: Default::default(),
         };
         let p = provenance(5);
         let j = TableJson::new("beam", &t, &counts, &RetestReport::default(), true, p);
