@@ -82,7 +82,7 @@ fn grasp_ending_in_arm_move(seq: &[Behavior], offsets: &[f64]) -> bool {
 
 /// Whether a close-gripper follows a touch-object at one of `offsets`
 /// (the last touch before it).
-fn grasped_at(seq: &[Behavior], offsets: &[f64]) -> bool {
+pub fn grasped_at(seq: &[Behavior], offsets: &[f64]) -> bool {
     let mut touch = None;
     for b in seq {
         match b.kind {
@@ -98,7 +98,7 @@ fn grasped_at(seq: &[Behavior], offsets: &[f64]) -> bool {
 
 /// touch-object, later open-gripper, then at least one more behavior, and
 /// no close-gripper (the paper's β3(−10) β6 β0(−20)).
-fn opening(seq: &[Behavior]) -> bool {
+pub fn opening(seq: &[Behavior]) -> bool {
     let Some(t) = seq.iter().position(|b| is(b, BehaviorKind::TouchObject)) else {
         return false;
     };
