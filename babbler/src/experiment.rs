@@ -116,7 +116,8 @@ pub fn catalogue_from_spec(spec: &affordance_proto::v1::Spec) -> Result<Catalogu
     let paper = Catalogue::paper();
     let mut user = Vec::new();
     for o in &spec.objects {
-        if o.user_defined && (paper.find(&o.name).is_ok() || o.name == "all") {
+        if o.user_defined && (paper.find(&o.name).is_ok() || o.name == "all" || o.name == "random")
+        {
             return Err(format!(
                 "the server lists a user object named {:?}, a name that is taken",
                 o.name

@@ -146,11 +146,15 @@ impl std::fmt::Display for Strategy {
     }
 }
 
-/// The opening pairs of `table`'s candidates (their first two behaviors)
-/// and how many candidates open with each, most common first.
+/// The opening pairs of `table`'s candidates of two behaviors or more
+/// (their first two) and how many candidates open with each, most common
+/// first. A carried-over sequence that did not bind here is no evidence.
 pub fn opening_pairs(table: &Table) -> Vec<([Behavior; 2], usize)> {
     let mut pairs: Vec<([Behavior; 2], usize)> = Vec::new();
     for e in &table.entries {
+        if matches!(e.reproduction, Some((0, _))) && e.from_prior.is_some() {
+            continue;
+        }
         if let [a, b, ..] = e.sequence[..] {
             match pairs.iter_mut().find(|(p, _)| *p == [a, b]) {
                 Some((_, n)) => *n += 1,
@@ -301,7 +305,11 @@ impl<'a> Learner<'a> {
             // The paper's robot babbles "sequences of exploratory behaviors",
             // each from h0: a long walk without h0 piles up the wrist's roll
             // and pitch offsets that touch-object adds (SPEC §3).
-            if self.config.excursion > 0 && history.len() >= self.config.excursion {
+            // (An opening the strategy chose runs whole.)
+            if self.config.excursion > 0
+                && history.len() >= self.config.excursion
+                && queued.is_empty()
+            {
                 need_reset = true;
             }
             if need_reset {
@@ -309,14 +317,13 @@ impl<'a> Learner<'a> {
                 history.clear();
                 queued.clear();
                 need_reset = false;
-                if self.config.strategy == Strategy::Prerequisite {
-                    queued = self.opening(table);
-                }
                 if !d.usable_after(ACTIONS[0]) {
                     if !d.session_lost {
                         self.new_placement(env)?;
                     }
                     need_reset = true;
+                } else if self.config.strategy == Strategy::Prerequisite {
+                    queued = self.opening(table);
                 }
                 continue;
             }

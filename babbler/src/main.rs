@@ -590,7 +590,8 @@ fn map(conn: &Target, catalogue: &Catalogue, a: MapArgs) -> anyhow::Result<()> {
         Box::new(|m: &str| eprintln!("{m}")),
     )?;
     let threshold = babbler::table::DEFAULT_MIN_REPRODUCTION;
-    let intervals = babbler::map::intervals(&points, threshold);
+    // A value counts when at least half its tries had a setup.
+    let intervals = babbler::map::intervals(&points, threshold, a.tries.div_ceil(2));
     let behavior = sweep.kind.spec().name;
     let then_text = affordance_world::behavior::format_sequence(&then);
     if let Some(path) = &a.plot {

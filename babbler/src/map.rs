@@ -10,6 +10,8 @@ use serde::{Deserialize, Serialize};
 
 /// The most values one sweep may have.
 pub const MAX_POINTS: usize = 1001;
+/// The finest step of a sweep (the values are kept to 10⁻⁶).
+pub const MIN_STEP: f64 = 1e-3;
 
 /// A parameter swept over a range.
 #[derive(Clone, Debug, PartialEq)]
@@ -43,6 +45,7 @@ pub fn parse_sweep(text: &str) -> Result<Sweep, String> {
     };
     let (a, b) = range
         .split_once("..")
+        .filter(|(_, b)| !b.starts_with('.'))
         .ok_or_else(|| format!("{t:?}: give the range as A..B"))?;
     let number = |s: &str, what: &str| -> Result<f64, String> {
         s.trim()
@@ -63,15 +66,16 @@ pub fn parse_sweep(text: &str) -> Result<Sweep, String> {
             spec.name
         ));
     }
-    if step <= 0.0 {
-        return Err(format!("{t:?}: the step must be positive"));
+    if step < MIN_STEP {
+        return Err(format!("{t:?}: the step must be at least {MIN_STEP}"));
     }
-    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
-    if n > MAX_POINTS {
-        return Err(format!("{t:?}: {n} values, at most {MAX_POINTS}"));
+    let count = ((to - from) / step + 1e-9).floor() + 1.0;
+    if count > MAX_POINTS as f64 {
+        return Err(format!("{t:?}: {count} values, at most {MAX_POINTS}"));
     }
-    let values = (0..n)
-        .map(|i| ((from + i as f64 * step) * 1e6).round() / 1e6)
+    // On the grid to the micrometre's millionth, never -0.
+    let values = (0..count as usize)
+        .map(|i| ((from + i as f64 * step) * 1e6).round() / 1e6 + 0.0)
         .collect();
     Ok(Sweep {
         kind: spec.kind,
@@ -100,13 +104,14 @@ pub struct MapPoint {
     pub tries: u32,
 }
 
-/// The intervals of the parameter where the rate reaches `at_least`, as
-/// `[first, last]` values of runs of consecutive points.
-pub fn intervals(points: &[MapPoint], at_least: f64) -> Vec<[f64; 2]> {
+/// The intervals of the parameter where the rate reaches `at_least` over at
+/// least `min_tries` tries, as `[first, last]` values of runs of
+/// consecutive points.
+pub fn intervals(points: &[MapPoint], at_least: f64, min_tries: u32) -> Vec<[f64; 2]> {
     let mut out: Vec<[f64; 2]> = Vec::new();
     let mut open = false;
     for p in points {
-        if p.tries > 0 && p.rate >= at_least - 1e-12 {
+        if p.tries >= min_tries.max(1) && p.rate >= at_least - 1e-12 {
             match (open, out.last_mut()) {
                 (true, Some(last)) => last[1] = p.parameter,
                 _ => out.push([p.parameter, p.parameter]),
@@ -132,6 +137,10 @@ mod tests {
         let fine = parse_sweep("b3(-1..1 step 0.1)").unwrap();
         assert_eq!(fine.values.len(), 21);
         assert_eq!(fine.values[3], -0.7);
+        let zero = parse_sweep("touch-object(-0.9..0.9 step 0.3)")
+            .unwrap()
+            .values[3];
+        assert!(zero == 0.0 && zero.is_sign_positive(), "{zero}");
         assert_eq!(
             parse_sweep("touch-object(0..2)").unwrap().values,
             [0.0, 1.0, 2.0]
@@ -139,12 +148,15 @@ mod tests {
         for (bad, says) in [
             ("touch-object(-20..15 step 1)", "within"),
             ("touch-object(5..-5)", "upwards"),
-            ("touch-object(0..5 step 0)", "positive"),
+            ("touch-object(0..5 step 0)", "at least"),
             ("touch-object(0..5 step nan)", "finite"),
             ("close-gripper(0..1)", "no parameter"),
             ("hammer(0..1)", "not a behavior"),
             ("touch-object 0..1", "name(A..B"),
-            ("touch-object(-15..15 step 0.00001)", "at most"),
+            ("touch-object(-15..15 step 0.00001)", "at least"),
+            ("touch-object(-15..15 step 1e-300)", "at least"),
+            ("touch-object(-15...15)", "A..B"),
+            ("touch-object(-15..15 step 0.001)", "at most"),
         ] {
             let e = parse_sweep(bad).unwrap_err();
             assert!(e.contains(says), "{bad}: {e}");
@@ -165,7 +177,17 @@ mod tests {
             p(1.0, 0.2),
             p(2.0, 1.0),
         ];
-        assert_eq!(intervals(&map, 0.8), vec![[-1.0, 0.0], [2.0, 2.0]]);
-        assert!(intervals(&map[..1], 0.8).is_empty());
+        assert_eq!(intervals(&map, 0.8, 3), vec![[-1.0, 0.0], [2.0, 2.0]]);
+        assert!(intervals(&map[..1], 0.8, 3).is_empty());
+        // A point with too few tries that had a setup does not count.
+        let thin = [
+            p(-1.0, 1.0),
+            MapPoint {
+                tries: 1,
+                ..p(0.0, 1.0)
+            },
+            p(1.0, 1.0),
+        ];
+        assert_eq!(intervals(&thin, 0.8, 3), vec![[-1.0, -1.0], [1.0, 1.0]]);
     }
 }

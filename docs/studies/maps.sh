@@ -17,7 +17,8 @@ for o in stick spindle mallet dumbbell beam h-frame pi-frame; do
     echo "$o open open-gripper"
 done | xargs -P 2 -L 1 bash -c '
     "$2" map --object "$3" --sweep "touch-object(-15..15 step 1)" --then "$5 lift-arm(+20)" \
-        --tries "$0" --json --plot "$1/$3-$4.png" > "$1/$3-$4.json" \
-        || { echo "  $3 ($4) failed" >&2; exit 255; }
+        --tries "$0" --json --plot "$1/$3-$4.png" > "$1/.$3-$4.json" \
+        || { echo "  $3 ($4) failed" >&2; rm -f "$1/.$3-$4.json"; exit 255; }
+    mv "$1/.$3-$4.json" "$1/$3-$4.json"
     echo "  $3 ($4): done" >&2
 ' "$TRIES" "$OUT" "$B"
