@@ -9,10 +9,10 @@
 //! `cargo run --release -p babbler --example held_out_study -- DIR`
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context;
-use babbler::results::TableJson;
+use babbler::results::read_runs;
 use serde::Serialize;
 
 /// The clocks at which entries are counted (simulated seconds).
@@ -65,33 +65,6 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
     })
 }
 
-/// The runs of `object` in `dir`: `run-<r>/<object>.json`, or with a single
-/// run (`--repeat 1`), `<object>.json`.
-fn runs(dir: &Path, object: &str) -> anyhow::Result<Vec<TableJson>> {
-    let mut out = Vec::new();
-    for r in 0.. {
-        let mut path = dir.join(format!("run-{r}")).join(format!("{object}.json"));
-        if r == 0 && !path.exists() {
-            path = dir.join(format!("{object}.json"));
-        } else if r > 0 && !dir.join("run-0").exists() {
-            break;
-        }
-        if !path.exists() {
-            break;
-        }
-        let text = std::fs::read_to_string(&path)?;
-        let table: TableJson =
-            serde_json::from_str(&text).with_context(|| path.display().to_string())?;
-        anyhow::ensure!(
-            table.complete,
-            "{}: the run is not finished",
-            path.display()
-        );
-        out.push(table);
-    }
-    Ok(out)
-}
-
 fn main() -> anyhow::Result<()> {
     let dir = PathBuf::from(std::env::args().nth(1).context("give the study folder")?);
     let mut names: Vec<String> = std::fs::read_dir(dir.join("predict"))?
@@ -131,7 +104,8 @@ fn main() -> anyhow::Result<()> {
         let mut series = Vec::new();
         let mut right = Vec::new();
         for condition in CONDITIONS {
-            let tables = runs(&dir.join(condition).join(object), object)?;
+            let tables =
+                read_runs(&dir.join(condition).join(object), object).map_err(anyhow::Error::msg)?;
             let found: Vec<Vec<f64>> = tables
                 .iter()
                 .map(|t| {

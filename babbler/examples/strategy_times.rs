@@ -10,20 +10,12 @@
 use std::path::{Path, PathBuf};
 
 use affordance_world::parse_sequence;
-use anyhow::Context;
 use babbler::findings::{Findings, grasped_at, opening};
-use babbler::results::TableJson;
+use babbler::results::read_runs;
 
 fn first_times(dir: &Path, object: &str) -> anyhow::Result<Vec<Option<f64>>> {
     let mut out = Vec::new();
-    for r in 0.. {
-        let path = dir.join(format!("run-{r}")).join(format!("{object}.json"));
-        if !path.exists() {
-            break;
-        }
-        let t: TableJson = serde_json::from_str(&std::fs::read_to_string(&path)?)
-            .with_context(|| path.display().to_string())?;
-        anyhow::ensure!(t.complete, "{}: the run is not finished", path.display());
+    for t in read_runs(dir, object).map_err(anyhow::Error::msg)? {
         let first = t
             .entries
             .iter()

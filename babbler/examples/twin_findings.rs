@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use babbler::findings::{Findings, count};
-use babbler::results::TableJson;
+use babbler::results::{TableJson, read_runs};
 
 fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
@@ -26,27 +26,10 @@ fn main() -> anyhow::Result<()> {
             continue;
         }
         let twin = format!("twin-{}", f.object);
-        let mut tables = Vec::new();
-        for r in 0.. {
-            let mut path = dir
-                .join(&twin)
-                .join(format!("run-{r}"))
-                .join(format!("{twin}.json"));
-            // A single run (--repeat 1) is not in run-0/.
-            if r == 0 && !path.exists() {
-                path = dir.join(&twin).join(format!("{twin}.json"));
-            } else if r > 0 && !dir.join(&twin).join("run-0").exists() {
-                break;
-            }
-            if !path.exists() {
-                break;
-            }
-            let mut t: TableJson = serde_json::from_str(&std::fs::read_to_string(&path)?)
-                .with_context(|| path.display().to_string())?;
-            anyhow::ensure!(t.complete, "{}: the run is not finished", path.display());
-            // Counted by the rules of the object it twins.
+        let mut tables = read_runs(&dir.join(&twin), &twin).map_err(anyhow::Error::msg)?;
+        // Counted by the rules of the object it twins.
+        for t in &mut tables {
             t.object.clone_from(&f.object);
-            tables.push(t);
         }
         anyhow::ensure!(!tables.is_empty(), "no runs of {twin} in {}", dir.display());
         runs.push(tables);

@@ -148,9 +148,9 @@ pub struct GrpcEnv {
     first: (Vec<f32>, usize),
 }
 
-/// The specification of the server at `conn` (retried while it is down or
-/// restarting, as every call is).
-pub fn fetch_spec(conn: &Target) -> Result<v1::Spec, EnvError> {
+/// A current-thread runtime and a client of `conn` whose channel's
+/// connection tasks run on it.
+fn runtime_and_client(conn: &Target) -> Result<(tokio::runtime::Runtime, Client), EnvError> {
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
@@ -159,6 +159,13 @@ pub fn fetch_spec(conn: &Target) -> Result<v1::Spec, EnvError> {
         let _inside = rt.enter();
         conn.client("--token")?
     };
+    Ok((rt, client))
+}
+
+/// The specification of the server at `conn` (retried while it is down or
+/// restarting, as every call is).
+pub fn fetch_spec(conn: &Target) -> Result<v1::Spec, EnvError> {
+    let (rt, client) = runtime_and_client(conn)?;
     let quiet = |_: &str| {};
     rt.block_on(with_retry("GetSpec", &conn.url, &quiet, || {
         let mut c = client.clone();
@@ -177,15 +184,7 @@ impl GrpcEnv {
         sample_every: u32,
         notify: Box<dyn Fn(&str) + Send>,
     ) -> Result<Self, EnvError> {
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-            .map_err(|e| EnvError::Other(format!("cannot start a runtime: {e}")))?;
-        // The channel's connection tasks run on this runtime.
-        let client = {
-            let _inside = rt.enter();
-            conn.client("--token")?
-        };
+        let (rt, client) = runtime_and_client(conn)?;
         let mut env = GrpcEnv {
             rt,
             client,

@@ -696,18 +696,23 @@ mod tests {
         })
     }
 
+    /// The toy runs' settings: seed 5, 20,000 simulated s, 3 re-tests.
+    fn toy_config(strategy: Strategy) -> LearnerConfig {
+        LearnerConfig {
+            seed: 5,
+            budget: 20_000.0,
+            max_len: 4,
+            retests: 3,
+            excursion: DEFAULT_EXCURSION,
+            strategy,
+        }
+    }
+
     #[test]
     fn the_prerequisite_strategy_starts_excursions_with_the_candidates_opening_pairs() {
         let perception = toy_perception();
         let run = |strategy| {
-            let config = LearnerConfig {
-                seed: 5,
-                budget: 20_000.0,
-                max_len: 4,
-                retests: 3,
-                excursion: DEFAULT_EXCURSION,
-                strategy,
-            };
+            let config = toy_config(strategy);
             let mut env = Toy::new(0);
             let mut learner = Learner::new(config, &perception, Counts::default());
             let mut table = Table::new(vec!["wrist".into()]);
@@ -751,14 +756,7 @@ mod tests {
     #[test]
     fn the_learner_finds_the_shortest_reproducing_sequence_and_counts_repeats() {
         let perception = toy_perception();
-        let config = LearnerConfig {
-            seed: 5,
-            budget: 20_000.0,
-            max_len: 4,
-            retests: 3,
-            excursion: DEFAULT_EXCURSION,
-            strategy: Strategy::Random,
-        };
+        let config = toy_config(Strategy::Random);
         let mut env = Toy::new(0);
         let mut learner = Learner::new(config, &perception, Counts::default());
         let mut table = Table::new(vec!["wrist".into()]);

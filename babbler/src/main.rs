@@ -774,44 +774,12 @@ fn run_sequence(conn: &Target, catalogue: &Catalogue, a: RunArgs) -> anyhow::Res
     Ok(())
 }
 
-/// The predictions of `predict --json` as a table to verify: each predicted
-/// sequence an entry, judged by the default thresholds.
-fn prediction_table(text: &str) -> Option<TableJson> {
-    let v: serde_json::Value = serde_json::from_str(text).ok()?;
-    let entries: Vec<serde_json::Value> = v["predictions"]
-        .as_array()?
-        .iter()
-        .map(|p| {
-            serde_json::json!({
-                "sequence": p["sequence"], "invariant_cm": {"arm": 0.0, "wrist": 0.0},
-                "reproduction_rate": null, "retests": 0, "times_found": 0,
-                "found_at_sim_seconds": 0.0, "from_prior": p["from"],
-            })
-        })
-        .collect();
-    let table = serde_json::json!({
-        "object": v["object"].as_str()?, "seed": 0, "sim_seconds": 0.0,
-        "retest_sim_seconds": 0.0, "behaviors_run": 0, "tests_run": 0, "restarts": 0,
-        "complete": true, "entries": entries, "behavior_counts": {}, "shared_by_all": [],
-        "wrist_frame_detects_all": false, "wrist_at_most_arm": 0,
-        "provenance": {
-            "version": env!("CARGO_PKG_VERSION"), "seed": 0, "base_seed": 0,
-            "budget_sim_seconds": 0.0, "max_len": 4, "retests": 0,
-            "min_reproduction": babbler::table::DEFAULT_MIN_REPRODUCTION,
-            "epsilon_cm": babbler::perception::DEFAULT_EPSILON * 100.0,
-            "moved_threshold_cm": babbler::perception::DEFAULT_MOVED_THRESHOLD * 100.0,
-            "sample_every": 10, "dt": 0.005, "solver": "", "servers": [],
-        },
-    });
-    serde_json::from_value(table).ok()
-}
-
 fn verify(conn: &Target, catalogue: &Catalogue, a: VerifyArgs) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(&a.table)
         .with_context(|| format!("reading {}", a.table.display()))?;
     let saved: TableJson = match serde_json::from_str(&text) {
         Ok(t) => t,
-        Err(e) => prediction_table(&text).ok_or_else(|| {
+        Err(e) => babbler::prior::prediction_table(&text).ok_or_else(|| {
             Usage(format!(
                 "{} is not a table written by learn, nor the JSON of predict: {e}",
                 a.table.display()

@@ -158,6 +158,38 @@ pub fn predict(shape: &Shape, familiar: &[Familiar]) -> Vec<Prediction> {
     out
 }
 
+/// The predictions of `predict --json` as a table to verify: each predicted
+/// sequence an entry, judged by the default thresholds.
+pub fn prediction_table(text: &str) -> Option<TableJson> {
+    let v: serde_json::Value = serde_json::from_str(text).ok()?;
+    let entries: Vec<serde_json::Value> = v["predictions"]
+        .as_array()?
+        .iter()
+        .map(|p| {
+            serde_json::json!({
+                "sequence": p["sequence"], "invariant_cm": {"arm": 0.0, "wrist": 0.0},
+                "reproduction_rate": null, "retests": 0, "times_found": 0,
+                "found_at_sim_seconds": 0.0, "from_prior": p["from"],
+            })
+        })
+        .collect();
+    let table = serde_json::json!({
+        "object": v["object"].as_str()?, "seed": 0, "sim_seconds": 0.0,
+        "retest_sim_seconds": 0.0, "behaviors_run": 0, "tests_run": 0, "restarts": 0,
+        "complete": true, "entries": entries, "behavior_counts": {}, "shared_by_all": [],
+        "wrist_frame_detects_all": false, "wrist_at_most_arm": 0,
+        "provenance": {
+            "version": env!("CARGO_PKG_VERSION"), "seed": 0, "base_seed": 0,
+            "budget_sim_seconds": 0.0, "max_len": 4, "retests": 0,
+            "min_reproduction": crate::table::DEFAULT_MIN_REPRODUCTION,
+            "epsilon_cm": crate::perception::DEFAULT_EPSILON * 100.0,
+            "moved_threshold_cm": crate::perception::DEFAULT_MOVED_THRESHOLD * 100.0,
+            "sample_every": 10, "dt": 0.005, "solver": "", "servers": [],
+        },
+    });
+    serde_json::from_value(table).ok()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

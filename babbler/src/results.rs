@@ -107,6 +107,38 @@ fn default_detect() -> String {
     crate::perception::Detect::Paper.name().to_string()
 }
 
+/// The finished runs of `object` that `learn` wrote into `dir`:
+/// `run-<r>/<object>.json` for r = 0, 1, … (`--repeat` above 1), or
+/// `<object>.json` (a single run). A run not finished (a checkpoint) is an
+/// error.
+pub fn read_runs(dir: &std::path::Path, object: &str) -> Result<Vec<TableJson>, String> {
+    let file = format!("{object}.json");
+    let paths: Vec<std::path::PathBuf> = if dir.join("run-0").exists() {
+        (0..)
+            .map(|r| dir.join(format!("run-{r}")).join(&file))
+            .take_while(|p| p.exists())
+            .collect()
+    } else {
+        Some(dir.join(&file))
+            .filter(|p| p.exists())
+            .into_iter()
+            .collect()
+    };
+    paths
+        .iter()
+        .map(|path| {
+            let text =
+                std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let table: TableJson =
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+            if !table.complete {
+                return Err(format!("{}: the run is not finished", path.display()));
+            }
+            Ok(table)
+        })
+        .collect()
+}
+
 /// One entry (or candidate) in the JSON file.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct EntryJson {

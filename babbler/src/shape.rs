@@ -206,24 +206,16 @@ mod tests {
             corners_offset: 0,
             frames: Vec::new(),
         };
-        let signs = [
-            [-1.0, -1.0, -1.0],
-            [1.0, -1.0, -1.0],
-            [1.0, 1.0, -1.0],
-            [-1.0, 1.0, -1.0],
-            [-1.0, -1.0, 1.0],
-            [1.0, -1.0, 1.0],
-            [1.0, 1.0, 1.0],
-            [-1.0, 1.0, 1.0],
-        ];
         let (s, c) = (0.5f64, 0.75f64.sqrt());
         let mut values = Vec::new();
         for (centre, size) in [
             ([0.0, 0.0, 0.0], [0.3, 0.025, 0.025]),
             ([0.12, 0.0, 0.0], [0.06, 0.09, 0.06]),
         ] {
-            for g in signs {
-                let p: [f64; 3] = std::array::from_fn(|k| centre[k] + g[k] * size[k] / 2.0);
+            // The published corner order.
+            for g in affordance_world::catalogue::BOX_CORNER_SIGNS {
+                let p: [f64; 3] =
+                    std::array::from_fn(|k| centre[k] + f64::from(g[k]) * size[k] / 2.0);
                 let world = [
                     c * p[0] - s * p[1] + 0.3,
                     s * p[0] + c * p[1] - 0.1,

@@ -217,7 +217,7 @@ fn a_bad_objects_file_stops_the_server_before_it_serves_and_names_the_field() {
 }
 
 #[test]
-fn a_good_objects_file_is_served() {
+fn with_a_good_objects_file_the_server_starts_listening() {
     let text = "[[object]]\nname = \"thick-stick\"\ncolor = [0.5, 0.5, 0.5]\n\
                 [[object.box]]\nsize = [30, 4, 4]\nat = [0, 0]\n";
     let (_dir, path) = objects_file("thick.toml", text);
