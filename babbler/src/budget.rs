@@ -78,6 +78,8 @@ pub struct Counts {
     pub spending: Spending,
     /// What the `prerequisite` strategy did (zero under `random`).
     pub prerequisite: PrerequisiteReport,
+    /// The `progress` strategy's model (absent under the others).
+    pub progress: Option<crate::progress::ProgressModel>,
 }
 
 /// What the `prerequisite` strategy did: how often an excursion started

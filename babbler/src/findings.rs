@@ -140,9 +140,82 @@ struct Seen {
     sequence: Vec<Behavior>,
     /// Bound in the wrist frame: it moved at the object and I1 < ε there.
     with_wrist: bool,
+    /// Simulated seconds into the budget when it was first found.
+    found_at: f64,
 }
 
-type Rule = (&'static str, fn(&[Seen]) -> bool);
+impl Seen {
+    fn of(t: &TableJson) -> Vec<Seen> {
+        let epsilon = t.provenance.epsilon_cm;
+        t.entries
+            .iter()
+            .map(|e| Seen {
+                sequence: behaviors(e),
+                with_wrist: e.frame_moved.get("wrist").copied().unwrap_or(false)
+                    && e.invariant_cm.get("wrist").is_some_and(|&i| i < epsilon),
+                found_at: e.found_at_sim_seconds,
+            })
+            .collect()
+    }
+}
+
+/// What a finding claims of a run's entries.
+enum Claim {
+    /// Some entry is of this kind (found when the first such entry was).
+    Some(fn(&Seen) -> bool),
+    /// No entry is of this kind.
+    No(fn(&Seen) -> bool),
+}
+
+impl Claim {
+    fn holds(&self, entries: &[Seen]) -> bool {
+        match self {
+            Claim::Some(f) => entries.iter().any(f),
+            Claim::No(f) => !entries.iter().any(f),
+        }
+    }
+
+    /// When a claim that some entry exists came true: the earliest
+    /// `found_at` of such entries (none for a claim that none exists).
+    fn found_at(&self, entries: &[Seen]) -> Option<f64> {
+        match self {
+            Claim::Some(f) => entries
+                .iter()
+                .filter(|s| f(s))
+                .map(|s| s.found_at)
+                .reduce(f64::min),
+            Claim::No(_) => None,
+        }
+    }
+}
+
+type Rule = (&'static str, Claim);
+
+/// One finding in one run.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RunFinding {
+    /// What it says, in words.
+    pub finding: String,
+    /// Whether the run's table holds it.
+    pub holds: bool,
+    /// For a finding that some entry exists: the budget's clock (simulated
+    /// s) when the first such entry was found as a candidate; null when it
+    /// does not hold, or for a finding that no entry of a kind exists.
+    pub found_at_sim_seconds: Option<f64>,
+}
+
+/// The findings about one run's table, with when each came true.
+pub fn of_run(t: &TableJson) -> Vec<RunFinding> {
+    let seen = Seen::of(t);
+    rules(&t.object)
+        .into_iter()
+        .map(|(finding, claim)| RunFinding {
+            finding: finding.to_string(),
+            holds: claim.holds(&seen),
+            found_at_sim_seconds: claim.found_at(&seen),
+        })
+        .collect()
+}
 
 /// The findings the paper's results say about `object`, as rules over one
 /// run's entries.
@@ -150,60 +223,52 @@ fn rules(object: &str) -> Vec<Rule> {
     match object {
         "stick" => vec![(
             "a grasp at -10, 0 or +10 ending in rotate-arm or lift-arm",
-            |e| {
-                e.iter()
-                    .any(|s| grasp_ending_in_arm_move(&s.sequence, &[-10.0, 0.0, 10.0]))
-            },
+            Claim::Some(|s| grasp_ending_in_arm_move(&s.sequence, &[-10.0, 0.0, 10.0])),
         )],
         "spindle" => vec![(
             "a grasp at -10 or +10 ending in rotate-arm or lift-arm",
-            |e| {
-                e.iter()
-                    .any(|s| grasp_ending_in_arm_move(&s.sequence, &[-10.0, 10.0]))
-            },
+            Claim::Some(|s| grasp_ending_in_arm_move(&s.sequence, &[-10.0, 10.0])),
         )],
-        "mallet" => vec![("a grasp at 0 ending in rotate-arm or lift-arm", |e| {
-            e.iter()
-                .any(|s| grasp_ending_in_arm_move(&s.sequence, &[0.0]))
-        })],
+        "mallet" => vec![(
+            "a grasp at 0 ending in rotate-arm or lift-arm",
+            Claim::Some(|s| grasp_ending_in_arm_move(&s.sequence, &[0.0])),
+        )],
         "dumbbell" => vec![
-            ("an entry with touch-object(0) then close-gripper", |e| {
-                e.iter().any(|s| grasped_at(&s.sequence, &[0.0]))
-            }),
+            (
+                "an entry with touch-object(0) then close-gripper",
+                Claim::Some(|s| grasped_at(&s.sequence, &[0.0])),
+            ),
             (
                 "no entry that lifts after touch-object(±10) and close-gripper without touch-object(0)",
-                |e| {
-                    !e.iter().any(|s| {
-                        lifts_after_grasp_at(&s.sequence, &[-10.0, 10.0])
-                            && !s
-                                .sequence
-                                .iter()
-                                .any(|b| is(b, BehaviorKind::TouchObject) && b.parameter == 0.0)
-                    })
-                },
+                Claim::No(|s| {
+                    lifts_after_grasp_at(&s.sequence, &[-10.0, 10.0])
+                        && !s
+                            .sequence
+                            .iter()
+                            .any(|b| is(b, BehaviorKind::TouchObject) && b.parameter == 0.0)
+                }),
             ),
         ],
         "beam" => vec![
-            ("no entry that lifts after close-gripper", |e| {
-                !e.iter().any(|s| lifts_after_close(&s.sequence))
-            }),
+            (
+                "no entry that lifts after close-gripper",
+                Claim::No(|s| lifts_after_close(&s.sequence)),
+            ),
             (
                 "a sliding entry (ending in rotate-arm, bound in the wrist frame)",
-                |e| {
-                    e.iter().any(|s| {
-                        s.with_wrist
-                            && s.sequence
-                                .last()
-                                .is_some_and(|b| is(b, BehaviorKind::RotateArm))
-                    })
-                },
+                Claim::Some(|s| {
+                    s.with_wrist
+                        && s.sequence
+                            .last()
+                            .is_some_and(|b| is(b, BehaviorKind::RotateArm))
+                }),
             ),
         ],
         "h-frame" | "pi-frame" => vec![(
             "an opening entry: touch-object, open-gripper, one more behavior, no close-gripper",
-            |e| e.iter().any(|s| opening(&s.sequence)),
+            Claim::Some(|s| opening(&s.sequence)),
         )],
-        _ => vec![("at least one entry", |e| !e.is_empty())],
+        _ => vec![("at least one entry", Claim::Some(|_| true))],
     }
 }
 
@@ -231,25 +296,12 @@ pub fn count(runs: &[Vec<TableJson>]) -> Findings {
             retests: p.retests,
             sample_every: p.sample_every,
         };
-        let sequences: Vec<Vec<Seen>> = tables
-            .iter()
-            .map(|t| {
-                let epsilon = t.provenance.epsilon_cm;
-                t.entries
-                    .iter()
-                    .map(|e| Seen {
-                        sequence: behaviors(e),
-                        with_wrist: e.frame_moved.get("wrist").copied().unwrap_or(false)
-                            && e.invariant_cm.get("wrist").is_some_and(|&i| i < epsilon),
-                    })
-                    .collect()
-            })
-            .collect();
-        for (finding, rule) in rules(&first.object) {
+        let sequences: Vec<Vec<Seen>> = tables.iter().map(Seen::of).collect();
+        for (finding, claim) in rules(&first.object) {
             findings.push(FindingCount {
                 object: first.object.clone(),
                 finding: finding.to_string(),
-                runs_holding: sequences.iter().filter(|s| rule(s)).count(),
+                runs_holding: sequences.iter().filter(|s| claim.holds(s)).count(),
                 runs: tables.len(),
             });
         }
@@ -370,9 +422,10 @@ mod tests {
                 .map(|s| Seen {
                     sequence: seq(s),
                     with_wrist: true,
+                    found_at: 0.0,
                 })
                 .collect();
-            (rules(object)[which].1)(&e)
+            rules(object)[which].1.holds(&e)
         };
         assert!(holds("dumbbell", 0, &["b3(0) b7 b0(+20)"]));
         assert!(!holds("dumbbell", 0, &["b3(+10) b7 b0(+20)"]));
@@ -416,6 +469,30 @@ mod tests {
                 "detect": "follow", "sample_every": 10, "dt": 0.005, "solver": "s", "servers": []}
         }))
         .unwrap()
+    }
+
+    #[test]
+    fn a_run_finding_is_timed_by_its_earliest_entry() {
+        let mut t = table(
+            "dumbbell",
+            &[
+                ("b3(0) b7 b0(+20)", 0.1, 0.1, 0.01),
+                ("b3(0) b7 b4(+20)", 0.1, 0.1, 0.01),
+                ("b3(+10) b7 b0(+20)", 0.1, 0.1, 0.01),
+            ],
+        );
+        for (e, at) in t.entries.iter_mut().zip([700.0, 250.0, 10.0]) {
+            e.found_at_sim_seconds = at;
+        }
+        let f = of_run(&t);
+        assert_eq!(f.len(), 2);
+        assert!(f[0].holds && f[1].holds);
+        // The grasp at +10 came first, but it is not a touch-object(0) grasp.
+        assert_eq!(f[0].found_at_sim_seconds, Some(250.0));
+        // "No entry of a kind" has no time.
+        assert_eq!(f[1].found_at_sim_seconds, None);
+        let none = of_run(&table("dumbbell", &[]));
+        assert!(!none[0].holds && none[0].found_at_sim_seconds.is_none());
     }
 
     #[test]

@@ -109,6 +109,10 @@ pub enum Strategy {
     /// evidence: n / (n + [`PREREQUISITE_PRIOR`]) for n such candidates;
     /// the rest of the walk is the paper's.
     Prerequisite,
+    /// Learning progress (IAC, R-IAC): the next behavior is drawn by how
+    /// fast its outcome in the current context is becoming predictable
+    /// (see [`crate::progress`]); every excursion and test is the paper's.
+    Progress,
 }
 
 /// The weight of "no evidence" in [`Strategy::Prerequisite`]'s bias: with n
@@ -122,6 +126,7 @@ impl Strategy {
         match self {
             Strategy::Random => "random",
             Strategy::Prerequisite => "prerequisite",
+            Strategy::Progress => "progress",
         }
     }
 }
@@ -133,8 +138,9 @@ impl std::str::FromStr for Strategy {
         match s {
             "random" => Ok(Strategy::Random),
             "prerequisite" => Ok(Strategy::Prerequisite),
+            "progress" => Ok(Strategy::Progress),
             _ => Err(format!(
-                "unknown strategy {s:?}: expected random or prerequisite"
+                "unknown strategy {s:?}: expected random, prerequisite or progress"
             )),
         }
     }
@@ -206,7 +212,14 @@ pub struct Learner<'a> {
     rng: ChaCha8Rng,
     /// Counters, carried over on resume.
     pub counts: Counts,
+    /// Whether a tactile sensor read more than [`TOUCH_N`] at the end of
+    /// the last behavior.
+    touching: bool,
 }
+
+/// A tactile reading above this (N) is a touch, for the `progress`
+/// strategy's context.
+pub const TOUCH_N: f32 = 0.01;
 
 impl<'a> Learner<'a> {
     /// A learner; `counts` carries what an interrupted run had used.
@@ -214,11 +227,16 @@ impl<'a> Learner<'a> {
         // A resumed run continues from a stream of its own, so that it does
         // not replay the walk it already made.
         let rng = ChaCha8Rng::seed_from_u64(config.seed ^ counts.behaviors.rotate_left(32));
+        let mut counts = counts;
+        if config.strategy == Strategy::Progress && counts.progress.is_none() {
+            counts.progress = Some(Default::default());
+        }
         Learner {
             config,
             perception,
             rng,
             counts,
+            touching: false,
         }
     }
 
@@ -258,6 +276,12 @@ impl<'a> Learner<'a> {
             self.counts.h0_failures += 1;
         }
         let j = self.perception.judge(&refs(&data), data.corner_count);
+        self.touching = match (self.perception.layout.touch, data.samples.last()) {
+            (Some((at, len)), Some(last)) => last
+                .get(at..at + len)
+                .is_some_and(|t| t.iter().any(|&f| f > TOUCH_N)),
+            _ => false,
+        };
         Ok((data, j))
     }
 
@@ -301,6 +325,8 @@ impl<'a> Learner<'a> {
         let mut need_reset = true;
         // Behaviors the strategy chose to come next, first last.
         let mut queued: Vec<Behavior> = Vec::new();
+        // Where the walk is, for the `progress` strategy.
+        let mut context = crate::progress::Context::START;
         while self.counts.used < self.config.budget {
             // The paper's robot babbles "sequences of exploratory behaviors",
             // each from h0: a long walk without h0 piles up the wrist's roll
@@ -316,6 +342,7 @@ impl<'a> Learner<'a> {
                 let (d, _) = self.step(env, ACTIONS[0], Phase::Babbling)?;
                 history.clear();
                 queued.clear();
+                context = crate::progress::Context::START;
                 need_reset = false;
                 if !d.usable_after(ACTIONS[0]) {
                     if !d.session_lost {
@@ -327,12 +354,19 @@ impl<'a> Learner<'a> {
                 }
                 continue;
             }
-            let b = match queued.pop() {
-                Some(b) => b,
-                None => ACTIONS[self.rng.random_range(FIRST_EXPLORATORY..ACTIONS.len())],
+            let b = match (queued.pop(), self.counts.progress.as_mut()) {
+                (Some(b), _) => b,
+                (None, Some(model)) => ACTIONS[model.choose(context, &mut self.rng).0],
+                (None, None) => ACTIONS[self.rng.random_range(FIRST_EXPLORATORY..ACTIONS.len())],
             };
             let (d, j) = self.step(env, b, Phase::Babbling)?;
             history.push(b);
+            if let (Some(model), Some(i)) = (self.counts.progress.as_mut(), b.action_index())
+                && !d.session_lost
+            {
+                model.observe(context, i, crate::progress::outcome_class(&j));
+            }
+            context = context.after(b, self.touching);
             on_event(&Event::Progress, table, &self.counts);
             if d.session_lost {
                 need_reset = true;
@@ -382,7 +416,13 @@ impl<'a> Learner<'a> {
             }
             // Go on from where the last test left the world.
             match after {
-                Some(w) => history = w,
+                Some(w) => {
+                    context = w
+                        .iter()
+                        .fold(crate::progress::Context::START, |c, &b| c.after(b, false));
+                    context.touching = self.touching;
+                    history = w;
+                }
                 None => need_reset = true,
             }
         }
@@ -669,6 +709,17 @@ mod tests {
             } else {
                 vec![sample(0.0), sample(0.0)]
             };
+            let mut samples = samples;
+            // The hand stays on the object once it touched it (tactile 1 N).
+            if self
+                .since_h0
+                .iter()
+                .any(|b| b.kind == BehaviorKind::TouchObject)
+            {
+                for s in &mut samples {
+                    s[69] = 1.0;
+                }
+            }
             Ok(StepData {
                 samples,
                 corner_count: 1,
@@ -692,6 +743,7 @@ mod tests {
         Perception::new(Layout {
             markers_offset: 0,
             corners_offset: 77,
+            touch: Some((69, 5)),
             frames: vec![("wrist".into(), [0, 1, 2])],
         })
     }
@@ -751,6 +803,75 @@ mod tests {
             found(&random_table)
         );
         assert_eq!(random.prerequisite.excursions, 0);
+    }
+
+    #[test]
+    fn the_progress_strategy_draws_where_the_outcome_is_being_learned() {
+        use crate::progress::{Context, RANDOM_SHARE};
+        let perception = toy_perception();
+        let mut env = Toy::new(0);
+        let mut learner = Learner::new(
+            toy_config(Strategy::Progress),
+            &perception,
+            Counts::default(),
+        );
+        let mut table = Table::new(vec!["wrist".into()]);
+        learner
+            .learn(&mut env, &mut table, &mut |_, _, _| {})
+            .unwrap();
+        assert_eq!(table.entries.len(), 1);
+        assert_eq!(
+            table.entries[0].text(),
+            "touch-object(0) close-gripper lift-arm(+20)"
+        );
+        let m = learner.counts.progress.as_ref().unwrap();
+        let choices = m.random_choices + m.untried_choices + m.progress_choices;
+        let tries: u64 = m
+            .regions
+            .iter()
+            .map(|r| r.outcomes.iter().map(|&n| u64::from(n)).sum::<u64>())
+            .sum();
+        // Every babbled behavior was chosen by the model and observed.
+        assert_eq!(tries, choices);
+        let random = m.random_choices as f64 / choices as f64;
+        assert!((random - RANDOM_SHARE).abs() < 0.05, "{random}");
+        // Every region of a context the walk reached was tried.
+        assert!(m.untried_choices >= 13, "{}", m.untried_choices);
+        // With the gripper closed on the object, only lift-arm's outcome is
+        // uncertain (it binds after touch-object(0), not after ±10): it is
+        // drawn there more than a uniform draw's 1 in 13, and its
+        // bindings are what the model saw.
+        let context = Context {
+            closed: true,
+            touching: true,
+        };
+        let at = |name: &str| {
+            m.regions
+                .iter()
+                .find(|r| r.action == name && r.context == "closed, touching")
+                .unwrap()
+        };
+        let all: u32 = m
+            .regions
+            .iter()
+            .filter(|r| r.context == "closed, touching")
+            .map(|r| r.outcomes.iter().sum::<u32>())
+            .sum();
+        let lift = at("lift-arm(+20)").outcomes.iter().sum::<u32>();
+        assert!(
+            f64::from(lift) / f64::from(all) > 1.5 / 13.0,
+            "lift-arm {lift} of {all} in {context:?}"
+        );
+        assert!(at("lift-arm(+20)").outcomes[2] > 0);
+        assert_eq!(at("rotate-arm(+20)").outcomes[2], 0);
+        // Under random, no model is kept (and no number drawn for it).
+        let mut random_learner =
+            Learner::new(toy_config(Strategy::Random), &perception, Counts::default());
+        let mut t = Table::new(vec!["wrist".into()]);
+        random_learner
+            .learn(&mut Toy::new(0), &mut t, &mut |_, _, _| {})
+            .unwrap();
+        assert!(random_learner.counts.progress.is_none());
     }
 
     #[test]

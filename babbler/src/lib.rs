@@ -16,6 +16,7 @@ pub mod perception;
 #[cfg(feature = "cli")]
 pub mod plots;
 pub mod prior;
+pub mod progress;
 pub mod report;
 pub mod results;
 pub mod shape;

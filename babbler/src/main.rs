@@ -115,9 +115,11 @@ struct LearnArgs {
     /// budget, and enter the table marked with where they came from.
     #[arg(long, value_name = "DIR")]
     prior: Option<PathBuf>,
-    /// How the walk chooses its behaviors: `random` (the paper's) or
+    /// How the walk chooses its behaviors: `random` (the paper's),
     /// `prerequisite` (excursions start more often with the pairs of
-    /// behaviors the candidates so far open with, as the evidence grows).
+    /// behaviors the candidates so far open with, as the evidence grows) or
+    /// `progress` (by learning progress: where the outcome of a behavior in
+    /// its context is becoming predictable).
     #[arg(long, default_value = "random")]
     strategy: babbler::learner::Strategy,
 }

@@ -19,6 +19,8 @@ pub struct Layout {
     pub markers_offset: usize,
     /// Offset of the first corner float.
     pub corners_offset: usize,
+    /// The tactile block: its offset and length (when the server has one).
+    pub touch: Option<(usize, usize)>,
     /// Each frame: its name and the indices of its three markers (origin,
     /// x direction, plane).
     pub frames: Vec<(String, [usize; 3])>,
@@ -42,9 +44,15 @@ impl Layout {
                 _ => Err(format!("frame {:?} does not have three markers", f.name)),
             })
             .collect::<Result<_, _>>()?;
+        let touch = spec
+            .layout
+            .iter()
+            .find(|b| b.name == "touch")
+            .map(|b| (b.offset as usize, b.length as usize));
         Ok(Layout {
             markers_offset: block("markers")?,
             corners_offset: block("corners")?,
+            touch,
             frames,
         })
     }
@@ -350,6 +358,7 @@ mod tests {
         Layout {
             markers_offset: 0,
             corners_offset: 77,
+            touch: None,
             frames: vec![("f".into(), [0, 1, 2])],
         }
     }

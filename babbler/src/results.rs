@@ -288,6 +288,10 @@ pub struct TableJson {
     /// What the `prerequisite` strategy did (absent under `random`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prerequisite: Option<PrerequisiteReport>,
+    /// The `progress` strategy's model at the end of babbling: its regions
+    /// and how its choices were made (absent under the others).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub progress: Option<crate::progress::ProgressModel>,
     /// How it was made.
     pub provenance: Provenance,
 }
@@ -332,6 +336,7 @@ impl TableJson {
             shape: None,
             prerequisite: (provenance.strategy == "prerequisite")
                 .then(|| counts.prerequisite.clone()),
+            progress: counts.progress.clone(),
             provenance,
         }
     }
@@ -369,6 +374,7 @@ impl TableJson {
             first_binding: self.first_binding_behaviors,
             spending: self.spending.clone(),
             prerequisite: self.prerequisite.clone().unwrap_or_default(),
+            progress: self.progress.clone(),
         };
         Ok((table, counts))
     }
@@ -581,6 +587,7 @@ mod tests {
             first_binding: Some(17),
             spending: Spending::default(),
             prerequisite: Default::default(),
+            progress: None,
         };
         let p = provenance(5);
         let j = TableJson::new("beam", &t, &counts, &RetestReport::default(), true, p);

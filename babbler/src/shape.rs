@@ -204,6 +204,7 @@ mod tests {
         let layout = Layout {
             markers_offset: 0,
             corners_offset: 0,
+            touch: None,
             frames: Vec::new(),
         };
         let (s, c) = (0.5f64, 0.75f64.sqrt());
