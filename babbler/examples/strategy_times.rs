@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use affordance_world::parse_sequence;
 use babbler::findings::{Findings, grasped_at, opening};
 use babbler::results::read_runs;
+use babbler::study::quantile;
 
 fn first_times(dir: &Path, object: &str) -> anyhow::Result<Vec<Option<f64>>> {
     let mut out = Vec::new();
@@ -31,21 +32,6 @@ fn first_times(dir: &Path, object: &str) -> anyhow::Result<Vec<Option<f64>>> {
         out.push(first);
     }
     Ok(out)
-}
-
-fn median(v: &[Option<f64>]) -> Option<f64> {
-    let mut x: Vec<f64> = v.iter().map(|t| t.unwrap_or(f64::INFINITY)).collect();
-    if x.is_empty() {
-        return None;
-    }
-    x.sort_by(f64::total_cmp);
-    let n = x.len();
-    let m = if n % 2 == 1 {
-        x[n / 2]
-    } else {
-        (x[n / 2 - 1] + x[n / 2]) / 2.0
-    };
-    m.is_finite().then_some(m)
 }
 
 fn main() -> anyhow::Result<()> {
@@ -76,7 +62,7 @@ fn main() -> anyhow::Result<()> {
     ] {
         let ta = first_times(&dirs[0], object)?;
         let tb = first_times(&dirs[1], object)?;
-        let (ma, mb) = (median(&ta), median(&tb));
+        let (ma, mb) = (quantile(&ta, 0.5), quantile(&tb, 0.5));
         let show = |m: Option<f64>| m.map_or("none".into(), |m| format!("{m:.0}"));
         let runs = |t: &[Option<f64>]| {
             t.iter()

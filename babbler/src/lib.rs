@@ -20,6 +20,7 @@ pub mod progress;
 pub mod report;
 pub mod results;
 pub mod shape;
+pub mod study;
 pub mod table;
 #[cfg(feature = "cli")]
 pub mod video;

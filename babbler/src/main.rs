@@ -61,6 +61,69 @@ enum Command {
     /// An affordance map: the binding rate at every value of one behavior's
     /// parameter, followed by a fixed sequence.
     Map(MapArgs),
+    /// Every combination of objects, strategies and seeds, each a `learn`
+    /// run: study.json, study.md and plots (`study merge` combines shards).
+    Study(StudyArgs),
+}
+
+#[derive(Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
+struct StudyArgs {
+    #[command(subcommand)]
+    action: Option<StudyAction>,
+    /// `all` (every object the server offers) or names separated by commas.
+    #[arg(long)]
+    object: Option<String>,
+    /// The strategies, separated by commas.
+    #[arg(
+        long,
+        default_value = "random,prerequisite,progress",
+        value_delimiter = ','
+    )]
+    strategies: Vec<babbler::learner::Strategy>,
+    /// Runs per object and strategy; run r has the seed `learn --repeat`
+    /// gives its run r.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    repeat: u32,
+    /// Simulated minutes per run.
+    #[arg(long, default_value_t = 30.0)]
+    sim_minutes: f64,
+    /// Seed; every run's seed derives from it.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    #[command(flatten)]
+    learner: LearnerSettings,
+    /// Run one share of the runs: `I/N`, I from 0 to N-1 (as Kubernetes'
+    /// JOB_COMPLETION_INDEX); `study merge` combines the shards.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Runs at once (default: twice the cores, per server).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    jobs: Option<u32>,
+    /// Output folder: study.json, study.md, plots/, and each run's table
+    /// in <strategy>/run-<r>/.
+    #[arg(long, default_value = "study")]
+    out: PathBuf,
+    /// Keep the runs found finished in --out, and resume the unfinished.
+    #[arg(long)]
+    resume: bool,
+}
+
+#[derive(Subcommand, Debug)]
+enum StudyAction {
+    /// Combine the folders of a study's shards (or of whole studies with
+    /// the same settings) into one.
+    Merge(MergeArgs),
+}
+
+#[derive(Args, Debug)]
+struct MergeArgs {
+    /// The folders, each with its study.json.
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Where the merged study goes (the runs' tables are copied there).
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Args, Debug)]
@@ -75,26 +138,8 @@ struct LearnArgs {
     /// Seed; each object's seed derives from it.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Longest test sequence, in behaviors after h0.
-    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=10))]
-    max_len: u32,
-    /// Longest excursion of the random walk: a new sequence from h0 after
-    /// this many exploratory behaviors without a binding (0: never).
-    #[arg(long, default_value_t = babbler::learner::DEFAULT_EXCURSION as u32, value_parser = clap::value_parser!(u32).range(0..=1000))]
-    excursion: u32,
-    /// Re-tests of every candidate, from h0 and fresh placements (0: none,
-    /// and then no candidate is reliable).
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=1000))]
-    retests: u32,
-    /// The reliability threshold: a candidate enters the affordance table
-    /// when at least this fraction of its re-tests bind (0..=1).
-    #[arg(long, default_value_t = babbler::table::DEFAULT_MIN_REPRODUCTION)]
-    min_reproduction: f64,
     #[command(flatten)]
-    detection: Detection,
-    /// Physics steps between samples.
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
-    sample_every: u32,
+    learner: LearnerSettings,
     /// Output folder.
     #[arg(long, default_value = "results")]
     out: PathBuf,
@@ -122,6 +167,87 @@ struct LearnArgs {
     /// its context is becoming predictable).
     #[arg(long, default_value = "random")]
     strategy: babbler::learner::Strategy,
+}
+
+/// The learner's settings, shared by `learn` and `study`.
+#[derive(Args, Debug)]
+struct LearnerSettings {
+    /// Longest test sequence, in behaviors after h0.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=10))]
+    max_len: u32,
+    /// Longest excursion of the random walk: a new sequence from h0 after
+    /// this many exploratory behaviors without a binding (0: never).
+    #[arg(long, default_value_t = babbler::learner::DEFAULT_EXCURSION as u32, value_parser = clap::value_parser!(u32).range(0..=1000))]
+    excursion: u32,
+    /// Re-tests of every candidate, from h0 and fresh placements (0: none,
+    /// and then no candidate is reliable).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=1000))]
+    retests: u32,
+    /// The reliability threshold: a candidate enters the affordance table
+    /// when at least this fraction of its re-tests bind (0..=1).
+    #[arg(long, default_value_t = babbler::table::DEFAULT_MIN_REPRODUCTION)]
+    min_reproduction: f64,
+    #[command(flatten)]
+    detection: Detection,
+    /// Physics steps between samples.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    sample_every: u32,
+}
+
+impl LearnerSettings {
+    fn check(&self) -> anyhow::Result<()> {
+        if !(0.0..=1.0).contains(&self.min_reproduction) {
+            bail!(Usage(format!(
+                "--min-reproduction {} must be a fraction between 0 and 1",
+                self.min_reproduction
+            )));
+        }
+        self.detection.check()
+    }
+
+    /// The plan of a run with these settings.
+    fn plan(&self, sim_minutes: f64, seed: u64, out: PathBuf) -> Plan {
+        Plan {
+            budget_sim_seconds: sim_minutes * 60.0,
+            seed,
+            max_len: self.max_len as usize,
+            excursion: self.excursion as usize,
+            retests: self.retests,
+            min_reproduction: self.min_reproduction,
+            detection: self.detection.settings(),
+            sample_every: self.sample_every,
+            out,
+            resume: false,
+            repeat: 1,
+            prior: None,
+            strategy: Default::default(),
+        }
+    }
+
+    /// As a study records them.
+    fn recorded(&self) -> std::collections::BTreeMap<String, String> {
+        [
+            ("max-len", self.max_len.to_string()),
+            ("excursion", self.excursion.to_string()),
+            ("retests", self.retests.to_string()),
+            ("min-reproduction", self.min_reproduction.to_string()),
+            ("detect", self.detection.detect.name().to_string()),
+            ("i2-threshold", self.detection.i2_threshold.to_string()),
+            ("sample-every", self.sample_every.to_string()),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect()
+    }
+}
+
+fn check_sim_minutes(m: f64) -> anyhow::Result<()> {
+    if !(m.is_finite() && m > 0.0 && m <= 100_000.0) {
+        bail!(Usage(format!(
+            "--sim-minutes {m} must be a positive number of minutes"
+        )));
+    }
+    Ok(())
 }
 
 #[derive(Args, Debug)]
@@ -312,6 +438,13 @@ fn remote_catalogue(connections: &[Target]) -> anyhow::Result<Catalogue> {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
+    if let Command::Study(StudyArgs {
+        action: Some(StudyAction::Merge(m)),
+        ..
+    }) = &cli.command
+    {
+        return merge_study(m);
+    }
     if !cli.global.objects.is_empty() && !cli.global.servers.is_empty() {
         bail!(Usage(
             "--objects is for the embedded server: with --server, load the file on that server (sim-server --objects FILE)".into()
@@ -327,19 +460,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if a.object != "all" {
                 check_object(&catalogue, remote, &a.object)?;
             }
-            if !(a.sim_minutes.is_finite() && a.sim_minutes > 0.0 && a.sim_minutes <= 100_000.0) {
-                bail!(Usage(format!(
-                    "--sim-minutes {} must be a positive number of minutes",
-                    a.sim_minutes
-                )));
-            }
-            if !(0.0..=1.0).contains(&a.min_reproduction) {
-                bail!(Usage(format!(
-                    "--min-reproduction {} must be a fraction between 0 and 1",
-                    a.min_reproduction
-                )));
-            }
-            a.detection.check()?;
+            check_sim_minutes(a.sim_minutes)?;
+            a.learner.check()?;
             if let Some(dir) = &a.prior {
                 babbler::prior::read_prior(dir, &a.object).map_err(Usage)?;
             }
@@ -358,6 +480,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Predict(a) => {
             check_object(&catalogue, remote, &a.object)?;
             babbler::prior::read_prior(&a.prior, &a.object).map_err(Usage)?;
+        }
+        Command::Study(a) => {
+            let Some(objects) = &a.object else {
+                bail!(Usage("study needs --object all or --object a,b".into()));
+            };
+            if objects != "all" {
+                for o in objects.split(',') {
+                    check_object(&catalogue, remote, o.trim())?;
+                }
+            }
+            check_sim_minutes(a.sim_minutes)?;
+            a.learner.check()?;
+            if let Some(s) = &a.shard {
+                babbler::study::parse_shard(s).map_err(|e| Usage(format!("--shard {e}")))?;
+            }
         }
         Command::Verify(a) => {
             if let Some(t) = a.i2_threshold {
@@ -425,6 +562,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Verify(a) => Some(a.object.as_deref().unwrap_or("all")),
         Command::Predict(a) => Some(a.object.as_str()),
         Command::Map(a) => Some(a.object.as_str()),
+        Command::Study(a) => a.object.as_deref(),
     };
     let catalogue = match named {
         Some(name) if remote && !known(name) => remote_catalogue(&connections)?,
@@ -436,7 +574,294 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Verify(a) => verify(&connections[0], &catalogue, a),
         Command::Predict(a) => predict(&connections[0], &catalogue, a),
         Command::Map(a) => map(&connections[0], &catalogue, a),
+        Command::Study(a) => study(&connections, &catalogue, a),
     }
+}
+
+/// The objects of a study's `--object`: `all`, or names separated by commas.
+fn study_objects(catalogue: &Catalogue, text: &str) -> anyhow::Result<Vec<ObjectKind>> {
+    if text == "all" {
+        return Ok(catalogue.objects().to_vec());
+    }
+    let mut out = Vec::new();
+    for name in text.split(',') {
+        let o = parse_object(catalogue, name.trim())?;
+        if !out.contains(&o) {
+            out.push(o);
+        }
+    }
+    Ok(out)
+}
+
+/// A worker's bar: one run at a time.
+struct RunBar {
+    bar: ProgressBar,
+    /// The simulated seconds `learn_object` counts before this run.
+    offset: f64,
+}
+
+impl Progress for RunBar {
+    fn position(&self, sim_seconds: f64) {
+        self.bar
+            .set_position((sim_seconds - self.offset).max(0.0) as u64);
+    }
+
+    fn status(&self, message: String) {
+        self.bar.set_message(message);
+    }
+
+    fn notice(&self, message: &str) {
+        say(&self.bar, message);
+    }
+
+    fn finish(&self, message: String) {
+        self.bar.set_message(message);
+    }
+}
+
+fn study(connections: &[Target], catalogue: &Catalogue, a: StudyArgs) -> anyhow::Result<()> {
+    use babbler::study::{self as st, Settings};
+    let objects = study_objects(catalogue, a.object.as_deref().unwrap_or("all"))?;
+    let mut strategies = Vec::new();
+    for s in &a.strategies {
+        if !strategies.contains(s) {
+            strategies.push(*s);
+        }
+    }
+    let settings = Settings {
+        objects: objects.iter().map(|o| o.name().to_string()).collect(),
+        strategies: strategies.iter().map(|s| s.name().to_string()).collect(),
+        repeat: a.repeat,
+        seed: a.seed,
+        sim_minutes: a.sim_minutes,
+        learner: a.learner.recorded(),
+    };
+    let all = st::plan(&settings);
+    let (shard_text, runs) = match &a.shard {
+        Some(text) => {
+            let shard = st::parse_shard(text).map_err(|e| Usage(format!("--shard {e}")))?;
+            (
+                format!("{}/{}", shard.0, shard.1),
+                st::shard_of(&all, shard),
+            )
+        }
+        None => ("all".to_string(), all.clone()),
+    };
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let jobs = a
+        .jobs
+        .map_or(2 * cores * connections.len(), |j| j as usize)
+        .clamp(1, runs.len().max(1));
+    eprintln!(
+        "study: {} runs{} ({} objects x {} strategies x {} runs), {jobs} at once over {}",
+        runs.len(),
+        if a.shard.is_some() {
+            format!(" of {} in shard {shard_text}", all.len())
+        } else {
+            String::new()
+        },
+        objects.len(),
+        strategies.len(),
+        a.repeat,
+        count_noun(connections.len(), "server")
+    );
+    let servers: Vec<String> = connections.iter().map(|c| c.url.clone()).collect();
+    let queue = Arc::new(std::sync::Mutex::new(
+        runs.iter()
+            .cloned()
+            .collect::<std::collections::VecDeque<_>>(),
+    ));
+    let bars = MultiProgress::new();
+    let total = bars.add(ProgressBar::new(runs.len() as u64));
+    total.set_style(
+        ProgressStyle::with_template("{prefix:>24} [{bar:30}] {pos:>5}/{len} runs  {elapsed}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    total.set_prefix("study");
+    let style = ProgressStyle::with_template("{prefix:>24} [{bar:30}] {pos:>5}/{len} sim s  {msg}")
+        .expect("a valid template")
+        .progress_chars("=> ");
+    let budget = a.sim_minutes * 60.0;
+    let base = Arc::new(a.learner.plan(a.sim_minutes, a.seed, a.out.clone()));
+    let handles: Vec<_> = (0..jobs)
+        .map(|w| {
+            let conn = connections[w % connections.len()].clone();
+            let queue = Arc::clone(&queue);
+            let base = Arc::clone(&base);
+            let servers = servers.clone();
+            let bar = bars.add(ProgressBar::new(budget.ceil() as u64));
+            bar.set_style(style.clone());
+            let total = total.clone();
+            let (out, repeat, resume) = (a.out.clone(), a.repeat, a.resume);
+            let catalogue = catalogue.clone();
+            std::thread::spawn(move || {
+                let mut done = Vec::new();
+                loop {
+                    let next = queue.lock().map(|mut q| q.pop_front()).unwrap_or(None);
+                    let Some((object, strategy, r)) = next else {
+                        break;
+                    };
+                    let result = (|| -> anyhow::Result<babbler::study::Run> {
+                        let kind = catalogue
+                            .find(&object)
+                            .map_err(|e| anyhow::anyhow!("{e}"))?;
+                        let strategy_kind: babbler::learner::Strategy =
+                            strategy.parse().map_err(anyhow::Error::msg)?;
+                        let plan = Plan {
+                            out: out.join(&strategy),
+                            repeat,
+                            resume,
+                            strategy: strategy_kind,
+                            ..(*base).clone()
+                        };
+                        bar.set_prefix(format!("{object} {strategy} {r}"));
+                        bar.set_position(0);
+                        let notice = bar.clone();
+                        let label = format!("{object} {strategy} {r}");
+                        let notify =
+                            Box::new(move |m: &str| say(&notice, &format!("{label}: {m}")));
+                        let progress = RunBar {
+                            bar: bar.clone(),
+                            offset: budget * f64::from(r),
+                        };
+                        let run = experiment::learn_object(
+                            &conn,
+                            kind,
+                            &plan,
+                            servers.clone(),
+                            r,
+                            &progress,
+                            notify,
+                        )?;
+                        let table = if repeat > 1 {
+                            format!("{strategy}/run-{r}/{object}.json")
+                        } else {
+                            format!("{strategy}/{object}.json")
+                        };
+                        Ok(babbler::study::Run::of(&run.json, &strategy, r, table))
+                    })();
+                    total.inc(1);
+                    done.push(result.map_err(|e| format!("{object} {strategy} run {r}: {e:#}")));
+                }
+                bar.finish_and_clear();
+                done
+            })
+        })
+        .collect();
+    let mut finished = Vec::new();
+    let mut failed = Vec::new();
+    for h in handles {
+        match h.join() {
+            Ok(results) => {
+                for r in results {
+                    match r {
+                        Ok(run) => finished.push(run),
+                        Err(e) => failed.push(e),
+                    }
+                }
+            }
+            Err(_) => failed.push("a worker crashed".into()),
+        }
+    }
+    total.finish();
+    let study = st::Study::new(settings, vec![shard_text], servers, finished);
+    write_study_files(&a.out, &study)?;
+    if !failed.is_empty() {
+        bail!("{}", failed.join("; "));
+    }
+    Ok(())
+}
+
+/// study.json, study.md and plots/entries.png into `out`; study.md also on
+/// stdout.
+fn write_study_files(out: &std::path::Path, study: &babbler::study::Study) -> anyhow::Result<()> {
+    experiment::write_atomic(
+        &out.join("study.json"),
+        &serde_json::to_string_pretty(study)?,
+    )?;
+    let mut md = babbler::study::markdown(study);
+    let mut objects: Vec<&str> = study.runs.iter().map(|r| r.object.as_str()).collect();
+    objects.dedup();
+    if !objects.is_empty() {
+        let dir = out.join("plots");
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        let panels: Vec<babbler::plots::Panel> = objects
+            .iter()
+            .map(|o| {
+                let mut strategies: Vec<&str> = study
+                    .runs
+                    .iter()
+                    .filter(|r| r.object == *o)
+                    .map(|r| r.strategy.as_str())
+                    .collect();
+                strategies.dedup();
+                let series = strategies
+                    .iter()
+                    .map(|s| {
+                        let runs = study
+                            .runs
+                            .iter()
+                            .filter(|r| r.object == *o && r.strategy == *s)
+                            .map(|r| {
+                                r.entries
+                                    .iter()
+                                    .map(|e| e.found_at_sim_seconds / 60.0)
+                                    .collect()
+                            })
+                            .collect();
+                        (s.to_string(), runs)
+                    })
+                    .collect();
+                (o.to_string(), series)
+            })
+            .collect();
+        babbler::plots::entries_by_condition(
+            &panels,
+            study.settings.sim_minutes,
+            &dir.join("entries.png"),
+        )?;
+        md.push_str("\n![Reliable entries found against simulated minutes, per strategy](plots/entries.png)\n");
+    }
+    experiment::write_atomic(&out.join("study.md"), &md)?;
+    println!("{md}");
+    Ok(())
+}
+
+fn merge_study(m: &MergeArgs) -> anyhow::Result<()> {
+    let mut parts = Vec::new();
+    for dir in &m.dirs {
+        let path = dir.join("study.json");
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| Usage(format!("reading {}: {e}", path.display())))?;
+        let study: babbler::study::Study = serde_json::from_str(&text)
+            .map_err(|e| Usage(format!("{} is not a study.json: {e}", path.display())))?;
+        parts.push((dir.clone(), study));
+    }
+    std::fs::create_dir_all(&m.out).with_context(|| format!("creating {}", m.out.display()))?;
+    // Each run's table comes along, so that the merged folder is whole.
+    for (dir, study) in &parts {
+        for r in &study.runs {
+            let (from, to) = (dir.join(&r.table), m.out.join(&r.table));
+            if from.exists() && !to.exists() {
+                if let Some(parent) = to.parent() {
+                    std::fs::create_dir_all(parent)?;
+                }
+                std::fs::copy(&from, &to).with_context(|| format!("copying {}", from.display()))?;
+            }
+        }
+    }
+    let merged =
+        babbler::study::merge(parts.into_iter().map(|(_, s)| s).collect()).map_err(Usage)?;
+    if !merged.complete {
+        eprintln!(
+            "merge: {} of the study's {} runs are here; the study is incomplete",
+            merged.runs.len(),
+            babbler::study::plan(&merged.settings).len()
+        );
+    }
+    write_study_files(&m.out, &merged)
 }
 
 fn learn(connections: &[Target], catalogue: &Catalogue, a: LearnArgs) -> anyhow::Result<()> {
@@ -451,19 +876,11 @@ fn learn(connections: &[Target], catalogue: &Catalogue, a: LearnArgs) -> anyhow:
         .expect("a valid template")
         .progress_chars("=> ");
     let plan = Arc::new(Plan {
-        budget_sim_seconds: a.sim_minutes * 60.0,
-        seed: a.seed,
-        max_len: a.max_len as usize,
-        excursion: a.excursion as usize,
-        retests: a.retests,
-        min_reproduction: a.min_reproduction,
-        detection: a.detection.settings(),
-        sample_every: a.sample_every,
-        out: a.out.clone(),
         resume: a.resume,
         repeat: a.repeat,
         prior: a.prior.clone(),
         strategy: a.strategy,
+        ..a.learner.plan(a.sim_minutes, a.seed, a.out.clone())
     });
     let started = Instant::now();
     let handles: Vec<_> = objects

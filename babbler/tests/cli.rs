@@ -916,3 +916,113 @@ fn map_measures_the_binding_rate_along_a_short_sweep() {
         assert_eq!(bad.status.code(), Some(2), "{sweep} {then}");
     }
 }
+
+/// A free port on the loopback.
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+#[test]
+fn a_study_in_shards_over_two_servers_merges_into_the_unsharded_study() {
+    let dir = temp_dir("study");
+    let study_seeded = |seed: &str, out: &str, extra: &[&str]| {
+        let mut c = babbler();
+        c.args([
+            "study",
+            "--object",
+            "stick,dumbbell",
+            "--strategies",
+            "random,progress,prerequisite",
+            "--repeat",
+            "2",
+            "--sim-minutes",
+            "0.5",
+            "--seed",
+            seed,
+            "--out",
+        ])
+        .arg(dir.join(out))
+        .args(extra);
+        c
+    };
+    let study = |out: &str, extra: &[&str]| study_seeded("4", out, extra);
+    succeeds(&mut study("whole", &[]));
+    let (p1, p2) = (free_port(), free_port());
+    let mut servers = [server_process(p1), server_process(p2)];
+    let (u1, u2) = (
+        format!("http://127.0.0.1:{p1}"),
+        format!("http://127.0.0.1:{p2}"),
+    );
+    // Shard 0 on one server, shard 1 spread over both.
+    succeeds(&mut study("s0", &["--shard", "0/2", "--server", &u1]));
+    succeeds(&mut study(
+        "s1",
+        &["--shard", "1/2", "--server", &u1, "--server", &u2],
+    ));
+    for s in &mut servers {
+        let _ = s.kill();
+        let _ = s.wait();
+    }
+    succeeds(
+        babbler()
+            .args(["study", "merge"])
+            .args([dir.join("s0"), dir.join("s1")])
+            .arg("--out")
+            .arg(dir.join("merged")),
+    );
+    let whole = read_json(&dir.join("whole/study.json"));
+    let part = read_json(&dir.join("s0/study.json"));
+    let merged = read_json(&dir.join("merged/study.json"));
+    assert_eq!(whole["runs"].as_array().unwrap().len(), 12);
+    assert_eq!(part["runs"].as_array().unwrap().len(), 6);
+    assert_eq!(part["complete"], false);
+    assert_eq!(merged["complete"], true);
+    assert_eq!(merged["shards"], serde_json::json!(["0/2", "1/2"]));
+    // The same runs, entries and summary: only the servers differ.
+    for key in ["settings", "runs", "summary"] {
+        assert_eq!(whole[key], merged[key], "{key}");
+    }
+    let runs = whole["runs"].as_array().unwrap();
+    let order: Vec<(String, String, u64)> = runs
+        .iter()
+        .map(|r| {
+            (
+                r["object"].as_str().unwrap().to_string(),
+                r["strategy"].as_str().unwrap().to_string(),
+                r["run"].as_u64().unwrap(),
+            )
+        })
+        .collect();
+    let mut sorted = order.clone();
+    sorted.sort();
+    assert_eq!(order, sorted);
+    // Run r has learn --repeat's seed for run r, under every strategy.
+    assert_eq!(runs[0]["seed"], runs[2]["seed"]);
+    assert_ne!(runs[0]["seed"], runs[1]["seed"]);
+    // Each run's table came along into the merged folder.
+    for r in runs {
+        let table = dir.join("merged").join(r["table"].as_str().unwrap());
+        assert_eq!(read_json(&table)["complete"], true, "{}", table.display());
+    }
+    assert!(dir.join("merged/study.md").exists());
+    assert!(dir.join("merged/plots/entries.png").exists());
+    // A part of another study is refused with exit code 2.
+    succeeds(&mut study_seeded("5", "other", &["--shard", "0/2"]));
+    let out = babbler()
+        .args(["study", "merge"])
+        .args([dir.join("s1"), dir.join("other")])
+        .arg("--out")
+        .arg(dir.join("bad"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("other settings"));
+    for bad in [&["--shard", "2/2"][..], &["--object", "nothing"][..]] {
+        let out = study("bad", bad).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bad:?}");
+    }
+}
