@@ -81,6 +81,8 @@ pub struct Plan {
     pub prior: Option<PathBuf>,
     /// How the walk chooses its behaviors.
     pub strategy: Strategy,
+    /// How babbling draws the behaviors' parameters.
+    pub parameters: crate::parameters::Parameters,
 }
 
 /// One object's finished run.
@@ -263,6 +265,9 @@ pub fn learn_object(
         servers,
         prior: plan.prior.as_ref().map(|p| p.display().to_string()),
         strategy: plan.strategy.name().to_string(),
+        parameters: plan.parameters.name().to_string(),
+        parameter_ranges: (plan.parameters == crate::parameters::Parameters::Continuous)
+            .then(crate::parameters::ranges),
     };
     let (values, corners) = env.first_observation();
     let shape = Shape::from_observation(&perception.layout, values, corners);
@@ -290,10 +295,11 @@ pub fn learn_object(
                 && p.sample_every == provenance.sample_every
                 && p.budget_sim_seconds == provenance.budget_sim_seconds
                 && p.prior == provenance.prior
-                && p.strategy == provenance.strategy;
+                && p.strategy == provenance.strategy
+                && p.parameters == provenance.parameters;
             if !same {
                 bail!(SettingsMismatch(format!(
-                    "{}: the checkpoint was made with other settings (seed {}, --detect {}, --i2-threshold {}, --max-len {}, --excursion {}, --sample-every {}, {} simulated s, --prior {}, --strategy {}); resume with the same ones, or start afresh in another --out",
+                    "{}: the checkpoint was made with other settings (seed {}, --detect {}, --i2-threshold {}, --max-len {}, --excursion {}, --sample-every {}, {} simulated s, --prior {}, --strategy {}, --parameters {}); resume with the same ones, or start afresh in another --out",
                     json_path.display(),
                     p.seed,
                     p.detect,
@@ -303,7 +309,8 @@ pub fn learn_object(
                     p.sample_every,
                     p.budget_sim_seconds,
                     p.prior.as_deref().unwrap_or("none"),
-                    p.strategy
+                    p.strategy,
+                    p.parameters
                 )));
             }
             progress.notice(&format!(
@@ -326,6 +333,7 @@ pub fn learn_object(
         retests: plan.retests,
         excursion: plan.excursion,
         strategy: plan.strategy,
+        parameters: plan.parameters,
     };
     let mut learner = Learner::new(config, &perception, counts);
     let mut checkpoint_error = None;
@@ -536,6 +544,7 @@ pub fn verify(
         retests: tries,
         excursion: p.excursion,
         strategy: Strategy::Random,
+        parameters: Default::default(),
     };
     let mut learner = Learner::new(config, &perception, Counts::default());
     let report = learner.retest(&mut env, &mut table)?;
@@ -601,6 +610,7 @@ pub fn map(
         retests: tries,
         excursion: 0,
         strategy: Strategy::Random,
+        parameters: Default::default(),
     };
     let mut learner = Learner::new(config, &perception, Counts::default());
     learner.retest(&mut env, &mut table)?;

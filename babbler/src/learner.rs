@@ -95,6 +95,8 @@ pub struct LearnerConfig {
     pub excursion: usize,
     /// How the walk chooses its behaviors.
     pub strategy: Strategy,
+    /// How babbling draws the behaviors' parameters.
+    pub parameters: crate::parameters::Parameters,
 }
 
 /// How the random walk chooses its behaviors (`learn --strategy`).
@@ -354,14 +356,23 @@ impl<'a> Learner<'a> {
                 }
                 continue;
             }
-            let b = match (queued.pop(), self.counts.progress.as_mut()) {
-                (Some(b), _) => b,
-                (None, Some(model)) => ACTIONS[model.choose(context, &mut self.rng).0],
-                (None, None) => ACTIONS[self.rng.random_range(FIRST_EXPLORATORY..ACTIONS.len())],
+            // The action slot (1..=13) the strategy chose, then its parameter.
+            let (b, slot) = match queued.pop() {
+                Some(b) => (b, b.action_index()),
+                None => {
+                    let i = match self.counts.progress.as_mut() {
+                        Some(model) => model.choose(context, &mut self.rng).0,
+                        None => self.rng.random_range(FIRST_EXPLORATORY..ACTIONS.len()),
+                    };
+                    (
+                        crate::parameters::draw(self.config.parameters, i, &mut self.rng),
+                        Some(i),
+                    )
+                }
             };
             let (d, j) = self.step(env, b, Phase::Babbling)?;
             history.push(b);
-            if let (Some(model), Some(i)) = (self.counts.progress.as_mut(), b.action_index())
+            if let (Some(model), Some(i)) = (self.counts.progress.as_mut(), slot)
                 && !d.session_lost
             {
                 model.observe(context, i, crate::progress::outcome_class(&j));
@@ -757,6 +768,7 @@ mod tests {
             retests: 3,
             excursion: DEFAULT_EXCURSION,
             strategy,
+            parameters: Default::default(),
         }
     }
 
@@ -919,6 +931,7 @@ mod tests {
             retests: 4,
             excursion: 0,
             strategy: Strategy::Random,
+            parameters: Default::default(),
         };
         // Every fifth h0 fails: the learner places the object anew each
         // time, and still finds the grasp.

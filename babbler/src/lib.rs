@@ -12,6 +12,7 @@ pub mod experiment;
 pub mod findings;
 pub mod learner;
 pub mod map;
+pub mod parameters;
 pub mod perception;
 #[cfg(feature = "cli")]
 pub mod plots;

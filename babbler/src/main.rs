@@ -192,6 +192,12 @@ struct LearnerSettings {
     /// Physics steps between samples.
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
     sample_every: u32,
+    /// How babbling draws parameters: `discrete` (the paper's values) or
+    /// `continuous` (from ranges around them, on a 0.1 grid: rotations
+    /// 10..30° either way, touch-object -15..15 cm in thirds, lift-arm
+    /// 15..25 cm, lower-arm 0..5 cm; recorded in the table).
+    #[arg(long, default_value = "discrete")]
+    parameters: babbler::parameters::Parameters,
 }
 
 impl LearnerSettings {
@@ -221,6 +227,7 @@ impl LearnerSettings {
             repeat: 1,
             prior: None,
             strategy: Default::default(),
+            parameters: self.parameters,
         }
     }
 
@@ -234,6 +241,7 @@ impl LearnerSettings {
             ("detect", self.detection.detect.name().to_string()),
             ("i2-threshold", self.detection.i2_threshold.to_string()),
             ("sample-every", self.sample_every.to_string()),
+            ("parameters", self.parameters.name().to_string()),
         ]
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))

@@ -16,10 +16,10 @@ pub fn markdown_report(tables: &[TableJson]) -> String {
             "binding-affordances {}, base seed {}, budget {} simulated s per object, max length {}, excursions of up to {} behaviors from h0, \
              detection rule `{}`, ε = {} cm, moved threshold {} cm, I2 threshold {}, \
              {} re-tests per candidate and entries at ≥ {:.0}% of them, \
-             a sample every {} steps of {} s, solver {}.\n\n",
+             a sample every {} steps of {} s, solver {}; strategy `{}`, parameters `{}`.\n\n",
             p.version, p.base_seed, p.budget_sim_seconds, p.max_len, p.excursion, p.detect, p.epsilon_cm,
             p.moved_threshold_cm, p.i2_threshold, p.retests, p.min_reproduction * 100.0,
-            p.sample_every, p.dt, p.solver
+            p.sample_every, p.dt, p.solver, p.strategy, p.parameters
         ));
     }
     out.push_str("| object | entries | candidates | behaviors run | shared by all entries | wrist frame detects all | wrist I1 ≤ arm I1 |\n|---|---|---|---|---|---|---|\n");
@@ -68,6 +68,16 @@ pub fn markdown_report(tables: &[TableJson]) -> String {
         }
         if t.entries.is_empty() {
             out.push_str("| (none) | | | | | | |\n");
+        }
+        if !t.merged.is_empty() {
+            out.push_str(&format!(
+                "\nThe entries merged where only their parameters differ, by at most {} cm or {}° at each behavior:\n\n| sequence | entries |\n|---|---|\n",
+                crate::parameters::MERGE_CM,
+                crate::parameters::MERGE_DEG
+            ));
+            for m in &t.merged {
+                out.push_str(&format!("| {} | {} |\n", m.sequence, m.entries));
+            }
         }
         let mut counts: Vec<_> = t.behavior_counts.iter().collect();
         counts.sort_by(|a, b| b.1.cmp(a.1).then(a.0.cmp(b.0)));
@@ -163,6 +173,19 @@ impl RepeatSummary {
                 "| {} | {}/{} | {rate} |\n",
                 s.sequence, s.runs, self.runs
             ));
+        }
+        if !self.merged.is_empty() {
+            out.push_str(&format!(
+                "\nThe entries of all runs merged where only their parameters differ, by at most {} cm or {}° at each behavior:\n\n| sequence | entries | runs |\n|---|---|---|\n",
+                crate::parameters::MERGE_CM,
+                crate::parameters::MERGE_DEG
+            ));
+            for m in &self.merged {
+                out.push_str(&format!(
+                    "| {} | {} | {}/{} |\n",
+                    m.sequence, m.entries, m.runs, self.runs
+                ));
+            }
         }
         out
     }

@@ -64,6 +64,16 @@ pub struct Provenance {
     /// How the walk chose its behaviors (`--strategy`).
     #[serde(default = "default_strategy")]
     pub strategy: String,
+    /// How babbling drew parameters (`--parameters`).
+    #[serde(default = "default_parameters")]
+    pub parameters: String,
+    /// Under `continuous`: each slot's range (its values on a 0.1 grid).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parameter_ranges: Option<Vec<crate::parameters::SlotRange>>,
+}
+
+fn default_parameters() -> String {
+    crate::parameters::Parameters::Discrete.name().to_string()
 }
 
 fn default_strategy() -> String {
@@ -292,8 +302,24 @@ pub struct TableJson {
     /// and how its choices were made (absent under the others).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub progress: Option<crate::progress::ProgressModel>,
+    /// Under `--parameters continuous`: the entries merged where they differ
+    /// only in nearby parameters (see [`crate::parameters::merge_nearby`]),
+    /// each group as intervals and how many entries it holds.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub merged: Vec<MergedEntries>,
     /// How it was made.
     pub provenance: Provenance,
+}
+
+/// Entries merged into intervals of their parameters.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct MergedEntries {
+    /// The sequence with intervals: `touch-object(+4.1..+6.5) close-gripper`.
+    pub sequence: String,
+    /// Entries in the group.
+    pub entries: usize,
+    /// The runs they come from.
+    pub runs: usize,
 }
 
 impl TableJson {
@@ -337,6 +363,20 @@ impl TableJson {
             prerequisite: (provenance.strategy == "prerequisite")
                 .then(|| counts.prerequisite.clone()),
             progress: counts.progress.clone(),
+            merged: if provenance.parameters == crate::parameters::Parameters::Continuous.name() {
+                let seqs: Vec<Vec<affordance_world::Behavior>> =
+                    table.reliable().map(|e| e.sequence.clone()).collect();
+                crate::parameters::merge_nearby(&seqs)
+                    .into_iter()
+                    .map(|(sequence, members)| MergedEntries {
+                        sequence,
+                        entries: members.len(),
+                        runs: 1,
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            },
             provenance,
         }
     }
@@ -443,6 +483,10 @@ pub struct RepeatSummary {
     pub seeds: Vec<u64>,
     /// Every sequence found, most runs first.
     pub sequences: Vec<RepeatedSequence>,
+    /// Under `--parameters continuous`: the entries of all runs merged where
+    /// they differ only in nearby parameters, largest groups first.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub merged: Vec<MergedEntries>,
 }
 
 impl RepeatSummary {
@@ -466,7 +510,35 @@ impl RepeatSummary {
             })
             .collect();
         sequences.sort_by(|a, b| b.runs.cmp(&a.runs).then(a.sequence.cmp(&b.sequence)));
+        let continuous = crate::parameters::Parameters::Continuous.name();
+        let mut merged = Vec::new();
+        if tables.iter().any(|t| t.provenance.parameters == continuous) {
+            let (mut seqs, mut run_of) = (Vec::new(), Vec::new());
+            for (r, t) in tables.iter().enumerate() {
+                for e in &t.entries {
+                    if let Ok(s) = affordance_world::parse_sequence(&e.sequence.join(" ")) {
+                        seqs.push(s);
+                        run_of.push(r);
+                    }
+                }
+            }
+            merged = crate::parameters::merge_nearby(&seqs)
+                .into_iter()
+                .map(|(sequence, members)| {
+                    let mut runs: Vec<usize> = members.iter().map(|&m| run_of[m]).collect();
+                    runs.dedup();
+                    runs.sort_unstable();
+                    runs.dedup();
+                    MergedEntries {
+                        sequence,
+                        entries: members.len(),
+                        runs: runs.len(),
+                    }
+                })
+                .collect();
+        }
         RepeatSummary {
+            merged,
             object: tables.first().map(|t| t.object.clone()).unwrap_or_default(),
             runs: tables.len(),
             seeds: tables.iter().map(|t| t.seed).collect(),
@@ -567,6 +639,8 @@ mod tests {
             servers: vec![],
             prior: None,
             strategy: "random".into(),
+            parameters: "discrete".into(),
+            parameter_ranges: None,
         }
     }
 

@@ -1026,3 +1026,63 @@ fn a_study_in_shards_over_two_servers_merges_into_the_unsharded_study() {
         assert_eq!(out.status.code(), Some(2), "{bad:?}");
     }
 }
+
+#[test]
+fn continuous_parameters_are_drawn_on_their_grid_and_replayed_exactly() {
+    let dir = temp_dir("continuous");
+    succeeds(&mut learn(
+        "stick",
+        "4",
+        "2",
+        &dir,
+        &["--parameters", "continuous"],
+    ));
+    let table = read_json(&dir.join("stick.json"));
+    let p = &table["provenance"];
+    assert_eq!(p["parameters"], "continuous");
+    let ranges = p["parameter_ranges"].as_array().unwrap();
+    assert_eq!(ranges.len(), 11, "{ranges:?}");
+    let all = all_sequences(&table);
+    assert!(!table["entries"].as_array().unwrap().is_empty(), "{table}");
+    // Every parameter is on the 0.1 grid, inside its slot's range, and some
+    // are not among the paper's values.
+    let paper = [-20.0, -10.0, 0.0, 10.0, 20.0];
+    let mut off_paper = 0;
+    for s in &all {
+        for b in affordance_world::parse_sequence(s).unwrap() {
+            if !b.kind.has_parameter() {
+                continue;
+            }
+            let t = b.parameter * 10.0;
+            assert!((t - t.round()).abs() < 1e-9, "{b}");
+            let inside = ranges.iter().any(|r| {
+                r["action"]
+                    .as_str()
+                    .unwrap()
+                    .starts_with(b.kind.spec().name)
+                    && r["min"].as_f64().unwrap() <= b.parameter
+                    && b.parameter <= r["max"].as_f64().unwrap()
+            });
+            assert!(inside, "{b} outside its ranges");
+            off_paper += usize::from(!paper.contains(&b.parameter));
+        }
+    }
+    assert!(off_paper > 0, "{all:?}");
+    // The entries replay from their printed form, exact values and all:
+    // the server runs (and reports) each behavior with the value printed.
+    let first: Vec<String> = table["entries"][0]["sequence"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| b.as_str().unwrap().to_string())
+        .collect();
+    let run = run_json_stick(&[&first.join(" ")]);
+    let ran: Vec<String> = run["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["behavior"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(ran, first, "{run}");
+    assert!(!table["merged"].as_array().unwrap().is_empty());
+}
