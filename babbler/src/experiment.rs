@@ -277,17 +277,10 @@ pub fn learn_object(
         (true, Ok(text)) => {
             let saved: TableJson = serde_json::from_str(&text)
                 .with_context(|| format!("reading the checkpoint {}", json_path.display()))?;
-            if saved.complete {
-                progress.status(format!("done earlier: {} entries", saved.entries.len()));
-                let (table, _) = saved.table().map_err(anyhow::Error::msg)?;
-                return Ok(ObjectRun {
-                    json: saved,
-                    table,
-                    wall: 0.0,
-                });
-            }
             let p = &saved.provenance;
             let same = p.detect == provenance.detect
+                && p.retests == provenance.retests
+                && p.min_reproduction == provenance.min_reproduction
                 && p.i2_threshold == provenance.i2_threshold
                 && p.max_len == provenance.max_len
                 && p.excursion == provenance.excursion
@@ -299,7 +292,7 @@ pub fn learn_object(
                 && p.parameters == provenance.parameters;
             if !same {
                 bail!(SettingsMismatch(format!(
-                    "{}: the checkpoint was made with other settings (seed {}, --detect {}, --i2-threshold {}, --max-len {}, --excursion {}, --sample-every {}, {} simulated s, --prior {}, --strategy {}, --parameters {}); resume with the same ones, or start afresh in another --out",
+                    "{}: the checkpoint was made with other settings (seed {}, --detect {}, --i2-threshold {}, --max-len {}, --excursion {}, --sample-every {}, {} simulated s, --retests {}, --min-reproduction {}, --prior {}, --strategy {}, --parameters {}); resume with the same ones, or start afresh in another --out",
                     json_path.display(),
                     p.seed,
                     p.detect,
@@ -308,10 +301,21 @@ pub fn learn_object(
                     p.excursion,
                     p.sample_every,
                     p.budget_sim_seconds,
+                    p.retests,
+                    p.min_reproduction,
                     p.prior.as_deref().unwrap_or("none"),
                     p.strategy,
                     p.parameters
                 )));
+            }
+            if saved.complete {
+                progress.status(format!("done earlier: {} entries", saved.entries.len()));
+                let (table, _) = saved.table().map_err(anyhow::Error::msg)?;
+                return Ok(ObjectRun {
+                    json: saved,
+                    table,
+                    wall: 0.0,
+                });
             }
             progress.notice(&format!(
                 "{name}: resuming with {} candidates after {:.0} simulated s",

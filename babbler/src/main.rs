@@ -124,6 +124,9 @@ struct MergeArgs {
     /// Where the merged study goes (the runs' tables are copied there).
     #[arg(long)]
     out: PathBuf,
+    /// Write the study even when runs are missing (else that is an error).
+    #[arg(long)]
+    partial: bool,
 }
 
 #[derive(Args, Debug)]
@@ -636,9 +639,14 @@ fn study(connections: &[Target], catalogue: &Catalogue, a: StudyArgs) -> anyhow:
             strategies.push(*s);
         }
     }
+    // Sorted, so that the same plan typed in another order is the same study.
+    let sorted = |mut v: Vec<String>| {
+        v.sort();
+        v
+    };
     let settings = Settings {
-        objects: objects.iter().map(|o| o.name().to_string()).collect(),
-        strategies: strategies.iter().map(|s| s.name().to_string()).collect(),
+        objects: sorted(objects.iter().map(|o| o.name().to_string()).collect()),
+        strategies: sorted(strategies.iter().map(|s| s.name().to_string()).collect()),
         repeat: a.repeat,
         seed: a.seed,
         sim_minutes: a.sim_minutes,
@@ -657,9 +665,11 @@ fn study(connections: &[Target], catalogue: &Catalogue, a: StudyArgs) -> anyhow:
     };
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
+    // Sessions at once per server: at most 16 by default (a server holds
+    // 64 unless told otherwise).
     let jobs = a
         .jobs
-        .map_or(2 * cores * connections.len(), |j| j as usize)
+        .map_or((2 * cores).min(16) * connections.len(), |j| j as usize)
         .clamp(1, runs.len().max(1));
     eprintln!(
         "study: {} runs{} ({} objects x {} strategies x {} runs), {jobs} at once over {}",
@@ -717,10 +727,23 @@ fn study(connections: &[Target], catalogue: &Catalogue, a: StudyArgs) -> anyhow:
                             .map_err(|e| anyhow::anyhow!("{e}"))?;
                         let strategy_kind: babbler::learner::Strategy =
                             strategy.parse().map_err(anyhow::Error::msg)?;
+                        let dir = out.join(&strategy);
+                        let dir = if repeat > 1 {
+                            dir.join(format!("run-{r}"))
+                        } else {
+                            dir
+                        };
+                        // --resume keeps the runs that finished; one cut off
+                        // starts over, so that every run of a study is the
+                        // run an uninterrupted study makes.
+                        let finished = std::fs::read_to_string(dir.join(format!("{object}.json")))
+                            .ok()
+                            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+                            .is_some_and(|t| t["complete"] == true);
                         let plan = Plan {
                             out: out.join(&strategy),
                             repeat,
-                            resume,
+                            resume: resume && finished,
                             strategy: strategy_kind,
                             ..(*base).clone()
                         };
@@ -751,7 +774,12 @@ fn study(connections: &[Target], catalogue: &Catalogue, a: StudyArgs) -> anyhow:
                         Ok(babbler::study::Run::of(&run.json, &strategy, r, table))
                     })();
                     total.inc(1);
-                    done.push(result.map_err(|e| format!("{object} {strategy} run {r}: {e:#}")));
+                    done.push(result.map_err(|e| {
+                        (
+                            e.downcast_ref::<SettingsMismatch>().is_some(),
+                            format!("{object} {strategy} run {r}: {e:#}"),
+                        )
+                    }));
                 }
                 bar.finish_and_clear();
                 done
@@ -760,13 +788,18 @@ fn study(connections: &[Target], catalogue: &Catalogue, a: StudyArgs) -> anyhow:
         .collect();
     let mut finished = Vec::new();
     let mut failed = Vec::new();
+    // A checkpoint made with other settings is a mistake in what was typed.
+    let mut usage = false;
     for h in handles {
         match h.join() {
             Ok(results) => {
                 for r in results {
                     match r {
                         Ok(run) => finished.push(run),
-                        Err(e) => failed.push(e),
+                        Err((mismatch, e)) => {
+                            usage |= mismatch;
+                            failed.push(e);
+                        }
                     }
                 }
             }
@@ -777,6 +810,9 @@ fn study(connections: &[Target], catalogue: &Catalogue, a: StudyArgs) -> anyhow:
     let study = st::Study::new(settings, vec![shard_text], servers, finished);
     write_study_files(&a.out, &study)?;
     if !failed.is_empty() {
+        if usage {
+            bail!(Usage(failed.join("; ")));
+        }
         bail!("{}", failed.join("; "));
     }
     Ok(())
@@ -847,12 +883,53 @@ fn merge_study(m: &MergeArgs) -> anyhow::Result<()> {
             .map_err(|e| Usage(format!("{} is not a study.json: {e}", path.display())))?;
         parts.push((dir.clone(), study));
     }
+    let sources: Vec<(PathBuf, Vec<String>)> = parts
+        .iter()
+        .map(|(dir, s)| {
+            (
+                dir.clone(),
+                s.runs.iter().map(|r| r.table.clone()).collect(),
+            )
+        })
+        .collect();
+    let merged =
+        babbler::study::merge(parts.into_iter().map(|(_, s)| s).collect()).map_err(Usage)?;
+    let expected = babbler::study::plan(&merged.settings).len();
+    if !merged.complete && !m.partial {
+        bail!(
+            "the parts hold {} of the study's {} runs: merge them all, or give --partial to write an incomplete study",
+            merged.runs.len(),
+            expected
+        );
+    }
     std::fs::create_dir_all(&m.out).with_context(|| format!("creating {}", m.out.display()))?;
-    // Each run's table comes along, so that the merged folder is whole.
-    for (dir, study) in &parts {
-        for r in &study.runs {
-            let (from, to) = (dir.join(&r.table), m.out.join(&r.table));
-            if from.exists() && !to.exists() {
+    // Each run's table (and its CSV) comes along, so that the merged folder
+    // is whole; a path that leaves the folder is refused.
+    for (dir, tables) in &sources {
+        for table in tables {
+            let rel = std::path::Path::new(table);
+            if rel.is_absolute()
+                || rel
+                    .components()
+                    .any(|c| !matches!(c, std::path::Component::Normal(_)))
+            {
+                bail!(Usage(format!(
+                    "{}: the table path {table:?} is not inside the study's folder",
+                    dir.display()
+                )));
+            }
+            for path in [rel.to_path_buf(), rel.with_extension("csv")] {
+                let (from, to) = (dir.join(&path), m.out.join(&path));
+                if from == to {
+                    continue;
+                }
+                if !from.exists() {
+                    eprintln!(
+                        "merge: {} is missing; study.json still holds its run",
+                        from.display()
+                    );
+                    continue;
+                }
                 if let Some(parent) = to.parent() {
                     std::fs::create_dir_all(parent)?;
                 }
@@ -860,13 +937,10 @@ fn merge_study(m: &MergeArgs) -> anyhow::Result<()> {
             }
         }
     }
-    let merged =
-        babbler::study::merge(parts.into_iter().map(|(_, s)| s).collect()).map_err(Usage)?;
     if !merged.complete {
         eprintln!(
-            "merge: {} of the study's {} runs are here; the study is incomplete",
-            merged.runs.len(),
-            babbler::study::plan(&merged.settings).len()
+            "merge: {} of the study's {expected} runs are here; the study is incomplete",
+            merged.runs.len()
         );
     }
     write_study_files(&m.out, &merged)

@@ -4,10 +4,12 @@
 //!
 //! - A *region* is an exploratory action (one of the 13 slots of the action
 //!   table) in a *context*: whether the gripper was last closed, and whether
-//!   the hand touched the object at the end of the last behavior (a tactile
-//!   sensor read more than zero). The contexts are fixed, not split as
-//!   R-IAC splits its regions: four of them keep the 52 regions few enough
-//!   to be visited in a 30-minute budget.
+//!   a tactile sensor read more than [`TOUCH_N`](crate::learner::TOUCH_N)
+//!   at the end of the last behavior (the object, or the table, against the
+//!   hand). The contexts are fixed, not split as R-IAC splits its regions:
+//!   four of them keep the 52 regions few enough to be visited in a
+//!   30-minute budget (with the last behavior's kind as well, 468 regions
+//!   would have about one visit each).
 //! - Each region predicts a behavior's outcome — the object still, moved,
 //!   or moved and bound — by the frequencies seen there (add-one smoothed);
 //!   the error of a prediction is 1 − the probability it gave the outcome
@@ -41,6 +43,8 @@ pub const MIN_TRIES: u32 = 2;
 const SLOTS: usize = ACTIONS.len() - 1;
 /// Outcome classes: still, moved, bound.
 const OUTCOMES: usize = 3;
+/// Regions: four contexts of the 13 slots.
+pub const REGIONS: usize = 4 * SLOTS;
 
 /// Where the walk is when it chooses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

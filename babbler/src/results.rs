@@ -416,6 +416,15 @@ impl TableJson {
             prerequisite: self.prerequisite.clone().unwrap_or_default(),
             progress: self.progress.clone(),
         };
+        if let Some(m) = &counts.progress
+            && m.regions.len() != crate::progress::REGIONS
+        {
+            return Err(format!(
+                "the progress model has {} regions, not {}",
+                m.regions.len(),
+                crate::progress::REGIONS
+            ));
+        }
         Ok((table, counts))
     }
 

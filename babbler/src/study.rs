@@ -93,6 +93,16 @@ impl Run {
         }
     }
 
+    /// Where a study lists it: by object, strategy and seed (SPEC §6).
+    fn order(&self) -> (String, String, u64, u32) {
+        (
+            self.object.clone(),
+            self.strategy.clone(),
+            self.seed,
+            self.run,
+        )
+    }
+
     fn key(&self) -> (String, String, u32) {
         (self.object.clone(), self.strategy.clone(), self.run)
     }
@@ -167,8 +177,8 @@ pub struct Summary {
     pub reliable_by_minute: BTreeMap<u32, Spread>,
 }
 
-/// The summaries of `runs` (sorted as a study's are), one per object and
-/// strategy.
+/// The summaries of `runs` (sorted as a study's are: by object and
+/// strategy first), one per object and strategy.
 pub fn summarize(runs: &[Run]) -> Vec<Summary> {
     let mut groups: Vec<(String, String, Vec<&Run>)> = Vec::new();
     for r in runs {
@@ -234,7 +244,7 @@ pub struct Study {
     /// The servers the runs ran on (provenance only: the runs do not depend
     /// on them).
     pub servers: Vec<String>,
-    /// The runs, sorted by object, strategy and run.
+    /// The runs, sorted by object, strategy and seed.
     pub runs: Vec<Run>,
     /// Per object and strategy.
     pub summary: Vec<Summary>,
@@ -289,7 +299,7 @@ impl Study {
         servers: Vec<String>,
         mut runs: Vec<Run>,
     ) -> Self {
-        runs.sort_by_key(Run::key);
+        runs.sort_by_key(Run::order);
         let complete = plan(&settings).len() == runs.len();
         Study {
             summary: summarize(&runs),
@@ -311,6 +321,7 @@ pub fn merge(parts: Vec<Study>) -> Result<Study, String> {
         return Err("nothing to merge".into());
     };
     let settings = first.settings.clone();
+    let version = first.version.clone();
     let mut shards = Vec::new();
     let mut servers: Vec<String> = Vec::new();
     let mut runs: BTreeMap<(String, String, u32), Run> = BTreeMap::new();
@@ -323,7 +334,19 @@ pub fn merge(parts: Vec<Study>) -> Result<Study, String> {
                 serde_json::to_string(&settings).unwrap_or_default()
             ));
         }
-        shards.extend(p.shards);
+        if p.version != version {
+            return Err(format!(
+                "part {} was made by binding-affordances {}, part 1 by {}",
+                i + 1,
+                p.version,
+                version
+            ));
+        }
+        for s in p.shards {
+            if !shards.contains(&s) {
+                shards.push(s);
+            }
+        }
         for s in p.servers {
             if !servers.contains(&s) {
                 servers.push(s);
@@ -333,8 +356,11 @@ pub fn merge(parts: Vec<Study>) -> Result<Study, String> {
             match runs.get(&r.key()) {
                 Some(old) if *old != r => {
                     return Err(format!(
-                        "{} under {}, run {}, is in two parts with different results",
-                        r.object, r.strategy, r.run
+                        "{} under {}, run {}, is in part {} with other results than in an earlier part",
+                        r.object,
+                        r.strategy,
+                        r.run,
+                        i + 1
                     ));
                 }
                 _ => {

@@ -987,13 +987,14 @@ fn a_study_in_shards_over_two_servers_merges_into_the_unsharded_study() {
         assert_eq!(whole[key], merged[key], "{key}");
     }
     let runs = whole["runs"].as_array().unwrap();
+    // Sorted by object, strategy and seed (SPEC §6).
     let order: Vec<(String, String, u64)> = runs
         .iter()
         .map(|r| {
             (
                 r["object"].as_str().unwrap().to_string(),
                 r["strategy"].as_str().unwrap().to_string(),
-                r["run"].as_u64().unwrap(),
+                r["seed"].as_u64().unwrap(),
             )
         })
         .collect();
@@ -1001,14 +1002,34 @@ fn a_study_in_shards_over_two_servers_merges_into_the_unsharded_study() {
     sorted.sort();
     assert_eq!(order, sorted);
     // Run r has learn --repeat's seed for run r, under every strategy.
-    assert_eq!(runs[0]["seed"], runs[2]["seed"]);
-    assert_ne!(runs[0]["seed"], runs[1]["seed"]);
+    let seed_of = |strategy: &str, run: u64| {
+        runs.iter()
+            .find(|r| r["object"] == "stick" && r["strategy"] == strategy && r["run"] == run)
+            .unwrap()["seed"]
+            .clone()
+    };
+    assert_eq!(seed_of("random", 1), seed_of("progress", 1));
+    assert_ne!(seed_of("random", 0), seed_of("random", 1));
     // Each run's table came along into the merged folder.
     for r in runs {
         let table = dir.join("merged").join(r["table"].as_str().unwrap());
         assert_eq!(read_json(&table)["complete"], true, "{}", table.display());
     }
     assert!(dir.join("merged/study.md").exists());
+    // One shard alone is an incomplete study: refused unless --partial.
+    let alone = |extra: &[&str]| {
+        babbler()
+            .args(["study", "merge"])
+            .arg(dir.join("s0"))
+            .arg("--out")
+            .arg(dir.join("alone"))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    assert_eq!(alone(&[]).status.code(), Some(1));
+    assert!(alone(&["--partial"]).status.success());
+    assert_eq!(read_json(&dir.join("alone/study.json"))["complete"], false);
     assert!(dir.join("merged/plots/entries.png").exists());
     // A part of another study is refused with exit code 2.
     succeeds(&mut study_seeded("5", "other", &["--shard", "0/2"]));

@@ -2,7 +2,8 @@
 
 For every object, each agent (random, tabular Q-learning, and PPO when
 stable-baselines3 is installed and ``--agents`` names it) and the babbler
-explore for ``--sim-minutes`` simulated minutes. One table per object:
+under each of its strategies (``--strategies``: random, the paper's walk;
+prerequisite; progress) explore for ``--sim-minutes`` simulated minutes. One table per object:
 
 - *to first binding*: behaviors run until the first one that bound;
 - *binding sequences*: distinct sequences found. For the babbler, its
@@ -104,12 +105,15 @@ def score_agent(object_name: str, name: str, budget_s: float, seed: int, trials:
     }
 
 
-def run_babbler(binary: str, objects: list[str], minutes: float, seed: int, trials: int) -> dict[str, dict]:
+def run_babbler(
+    binary: str, objects: list[str], minutes: float, seed: int, trials: int, strategy: str
+) -> dict[str, dict]:
     with tempfile.TemporaryDirectory() as out:
         cmd = [binary, "learn", "--object", "all" if len(objects) == 7 else objects[0]]
         runs = [cmd] if len(objects) == 7 else [[binary, "learn", "--object", o] for o in objects]
         for c in runs:
             c += ["--sim-minutes", str(minutes), "--seed", str(seed), "--retests", str(trials), "--out", out]
+            c += ["--strategy", strategy]
             subprocess.run(c, check=True, stdout=subprocess.DEVNULL)
         rows = {}
         for o in objects:
@@ -119,7 +123,7 @@ def run_babbler(binary: str, objects: list[str], minutes: float, seed: int, tria
             found = t["entries"] + t.get("candidates", [])
             rates = [e["reproduction_rate"] for e in found if e["reproduction_rate"] is not None]
             rows[o] = {
-                "agent": "babbler",
+                "agent": f"babbler ({strategy})",
                 "behaviors": t["behaviors_run"],
                 "sim_minutes": t["sim_seconds"] / 60,
                 "first": t.get("first_binding_behaviors"),
@@ -155,6 +159,11 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--trials", type=int, default=5, help="replays of each sequence")
     p.add_argument("--replay-limit", type=int, default=25, help="most frequent sequences replayed per agent")
+    p.add_argument(
+        "--strategies",
+        default="random,prerequisite,progress",
+        help="comma-separated: the babbler's strategies, a row each (random is the paper's)",
+    )
     p.add_argument("--babbler", default=str(ROOT / "target" / "release" / "babbler"))
     a = p.parse_args()
 
@@ -167,10 +176,14 @@ def main() -> None:
     agents = [x.strip() for x in a.agents.split(",") if x.strip()]
 
     print(f"budget {a.sim_minutes:g} simulated minutes per agent and object, seed {a.seed}", file=sys.stderr)
-    babbler = run_babbler(a.babbler, objects, a.sim_minutes, a.seed, a.trials)
+    strategies = [x.strip() for x in a.strategies.split(",") if x.strip()]
+    bad = [x for x in strategies if x not in ("random", "prerequisite", "progress")]
+    if bad:
+        raise SystemExit(f"unknown strategies {bad}: choose from random, prerequisite, progress")
+    babbler = {s: run_babbler(a.babbler, objects, a.sim_minutes, a.seed, a.trials, s) for s in strategies}
     for o in objects:
         rows = [score_agent(o, name, a.sim_minutes * 60, a.seed, a.trials, a.replay_limit) for name in agents]
-        rows.append(babbler[o])
+        rows.extend(babbler[s][o] for s in strategies)
         print(table(o, rows), end="\n\n", flush=True)
 
 
