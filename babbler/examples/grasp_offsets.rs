@@ -16,7 +16,9 @@ fn main() -> anyhow::Result<()> {
     let dir = std::path::Path::new(&dir);
     println!("| object | runs with a grasp | grasp offsets (cm), sorted |");
     println!("|---|---|---|");
-    for object in ["stick", "spindle", "mallet", "dumbbell", "beam", "h-frame", "pi-frame"] {
+    for object in [
+        "stick", "spindle", "mallet", "dumbbell", "beam", "h-frame", "pi-frame",
+    ] {
         let runs = read_runs(dir, object).map_err(anyhow::Error::msg)?;
         let mut offsets = Vec::new();
         let mut with = 0;

@@ -97,7 +97,7 @@ struct StudyArgs {
     /// JOB_COMPLETION_INDEX); `study merge` combines the shards.
     #[arg(long)]
     shard: Option<String>,
-    /// Runs at once (default: twice the cores, per server).
+    /// Runs at once (default: twice the cores, at most 16, per server).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     jobs: Option<u32>,
     /// Output folder: study.json, study.md, plots/, and each run's table

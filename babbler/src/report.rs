@@ -8,6 +8,37 @@ use crate::budget::{RetestReport, Spending};
 use crate::results::{EntryJson, RepeatSummary, TableJson};
 use crate::table::count_noun;
 
+/// The entries merged into intervals (`--parameters continuous`), with the
+/// runs they come from out of `runs` when given; empty when there are none.
+fn merged_section(
+    merged: &[crate::results::MergedEntries],
+    whose: &str,
+    runs: Option<usize>,
+) -> String {
+    if merged.is_empty() {
+        return String::new();
+    }
+    let (head, rule) = match runs {
+        Some(_) => ("| sequence | entries | runs |", "|---|---|---|"),
+        None => ("| sequence | entries |", "|---|---|"),
+    };
+    let mut out = format!(
+        "\nThe entries {whose}merged where only their parameters differ, by at most {} cm or {}° at each behavior:\n\n{head}\n{rule}\n",
+        crate::parameters::MERGE_CM,
+        crate::parameters::MERGE_DEG
+    );
+    for m in merged {
+        match runs {
+            Some(r) => out.push_str(&format!(
+                "| {} | {} | {}/{r} |\n",
+                m.sequence, m.entries, m.runs
+            )),
+            None => out.push_str(&format!("| {} | {} |\n", m.sequence, m.entries)),
+        }
+    }
+    out
+}
+
 /// The Markdown report of several objects' tables.
 pub fn markdown_report(tables: &[TableJson]) -> String {
     let mut out = String::from("# Affordance tables\n\n");
@@ -69,16 +100,7 @@ pub fn markdown_report(tables: &[TableJson]) -> String {
         if t.entries.is_empty() {
             out.push_str("| (none) | | | | | | |\n");
         }
-        if !t.merged.is_empty() {
-            out.push_str(&format!(
-                "\nThe entries merged where only their parameters differ, by at most {} cm or {}° at each behavior:\n\n| sequence | entries |\n|---|---|\n",
-                crate::parameters::MERGE_CM,
-                crate::parameters::MERGE_DEG
-            ));
-            for m in &t.merged {
-                out.push_str(&format!("| {} | {} |\n", m.sequence, m.entries));
-            }
-        }
+        out.push_str(&merged_section(&t.merged, "", None));
         let mut counts: Vec<_> = t.behavior_counts.iter().collect();
         counts.sort_by(|a, b| b.1.cmp(a.1).then(a.0.cmp(b.0)));
         if !counts.is_empty() {
@@ -174,19 +196,11 @@ impl RepeatSummary {
                 s.sequence, s.runs, self.runs
             ));
         }
-        if !self.merged.is_empty() {
-            out.push_str(&format!(
-                "\nThe entries of all runs merged where only their parameters differ, by at most {} cm or {}° at each behavior:\n\n| sequence | entries | runs |\n|---|---|---|\n",
-                crate::parameters::MERGE_CM,
-                crate::parameters::MERGE_DEG
-            ));
-            for m in &self.merged {
-                out.push_str(&format!(
-                    "| {} | {} | {}/{} |\n",
-                    m.sequence, m.entries, m.runs, self.runs
-                ));
-            }
-        }
+        out.push_str(&merged_section(
+            &self.merged,
+            "of all runs ",
+            Some(self.runs),
+        ));
         out
     }
 }
