@@ -3,7 +3,9 @@
 # prerequisite; progress) over the seven objects, 10 runs each of 30
 # simulated minutes, seed 0 (run r has the seed of `learn --repeat`'s run r,
 # so random's runs are docs/results/repeat-paper's); study.json, study.md,
-# plots/ and every run's table into docs/results/study. About 17 minutes on
+# plots/ and every run's table into docs/results/study (the repository keeps
+# the progress runs' tables; random's and prerequisite's are those of
+# repeat-paper and repeat-prerequisite). About 17 minutes on
 # 2 cores. Then the continuous-parameter runs: the seven, --repeat 10, into
 # docs/results/repeat-continuous (about 6 minutes).
 # Usage: bash docs/studies/strategies.sh   (OUT=dir REPEAT=n to change)
