@@ -721,58 +721,65 @@ fn study(connections: &[Target], catalogue: &Catalogue, a: StudyArgs) -> anyhow:
                     let Some((object, strategy, r)) = next else {
                         break;
                     };
-                    let result = (|| -> anyhow::Result<babbler::study::Run> {
-                        let kind = catalogue
-                            .find(&object)
-                            .map_err(|e| anyhow::anyhow!("{e}"))?;
-                        let strategy_kind: babbler::learner::Strategy =
-                            strategy.parse().map_err(anyhow::Error::msg)?;
-                        let dir = out.join(&strategy);
-                        let dir = if repeat > 1 {
-                            dir.join(format!("run-{r}"))
-                        } else {
-                            dir
-                        };
-                        // --resume keeps the runs that finished; one cut off
-                        // starts over, so that every run of a study is the
-                        // run an uninterrupted study makes.
-                        let finished = std::fs::read_to_string(dir.join(format!("{object}.json")))
-                            .ok()
-                            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-                            .is_some_and(|t| t["complete"] == true);
-                        let plan = Plan {
-                            out: out.join(&strategy),
-                            repeat,
-                            resume: resume && finished,
-                            strategy: strategy_kind,
-                            ..(*base).clone()
-                        };
-                        bar.set_prefix(format!("{object} {strategy} {r}"));
-                        bar.set_position(0);
-                        let notice = bar.clone();
-                        let label = format!("{object} {strategy} {r}");
-                        let notify =
-                            Box::new(move |m: &str| say(&notice, &format!("{label}: {m}")));
-                        let progress = RunBar {
-                            bar: bar.clone(),
-                            offset: budget * f64::from(r),
-                        };
-                        let run = experiment::learn_object(
-                            &conn,
-                            kind,
-                            &plan,
-                            servers.clone(),
-                            r,
-                            &progress,
-                            notify,
-                        )?;
-                        let table = if repeat > 1 {
-                            format!("{strategy}/run-{r}/{object}.json")
-                        } else {
-                            format!("{strategy}/{object}.json")
-                        };
-                        Ok(babbler::study::Run::of(&run.json, &strategy, r, table))
-                    })();
+                    // A panic in one run costs that run only, named.
+                    let attempt =
+                        std::panic::AssertUnwindSafe(|| -> anyhow::Result<babbler::study::Run> {
+                            let kind = catalogue
+                                .find(&object)
+                                .map_err(|e| anyhow::anyhow!("{e}"))?;
+                            let strategy_kind: babbler::learner::Strategy =
+                                strategy.parse().map_err(anyhow::Error::msg)?;
+                            let dir = out.join(&strategy);
+                            let dir = if repeat > 1 {
+                                dir.join(format!("run-{r}"))
+                            } else {
+                                dir
+                            };
+                            // --resume keeps the runs that finished; one cut off
+                            // starts over, so that every run of a study is the
+                            // run an uninterrupted study makes.
+                            let finished =
+                                std::fs::read_to_string(dir.join(format!("{object}.json")))
+                                    .ok()
+                                    .and_then(|t| {
+                                        serde_json::from_str::<serde_json::Value>(&t).ok()
+                                    })
+                                    .is_some_and(|t| t["complete"] == true);
+                            let plan = Plan {
+                                out: out.join(&strategy),
+                                repeat,
+                                resume: resume && finished,
+                                strategy: strategy_kind,
+                                ..(*base).clone()
+                            };
+                            bar.set_prefix(format!("{object} {strategy} {r}"));
+                            bar.set_position(0);
+                            let notice = bar.clone();
+                            let label = format!("{object} {strategy} {r}");
+                            let notify =
+                                Box::new(move |m: &str| say(&notice, &format!("{label}: {m}")));
+                            let progress = RunBar {
+                                bar: bar.clone(),
+                                offset: budget * f64::from(r),
+                            };
+                            let run = experiment::learn_object(
+                                &conn,
+                                kind,
+                                &plan,
+                                servers.clone(),
+                                r,
+                                &progress,
+                                notify,
+                            )?;
+                            let table = if repeat > 1 {
+                                format!("{strategy}/run-{r}/{object}.json")
+                            } else {
+                                format!("{strategy}/{object}.json")
+                            };
+                            Ok(babbler::study::Run::of(&run.json, &strategy, r, table))
+                        });
+                    let result = std::panic::catch_unwind(attempt)
+                        .unwrap_or_else(|_| Err(anyhow::anyhow!("the run crashed")));
                     total.inc(1);
                     done.push(result.map_err(|e| {
                         (
