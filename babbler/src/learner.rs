@@ -772,21 +772,21 @@ mod tests {
         }
     }
 
+    /// A toy run under `strategy` (see [`toy_config`]): its counters and table.
+    fn toy_run(strategy: Strategy) -> (Counts, Table) {
+        let perception = toy_perception();
+        let mut learner = Learner::new(toy_config(strategy), &perception, Counts::default());
+        let mut table = Table::new(vec!["wrist".into()]);
+        learner
+            .learn(&mut Toy::new(0), &mut table, &mut |_, _, _| {})
+            .unwrap();
+        (learner.counts, table)
+    }
+
     #[test]
     fn the_prerequisite_strategy_starts_excursions_with_the_candidates_opening_pairs() {
-        let perception = toy_perception();
-        let run = |strategy| {
-            let config = toy_config(strategy);
-            let mut env = Toy::new(0);
-            let mut learner = Learner::new(config, &perception, Counts::default());
-            let mut table = Table::new(vec!["wrist".into()]);
-            learner
-                .learn(&mut env, &mut table, &mut |_, _, _| {})
-                .unwrap();
-            (learner.counts, table)
-        };
-        let (random, random_table) = run(Strategy::Random);
-        let (counts, table) = run(Strategy::Prerequisite);
+        let (random, random_table) = toy_run(Strategy::Random);
+        let (counts, table) = toy_run(Strategy::Prerequisite);
         let p = &counts.prerequisite;
         // One candidate, so the bias is 1 / (1 + 5) once it is found.
         assert_eq!(table.entries.len(), 1);
@@ -820,23 +820,13 @@ mod tests {
     #[test]
     fn the_progress_strategy_draws_where_the_outcome_is_being_learned() {
         use crate::progress::{Context, RANDOM_SHARE};
-        let perception = toy_perception();
-        let mut env = Toy::new(0);
-        let mut learner = Learner::new(
-            toy_config(Strategy::Progress),
-            &perception,
-            Counts::default(),
-        );
-        let mut table = Table::new(vec!["wrist".into()]);
-        learner
-            .learn(&mut env, &mut table, &mut |_, _, _| {})
-            .unwrap();
+        let (counts, table) = toy_run(Strategy::Progress);
         assert_eq!(table.entries.len(), 1);
         assert_eq!(
             table.entries[0].text(),
             "touch-object(0) close-gripper lift-arm(+20)"
         );
-        let m = learner.counts.progress.as_ref().unwrap();
+        let m = counts.progress.as_ref().unwrap();
         let choices = m.random_choices + m.untried_choices + m.progress_choices;
         let tries: u64 = m
             .regions
@@ -877,13 +867,7 @@ mod tests {
         assert!(at("lift-arm(+20)").outcomes[2] > 0);
         assert_eq!(at("rotate-arm(+20)").outcomes[2], 0);
         // Under random, no model is kept (and no number drawn for it).
-        let mut random_learner =
-            Learner::new(toy_config(Strategy::Random), &perception, Counts::default());
-        let mut t = Table::new(vec!["wrist".into()]);
-        random_learner
-            .learn(&mut Toy::new(0), &mut t, &mut |_, _, _| {})
-            .unwrap();
-        assert!(random_learner.counts.progress.is_none());
+        assert!(toy_run(Strategy::Random).0.progress.is_none());
     }
 
     #[test]

@@ -496,10 +496,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let Some(objects) = &a.object else {
                 bail!(Usage("study needs --object all or --object a,b".into()));
             };
-            if objects != "all" {
-                for o in objects.split(',') {
-                    check_object(&catalogue, remote, o.trim())?;
-                }
+            if !remote {
+                study_objects(&catalogue, objects)?;
             }
             check_sim_minutes(a.sim_minutes)?;
             a.learner.check()?;
@@ -729,22 +727,20 @@ fn study(connections: &[Target], catalogue: &Catalogue, a: StudyArgs) -> anyhow:
                                 .map_err(|e| anyhow::anyhow!("{e}"))?;
                             let strategy_kind: babbler::learner::Strategy =
                                 strategy.parse().map_err(anyhow::Error::msg)?;
-                            let dir = out.join(&strategy);
-                            let dir = if repeat > 1 {
-                                dir.join(format!("run-{r}"))
+                            // The run's table, relative to the study's folder,
+                            // where `learn_object` writes it.
+                            let table = if repeat > 1 {
+                                format!("{strategy}/run-{r}/{object}.json")
                             } else {
-                                dir
+                                format!("{strategy}/{object}.json")
                             };
                             // --resume keeps the runs that finished; one cut off
                             // starts over, so that every run of a study is the
                             // run an uninterrupted study makes.
-                            let finished =
-                                std::fs::read_to_string(dir.join(format!("{object}.json")))
-                                    .ok()
-                                    .and_then(|t| {
-                                        serde_json::from_str::<serde_json::Value>(&t).ok()
-                                    })
-                                    .is_some_and(|t| t["complete"] == true);
+                            let finished = std::fs::read_to_string(out.join(&table))
+                                .ok()
+                                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+                                .is_some_and(|t| t["complete"] == true);
                             let plan = Plan {
                                 out: out.join(&strategy),
                                 repeat,
@@ -771,11 +767,6 @@ fn study(connections: &[Target], catalogue: &Catalogue, a: StudyArgs) -> anyhow:
                                 &progress,
                                 notify,
                             )?;
-                            let table = if repeat > 1 {
-                                format!("{strategy}/run-{r}/{object}.json")
-                            } else {
-                                format!("{strategy}/{object}.json")
-                            };
                             Ok(babbler::study::Run::of(&run.json, &strategy, r, table))
                         });
                     let result = std::panic::catch_unwind(attempt)

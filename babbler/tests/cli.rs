@@ -407,11 +407,7 @@ fn server_process(port: u16) -> std::process::Child {
 
 #[test]
 fn a_server_killed_mid_run_and_restarted_costs_the_run_no_entry() {
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
+    let port = free_port();
     let mut server = server_process(port);
     let out = temp_dir("sigkill");
     let json = out.join("stick.json");
