@@ -298,7 +298,7 @@ fn solids(world: &World) -> Vec<Solid> {
     let object = world.object_handles();
     let object_color = object.kind.spec().color;
     let mut out = Vec::with_capacity(sets.colliders.len());
-    for (_, collider) in sets.colliders.iter() {
+    for (handle, collider) in sets.colliders.iter() {
         let Some(cuboid) = collider.shape().as_cuboid() else {
             continue;
         };
@@ -318,10 +318,10 @@ fn solids(world: &World) -> Vec<Solid> {
         }
         let (color, casts_shadow) = if parent == object.body {
             (object_color, true)
+        } else if arm.finger_colliders.contains(&handle) {
+            (FINGER_COLOR, true)
         } else if let Some(i) = arm.links.iter().position(|&l| l == parent) {
             (LINK_COLORS[i], true)
-        } else if arm.fingers.contains(&parent) {
-            (FINGER_COLOR, true)
         } else if pose.translation.z < FLOOR_HEIGHT / 2.0 {
             // The fixed body carries both the table top and the floor.
             (FLOOR_COLOR, false)

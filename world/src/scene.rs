@@ -55,20 +55,27 @@ pub const CONTACT_DAMPING_RATIO: f32 = 10.0;
 pub const ARM_STIFFNESS: f32 = 1.0e4;
 /// See [`ARM_STIFFNESS`].
 pub const ARM_DAMPING: f32 = 200.0;
-/// Finger motors are force-based: stiffness (N/m), damping (N·s/m) and the
-/// bound on the force (N) that every grasp relies on.
-pub const FINGER_STIFFNESS: f32 = 4000.0;
-/// See [`FINGER_STIFFNESS`].
-pub const FINGER_DAMPING: f32 = 20.0;
-/// See [`FINGER_STIFFNESS`].
+/// The gripper is a parallel gripper whose two fingers are coupled, as a
+/// linkage couples them: one coordinate, each finger's travel from the hand's
+/// midplane, that the world drives itself (the fingers are colliders of the
+/// hand's body, not links of the arm's multibody). Closing squeezes with this
+/// force (N), the mean of the two inner faces' contact forces; opening presses
+/// outward with it on the outer faces.
+pub const GRIP_FORCE: f32 = 26.0;
+/// Holding an opening, the fingers do not press on anything harder than this (N).
 pub const FINGER_MAX_FORCE: f32 = 30.0;
-/// How far past the fingers' mean travel a closing or opening drives each
-/// finger (m): [`FINGER_STIFFNESS`] × this is the grip force when centred
-/// (26 N), and a finger off-centre pushes harder than its twin (up to the
-/// 30 N bound, 1 mm off centre), which keeps the two symmetric as a parallel
-/// gripper's linkage would. 20 N held every grasp at two substeps; at one,
-/// the mallet lifted 10 cm from its centre turned in the hand.
-pub const FINGER_SQUEEZE: f32 = 0.0065;
+/// Finger speed with nothing in the way (m/s).
+pub const FINGER_SPEED: f32 = 0.1;
+/// In contact, a finger moves this fast per newton between the force it
+/// feels and the force it is driven with (m/s per N): the gripper's
+/// admittance.
+pub const FINGER_ADMITTANCE: f32 = 0.0003;
+/// Backing off from a force past the one the gripper is driven with, the
+/// fingers move this fast per newton of excess (m/s per N).
+pub const FINGER_RELAX_ADMITTANCE: f32 = 0.00003;
+/// A force within this of the one the gripper is driven with leaves the
+/// fingers still (N).
+pub const GRIP_DEAD_BAND: f32 = 1.0;
 
 /// Table top: x from −0.2 to 0.8 m, y from −0.6 to 0.6 m, at z = 0.
 pub const TABLE_HALF: [f32; 2] = [0.5, 0.6];
@@ -221,28 +228,40 @@ pub struct ArmHandles {
     pub base: RigidBodyHandle,
     /// Waist, upper arm, forearm, wrist, hand (the arm's [`Link`]s, in order).
     pub links: [RigidBodyHandle; 5],
-    /// Left (+y of the hand) and right finger.
-    pub fingers: [RigidBodyHandle; 2],
     /// The five arm joints, in chain order.
     pub joints: [MultibodyJointHandle; 5],
-    /// The two finger joints (coordinate: the inner face's distance from the
-    /// hand's midplane).
-    pub finger_joints: [MultibodyJointHandle; 2],
     /// The palm collider (the fifth tactile sensor).
     pub palm: ColliderHandle,
-    /// The finger colliders.
+    /// The finger colliders, left (+y of the hand) and right: colliders of
+    /// the hand's body, which the gripper slides along the hand's y axis
+    /// ([`finger_pose`]).
     pub finger_colliders: [ColliderHandle; 2],
 }
 
 impl ArmHandles {
-    /// The rigid body of `link`.
+    /// The rigid body that carries `link`: the fingers ride on the hand's.
     pub fn body(&self, link: Link) -> RigidBodyHandle {
         match link {
-            Link::LeftFinger => self.fingers[LEFT_FINGER],
-            Link::RightFinger => self.fingers[RIGHT_FINGER],
+            Link::LeftFinger | Link::RightFinger => self.links[Link::Hand as usize],
             arm => self.links[arm as usize],
         }
     }
+}
+
+/// The finger frame of `finger` ([`LEFT_FINGER`] or [`RIGHT_FINGER`]) in the
+/// hand frame, its inner face `travel` metres from the hand's midplane: the
+/// hand frame moved along ±y.
+pub fn finger_frame(finger: usize, travel: f32) -> Pose {
+    let side = if finger == LEFT_FINGER { 1.0 } else { -1.0 };
+    Pose::from_translation(Vector::new(0.0, side * travel, 0.0))
+}
+
+/// The finger collider's pose in the hand frame (its centre), inner face
+/// `travel` metres from the hand's midplane.
+pub fn finger_pose(finger: usize, travel: f32) -> Pose {
+    let [fl, ft, _] = FINGER_SIZE;
+    let side = if finger == LEFT_FINGER { 1.0 } else { -1.0 };
+    Pose::from_translation(Vector::new(PALM_OFFSET + fl / 2.0, side * (travel + ft / 2.0), 0.0))
 }
 
 /// Handles of the placed object.
@@ -334,21 +353,19 @@ pub fn build_robot_scene(pose: &ArmPose, finger: f32) -> (PhysicsSets, ArmHandle
         hand_groups,
     );
     let [fl, ft, fw] = FINGER_SIZE;
-    let finger_centre = PALM_OFFSET + fl / 2.0;
-    let (left, left_c) = link(
-        &mut s,
-        [fl / 2.0, ft / 2.0, fw / 2.0],
-        [finger_centre, ft / 2.0, 0.0],
-        4000.0,
-        hand_groups,
-    );
-    let (right, right_c) = link(
-        &mut s,
-        [fl / 2.0, ft / 2.0, fw / 2.0],
-        [finger_centre, -ft / 2.0, 0.0],
-        4000.0,
-        hand_groups,
-    );
+    let finger_collider = |s: &mut PhysicsSets, side: usize| {
+        s.colliders.insert_with_parent(
+            ColliderBuilder::cuboid(fl / 2.0, ft / 2.0, fw / 2.0)
+                .position(finger_pose(side, finger))
+                .density(4000.0)
+                .friction(1.0)
+                .collision_groups(hand_groups),
+            hand,
+            &mut s.bodies,
+        )
+    };
+    let left_c = finger_collider(&mut s, LEFT_FINGER);
+    let right_c = finger_collider(&mut s, RIGHT_FINGER);
 
     // --- Joints (reduced coordinates) ---------------------------------------
     let revolute = |axis: Vector, anchor: [f32; 3], limits: [f32; 2], torque: f32| {
@@ -394,21 +411,6 @@ pub fn build_robot_scene(pose: &ArmPose, finger: f32) -> (PhysicsSets, ArmHandle
         ),
     ]
     .map(|h| h.expect("arm joints form a tree"));
-    let finger_joint = |axis: Vector| {
-        PrismaticJointBuilder::new(axis)
-            .local_anchor1(Vector::ZERO)
-            .local_anchor2(Vector::ZERO)
-            .limits([0.0, crate::robot::MAX_OPENING / 2.0])
-            .motor_model(MotorModel::ForceBased)
-            .motor_position(finger, FINGER_STIFFNESS, FINGER_DAMPING)
-            .motor_max_force(FINGER_MAX_FORCE)
-    };
-    let finger_joints = [
-        mj.insert(hand, left, finger_joint(Vector::Y), true),
-        mj.insert(hand, right, finger_joint(-Vector::Y), true),
-    ]
-    .map(|h| h.expect("finger joints form a tree"));
-
     // --- Start posture -------------------------------------------------------
     {
         let (mb, _) = s
@@ -420,9 +422,7 @@ pub fn build_robot_scene(pose: &ArmPose, finger: f32) -> (PhysicsSets, ArmHandle
         // its coordinates mean what they say.
         mb.forward_kinematics(&s.bodies, true);
         let mut disp = vec![0.0; mb.ndofs()];
-        let targets = joints.iter().zip(pose.iter().copied());
-        let fingers = finger_joints.iter().map(|h| (h, finger));
-        for (h, value) in targets.chain(fingers) {
+        for (h, value) in joints.iter().zip(pose.iter().copied()) {
             let (mb, link) = s.multibody_joints.get(*h).expect("joint");
             disp[mb.link(link).expect("link").assembly_id()] = value;
         }
@@ -435,9 +435,7 @@ pub fn build_robot_scene(pose: &ArmPose, finger: f32) -> (PhysicsSets, ArmHandle
     let handles = ArmHandles {
         base,
         links: [waist, upper, fore, wrist, hand],
-        fingers: [left, right],
         joints,
-        finger_joints,
         palm,
         finger_colliders: [left_c, right_c],
     };

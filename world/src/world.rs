@@ -305,6 +305,9 @@ pub struct World {
     /// Joint targets the motors hold.
     cmd: ArmPose,
     grip: Grip,
+    /// Each finger's travel: its inner face's distance from the hand's
+    /// midplane (m).
+    finger: f32,
     /// Roll and pitch the wrist behaviors added since the last reset-robot (rad).
     roll_offset: f32,
     pitch_offset: f32,
@@ -343,6 +346,7 @@ impl World {
             sample_every,
             cmd: start,
             grip: Grip::Hold(START_OPENING / 2.0),
+            finger: START_OPENING / 2.0,
             roll_offset: 0.0,
             pitch_offset: 0.0,
             touch: Touch::default(),
@@ -380,6 +384,7 @@ impl World {
         self.object = scene::add_object(&mut self.sets, kind, rest_pose(kind, placement));
         self.cmd = start;
         self.grip = Grip::Hold(START_OPENING / 2.0);
+        self.finger = START_OPENING / 2.0;
         self.roll_offset = 0.0;
         self.pitch_offset = 0.0;
         self.diverged = false;
@@ -462,7 +467,7 @@ impl World {
     pub fn observe(&self) -> Observation {
         let mut markers = [[0.0f32; 3]; 23];
         for (m, out) in MARKERS.iter().zip(markers.iter_mut()) {
-            let pose = self.bodies()[self.arm.body(m.link)].position();
+            let pose = self.link_pose(m.link);
             *out = camera(pose.transform_point(Vector::from(m.local)));
         }
         let mut corners = [[0.0f32; 3]; MAX_CORNERS];
@@ -486,9 +491,8 @@ impl World {
         let hand = self.bodies()[self.arm.body(Link::Hand)].position();
         let q = self.measured_joints();
         let fingers = self.finger_travel();
-        let tips = self.arm.fingers.map(|f| {
-            self.bodies()[f]
-                .position()
+        let tips = [Link::LeftFinger, Link::RightFinger].map(|f| {
+            self.link_pose(f)
                 .transform_point(Vector::new(robot::GRIP_OFFSET, 0.0, 0.0))
         });
         let grip = (tips[0] + tips[1]) * 0.5;
@@ -938,17 +942,75 @@ impl World {
             let gains = (scene::ARM_STIFFNESS, scene::ARM_DAMPING);
             set_motor(mb, h, JointAxis::AngX, target, gains);
         }
-        let [l, r] = self.finger_travel();
-        let mean = 0.5 * (l + r);
-        let target = match self.grip {
-            Grip::Hold(at) => at,
-            Grip::Close => mean - scene::FINGER_SQUEEZE,
-            Grip::Open => mean + scene::FINGER_SQUEEZE,
+        self.drive_gripper();
+    }
+
+    /// Moves the coupled fingers one step: at [`scene::FINGER_SPEED`] with
+    /// nothing in the way; in contact, by the gripper's admittance towards
+    /// the force it is driven with (from the forces of the last step).
+    fn drive_gripper(&mut self) {
+        let s = self.touch.sensors;
+        let inner = 0.5 * (s[LEFT_INNER] + s[RIGHT_INNER]);
+        let outer = 0.5 * (s[LEFT_OUTER] + s[RIGHT_OUTER]);
+        // Closing (opening) squeezes once both inner (outer) faces touch;
+        // until then the finger that touches pushes what it touches along,
+        // as far as the force bound lets it.
+        let both = |a: f32, b: f32| a > 0.0 && b > 0.0;
+        let pinched = both(s[LEFT_INNER], s[RIGHT_INNER]);
+        let spread = both(s[LEFT_OUTER], s[RIGHT_OUTER]);
+        let pushing_in = s[LEFT_INNER].max(s[RIGHT_INNER]);
+        let pushing_out = s[LEFT_OUTER].max(s[RIGHT_OUTER]);
+        let speed = scene::FINGER_SPEED;
+        // `force` is what the fingers press with short of what they are
+        // driven with: a shortfall closes in quickly, an excess backs off
+        // slowly, and within the dead band the fingers stay where they are.
+        let admit = |force: f32| {
+            if force.abs() < scene::GRIP_DEAD_BAND {
+                0.0
+            } else if force > 0.0 {
+                (force * scene::FINGER_ADMITTANCE).min(speed)
+            } else {
+                (force * scene::FINGER_RELAX_ADMITTANCE).max(-speed)
+            }
         };
-        let mb = &mut self.sets.multibody_joints;
-        for h in self.arm.finger_joints {
-            let gains = (scene::FINGER_STIFFNESS, scene::FINGER_DAMPING);
-            set_motor(mb, h, JointAxis::LinX, target, gains);
+        // Positive opens.
+        let v = match self.grip {
+            Grip::Close if pinched => -admit(scene::GRIP_FORCE - inner),
+            Grip::Close if pushing_in < scene::FINGER_MAX_FORCE => -speed,
+            Grip::Open if spread => admit(scene::GRIP_FORCE - outer),
+            Grip::Open if pushing_out < scene::FINGER_MAX_FORCE => speed,
+            Grip::Close | Grip::Open => 0.0,
+            Grip::Hold(at) => {
+                let v = ((at - self.finger) / DT).clamp(-speed, speed);
+                let v = if inner > 0.0 {
+                    v.max(-admit(scene::FINGER_MAX_FORCE - inner))
+                } else {
+                    v
+                };
+                if outer > 0.0 {
+                    v.min(admit(scene::FINGER_MAX_FORCE - outer))
+                } else {
+                    v
+                }
+            }
+        };
+        let travel = (self.finger + v * DT).clamp(0.0, MAX_OPENING / 2.0);
+        if travel != self.finger {
+            self.finger = travel;
+            for (i, &fc) in self.arm.finger_colliders.iter().enumerate() {
+                self.sets.colliders[fc].set_position_wrt_parent(scene::finger_pose(i, travel));
+            }
+        }
+    }
+
+    /// The pose of `link`'s frame in the world (a finger's: the hand's moved
+    /// by the finger's travel).
+    fn link_pose(&self, link: Link) -> Pose {
+        let body = *self.bodies()[self.arm.body(link)].position();
+        match link {
+            Link::LeftFinger => body * scene::finger_frame(LEFT_FINGER, self.finger),
+            Link::RightFinger => body * scene::finger_frame(robot::RIGHT_FINGER, self.finger),
+            _ => body,
         }
     }
 
@@ -1052,9 +1114,7 @@ impl World {
     }
 
     fn finger_travel(&self) -> [f32; 2] {
-        self.arm
-            .finger_joints
-            .map(|h| self.joint_coordinate(h, JointAxis::LinX))
+        [self.finger; 2]
     }
 
     /// The coordinate of the multibody joint `h` along `axis` (0 if the
