@@ -66,16 +66,17 @@ pub const GRIP_FORCE: f32 = 26.0;
 pub const FINGER_MAX_FORCE: f32 = 30.0;
 /// Finger speed with nothing in the way (m/s).
 pub const FINGER_SPEED: f32 = 0.1;
-/// In contact, a finger moves this fast per newton between the force it
-/// feels and the force it is driven with (m/s per N): the gripper's
-/// admittance.
-pub const FINGER_ADMITTANCE: f32 = 0.0003;
-/// Backing off from a force past the one the gripper is driven with, the
-/// fingers move this fast per newton of excess (m/s per N).
-pub const FINGER_RELAX_ADMITTANCE: f32 = 0.00003;
-/// A force within this of the one the gripper is driven with leaves the
-/// fingers still (N).
-pub const GRIP_DEAD_BAND: f32 = 1.0;
+/// How fast the contact force of a finger pressed into what it holds grows,
+/// per metre pressed in beyond where the force stays as it is (N a step per
+/// m): what the solver's contacts do with the hand's two faces on either side
+/// of one object, measured on the mallet and the spindle.
+pub const GRIP_FORCE_GROWTH: f32 = 4500.0;
+/// The share of the gap between the squeeze and its target that the gripper
+/// closes a step.
+pub const GRIP_RESPONSE: f32 = 0.2;
+/// A finger move smaller than this is not made (m): it would only cost the
+/// broad phase an update.
+pub const FINGER_STILL: f32 = 2.0e-6;
 
 /// Table top: x from −0.2 to 0.8 m, y from −0.6 to 0.6 m, at z = 0.
 pub const TABLE_HALF: [f32; 2] = [0.5, 0.6];

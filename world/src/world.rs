@@ -308,6 +308,9 @@ pub struct World {
     /// Each finger's travel: its inner face's distance from the hand's
     /// midplane (m).
     finger: f32,
+    /// The squeeze the fingers felt a step earlier (N): closing and opening
+    /// act on where the force is heading, not only where it is.
+    last_squeeze: [f32; 2],
     /// Roll and pitch the wrist behaviors added since the last reset-robot (rad).
     roll_offset: f32,
     pitch_offset: f32,
@@ -347,6 +350,7 @@ impl World {
             cmd: start,
             grip: Grip::Hold(START_OPENING / 2.0),
             finger: START_OPENING / 2.0,
+            last_squeeze: [0.0; 2],
             roll_offset: 0.0,
             pitch_offset: 0.0,
             touch: Touch::default(),
@@ -385,6 +389,7 @@ impl World {
         self.cmd = start;
         self.grip = Grip::Hold(START_OPENING / 2.0);
         self.finger = START_OPENING / 2.0;
+        self.last_squeeze = [0.0; 2];
         self.roll_offset = 0.0;
         self.pitch_offset = 0.0;
         self.diverged = false;
@@ -952,6 +957,7 @@ impl World {
         let s = self.touch.sensors;
         let inner = 0.5 * (s[LEFT_INNER] + s[RIGHT_INNER]);
         let outer = 0.5 * (s[LEFT_OUTER] + s[RIGHT_OUTER]);
+        let [last_in, last_out] = std::mem::replace(&mut self.last_squeeze, [inner, outer]);
         // Closing (opening) squeezes once both inner (outer) faces touch;
         // until then the finger that touches pushes what it touches along,
         // as far as the force bound lets it.
@@ -960,41 +966,34 @@ impl World {
         let spread = both(s[LEFT_OUTER], s[RIGHT_OUTER]);
         let pushing_in = s[LEFT_INNER].max(s[RIGHT_INNER]);
         let pushing_out = s[LEFT_OUTER].max(s[RIGHT_OUTER]);
-        let speed = scene::FINGER_SPEED;
-        // `force` is what the fingers press with short of what they are
-        // driven with: a shortfall closes in quickly, an excess backs off
-        // slowly, and within the dead band the fingers stay where they are.
-        let admit = |force: f32| {
-            if force.abs() < scene::GRIP_DEAD_BAND {
-                0.0
-            } else if force > 0.0 {
-                (force * scene::FINGER_ADMITTANCE).min(speed)
-            } else {
-                (force * scene::FINGER_RELAX_ADMITTANCE).max(-speed)
-            }
+        let step = scene::FINGER_SPEED * DT;
+        // How much further to press (m) for the squeeze to go from `now`
+        // towards `target` by a fixed share a step: the contact force of a
+        // finger pressed in grows with how far it is pressed in (and stops
+        // where it is not), so first undo the last step's growth.
+        let press = |now: f32, before: f32, target: f32| {
+            ((target - now) * scene::GRIP_RESPONSE - (now - before)) / scene::GRIP_FORCE_GROWTH
         };
         // Positive opens.
-        let v = match self.grip {
-            Grip::Close if pinched => -admit(scene::GRIP_FORCE - inner),
-            Grip::Close if pushing_in < scene::FINGER_MAX_FORCE => -speed,
-            Grip::Open if spread => admit(scene::GRIP_FORCE - outer),
-            Grip::Open if pushing_out < scene::FINGER_MAX_FORCE => speed,
+        let dx = match self.grip {
+            Grip::Close if pinched => -press(inner, last_in, scene::GRIP_FORCE),
+            Grip::Close if pushing_in < scene::FINGER_MAX_FORCE => -step,
+            Grip::Open if spread => press(outer, last_out, scene::GRIP_FORCE),
+            Grip::Open if pushing_out < scene::FINGER_MAX_FORCE => step,
             Grip::Close | Grip::Open => 0.0,
             Grip::Hold(at) => {
-                let v = ((at - self.finger) / DT).clamp(-speed, speed);
-                let v = if inner > 0.0 {
-                    v.max(-admit(scene::FINGER_MAX_FORCE - inner))
-                } else {
-                    v
-                };
-                if outer > 0.0 {
-                    v.min(admit(scene::FINGER_MAX_FORCE - outer))
-                } else {
-                    v
+                let mut dx = (at - self.finger).clamp(-step, step);
+                if dx < 0.0 && inner > 0.0 {
+                    dx = dx.max(-press(inner, last_in, scene::FINGER_MAX_FORCE));
                 }
+                if dx > 0.0 && outer > 0.0 {
+                    dx = dx.min(press(outer, last_out, scene::FINGER_MAX_FORCE));
+                }
+                dx
             }
         };
-        let travel = (self.finger + v * DT).clamp(0.0, MAX_OPENING / 2.0);
+        let dx = if dx.abs() < scene::FINGER_STILL { 0.0 } else { dx.clamp(-step, step) };
+        let travel = (self.finger + dx).clamp(0.0, MAX_OPENING / 2.0);
         if travel != self.finger {
             self.finger = travel;
             for (i, &fc) in self.arm.finger_colliders.iter().enumerate() {
