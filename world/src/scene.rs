@@ -57,12 +57,16 @@ pub const ARM_STIFFNESS: f32 = 1.0e4;
 pub const ARM_DAMPING: f32 = 200.0;
 /// The gripper is a parallel gripper whose two fingers are coupled, as a
 /// linkage couples them: one coordinate, each finger's travel from the hand's
-/// midplane, that the world drives itself (the fingers are colliders of the
-/// hand's body, not links of the arm's multibody). Closing squeezes with this
-/// force (N), the mean of the two inner faces' contact forces; opening presses
-/// outward with it on the outer faces.
+/// midplane, that the world drives itself. The fingers are colliders of the
+/// hand's body, moved along its y axis, not links of the arm's multibody: as
+/// links they were two of its seven degrees of freedom and about a third of
+/// a step's cost (bench/README.md). Closing squeezes with this force (N), the
+/// mean of the two inner faces' contact forces; opening presses outward with
+/// it on the outer faces.
 pub const GRIP_FORCE: f32 = 26.0;
-/// Holding an opening, the fingers do not press on anything harder than this (N).
+/// The force bound (N): holding an opening, the fingers press on nothing
+/// harder than this, nor does one finger that pushes something along before
+/// its twin touches.
 pub const FINGER_MAX_FORCE: f32 = 30.0;
 /// Finger speed with nothing in the way (m/s).
 pub const FINGER_SPEED: f32 = 0.1;
@@ -262,7 +266,11 @@ pub fn finger_frame(finger: usize, travel: f32) -> Pose {
 pub fn finger_pose(finger: usize, travel: f32) -> Pose {
     let [fl, ft, _] = FINGER_SIZE;
     let side = if finger == LEFT_FINGER { 1.0 } else { -1.0 };
-    Pose::from_translation(Vector::new(PALM_OFFSET + fl / 2.0, side * (travel + ft / 2.0), 0.0))
+    Pose::from_translation(Vector::new(
+        PALM_OFFSET + fl / 2.0,
+        side * (travel + ft / 2.0),
+        0.0,
+    ))
 }
 
 /// Handles of the placed object.

@@ -950,9 +950,11 @@ impl World {
         self.drive_gripper();
     }
 
-    /// Moves the coupled fingers one step: at [`scene::FINGER_SPEED`] with
-    /// nothing in the way; in contact, by the gripper's admittance towards
-    /// the force it is driven with (from the forces of the last step).
+    /// Moves the coupled fingers for the next step, from the forces of the
+    /// last: at [`scene::FINGER_SPEED`] with nothing in the way (or one
+    /// finger pushing under the force bound); with both faces on what they
+    /// squeeze, so that the squeeze approaches [`scene::GRIP_FORCE`]; holding
+    /// an opening, towards it without passing the force bound.
     fn drive_gripper(&mut self) {
         let s = self.touch.sensors;
         let inner = 0.5 * (s[LEFT_INNER] + s[RIGHT_INNER]);
@@ -992,7 +994,11 @@ impl World {
                 dx
             }
         };
-        let dx = if dx.abs() < scene::FINGER_STILL { 0.0 } else { dx.clamp(-step, step) };
+        let dx = if dx.abs() < scene::FINGER_STILL {
+            0.0
+        } else {
+            dx.clamp(-step, step)
+        };
         let travel = (self.finger + dx).clamp(0.0, MAX_OPENING / 2.0);
         if travel != self.finger {
             self.finger = travel;

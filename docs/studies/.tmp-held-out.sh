@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The held-out study of carrying affordances over (README, "Objects the paper
+# did not have"): the paper's seven learned for 30 simulated minutes (seed 0)
+# are the familiar objects; each object of docs/objects/held-out.toml is
+# learned from scratch and with --prior, over --repeat runs with the same
+# seeds, and its predictions are printed; then the summary, its table and
+# its plot are written.
+# Usage: bash docs/studies/held-out.sh   (OUT=dir REPEAT=n to change)
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+OUT=${OUT:-docs/results/held-out}
+REPEAT=${REPEAT:-10}
+OBJECTS=docs/objects/held-out.toml
+CARGO_TARGET_DIR=/work/target-rel cargo build --release -q -p babbler --bin babbler --example held_out_study
+B=/work/target-rel/release/babbler
+mkdir -p "$OUT/predict"
+"$B" learn --object all --seed 0 --out "$OUT/familiar" > /dev/null
+names=$(grep '^name = ' "$OBJECTS" | sed 's/name = "\(.*\)"/\1/')
+for o in $names; do
+    "$B" --objects "$OBJECTS" predict --object "$o" --prior "$OUT/familiar" --json > "$OUT/predict/$o.json"
+done
+# Two learners at a time (one per core), each object's runs in turn; a
+# learner that fails stops the study (exit 255 stops xargs), its log kept.
+for o in $names; do
+    echo "$o scratch"
+    echo "$o with-prior"
+done | xargs -P 2 -L 1 bash -c '
+    object=$4 condition=$5
+    log="$1/$condition-$object.log"
+    extra=()
+    if [ "$condition" = with-prior ]; then extra=(--prior "$1/familiar"); fi
+    "$2" --objects "$3" learn --object "$object" --repeat "$0" --seed 0 \
+        --out "$1/$condition/$object" "${extra[@]}" > "$log" 2>&1 \
+        || { echo "  $object ($condition) failed: see $log" >&2; exit 255; }
+    rm -f "$log"
+    echo "  $object ($condition): done" >&2
+' "$REPEAT" "$OUT" "$B" "$OBJECTS"
+/work/target-rel/release/examples/held_out_study "$OUT"
