@@ -276,7 +276,7 @@ impl StepResult {
     }
 }
 
-/// Gripper command: where the finger motors drive (travel, m).
+/// Gripper command: what the world drives the coupled fingers to (travel, m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Grip {
     /// Hold an opening (position control with a bounded force).
