@@ -217,7 +217,8 @@ class Scene:
             mujoco.mj_step(self.model, self.data)
 
     def squeeze(self):
-        """Drive both fingers FINGER_SQUEEZE past their mean travel (scene.rs)."""
+        """Drive both fingers FINGER_SQUEEZE past their mean travel (the world's
+        finger motors before the fingers left its multibody)."""
         mean = self.data.qpos[self.finger_q].mean()
         self.data.ctrl[5:7] = mean - FINGER_SQUEEZE
 

@@ -67,7 +67,7 @@ pub const WRIST_PITCH: usize = Joint::WristPitch as usize;
 pub const WRIST_ROLL: usize = Joint::WristRoll as usize;
 
 /// Index of the left finger (on the hand's +y side) in every pair of
-/// finger data: bodies, joints, colliders, travels, tip forces.
+/// finger data: colliders, finger frames, travels, tip forces.
 pub const LEFT_FINGER: usize = 0;
 /// Index of the right finger in every pair of finger data.
 pub const RIGHT_FINGER: usize = 1;

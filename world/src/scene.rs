@@ -37,7 +37,7 @@ pub const ALLOWED_PENETRATION: f32 = 0.0005;
 pub const PREDICTION_DISTANCE: f32 = 0.005;
 
 /// Natural frequency of the contact constraints between moving bodies (Hz):
-/// the fingers, the hand and the object. 60 Hz at the 5 ms substep
+/// the hand (its fingers included) and the object. 60 Hz at the 5 ms substep
 /// (ω·dt ≈ 1.9) holds a grasp more firmly than 100 Hz (ω·dt ≈ 3.1, past
 /// what one substep resolves), which let an object lifted near its end turn
 /// in the hand.
@@ -64,16 +64,18 @@ pub const ARM_DAMPING: f32 = 200.0;
 /// mean of the two inner faces' contact forces; opening presses outward with
 /// it on the outer faces.
 pub const GRIP_FORCE: f32 = 26.0;
-/// The force bound (N): holding an opening, the fingers press on nothing
-/// harder than this, nor does one finger that pushes something along before
-/// its twin touches.
+/// The force bound (N): holding an opening, the fingers stop before pressing
+/// harder than this, as does one finger that pushes something along before
+/// its twin touches. It bounds the fingers' own motion only: a finger
+/// standing still is part of the hand.
 pub const FINGER_MAX_FORCE: f32 = 30.0;
 /// Finger speed with nothing in the way (m/s).
 pub const FINGER_SPEED: f32 = 0.1;
 /// How fast the contact force of a finger pressed into what it holds grows,
 /// per metre pressed in beyond where the force stays as it is (N a step per
 /// m): what the solver's contacts do with the hand's two faces on either side
-/// of one object, measured on the mallet and the spindle.
+/// of one object, measured on the mallet and the spindle with the solver
+/// settings below; other settings need it measured again.
 pub const GRIP_FORCE_GROWTH: f32 = 4500.0;
 /// The share of the gap between the squeeze and its target that the gripper
 /// closes a step.
@@ -170,7 +172,7 @@ pub fn integration_parameters() -> IntegrationParameters {
         normalized_allowed_linear_error: ALLOWED_PENETRATION,
         normalized_prediction_distance: PREDICTION_DISTANCE,
         // Contacts stiffer than rapier's 30 Hz default: at 60 Hz the fingers
-        // sink about 1.9 mm into the stick under their grip.
+        // sink about 1.2 mm into the stick under their 26 N grip.
         contact_softness: SpringCoefficients {
             natural_frequency: CONTACT_FREQUENCY,
             damping_ratio: CONTACT_DAMPING_RATIO,

@@ -279,7 +279,7 @@ impl StepResult {
 /// Gripper command: what the world drives the coupled fingers to (travel, m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Grip {
-    /// Hold an opening (position control with a bounded force).
+    /// Hold an opening (position control that stops at the force bound).
     Hold(f32),
     /// Close, squeezing with the bounded force.
     Close,
