@@ -3,12 +3,29 @@
 # the same scene in MuJoCo (bench/mujoco_scene.py), one after the other, as
 # one table. See bench/README.md.
 #
-#   bench/side_by_side.sh            # from anywhere in the repository
+#   bench/side_by_side.sh              # from anywhere in the repository
+#   bench/side_by_side.sh --rounds 5   # 5 rounds, rapier then MuJoCo in each:
+#                                      # every round's table, then the ratios
+#                                      # over the rounds and their median
 #
 # The Rust example is built in release (CARGO_TARGET_DIR is honoured).
 # MuJoCo: python3 is used if it imports mujoco and numpy; otherwise the venv
 # .venv-bench at the repository root (created with pip from PyPI if absent).
 set -euo pipefail
+
+rounds=1
+while [ $# -gt 0 ]; do
+    case "$1" in
+        --rounds)
+            rounds="${2:-}"
+            shift 2 || { echo "--rounds needs a count" >&2; exit 2; }
+            ;;
+        *) echo "unknown argument: $1 (usage: bench/side_by_side.sh [--rounds N])" >&2; exit 2 ;;
+    esac
+done
+case "$rounds" in
+    ''|*[!0-9]*|0) echo "--rounds must be a whole number from 1: got '$rounds'" >&2; exit 2 ;;
+esac
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -37,6 +54,8 @@ echo "building the world's steps example (release)..." >&2
 cargo build --release --quiet -p affordance-world --example steps
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
+for round in $(seq 1 "$rounds"); do
+[ "$rounds" -gt 1 ] && echo "=== round $round of $rounds ===" && echo
 echo "running rapier (world/examples/steps.rs)..." >&2
 cargo run --release --quiet -p affordance-world --example steps >"$tmp/rapier.txt"
 echo "running MuJoCo (bench/mujoco_scene.py)..." >&2
@@ -84,4 +103,24 @@ awk '
             printf "ours/MuJoCo %-32s idle %.2f   grasping %.2f\n", name[s] ":", idle["rapier"] / idle[s], grasp["rapier"] / grasp[s]
         }
     }
-' "$tmp/rapier.txt" "$tmp/mujoco.txt"
+' "$tmp/rapier.txt" "$tmp/mujoco.txt" | tee "$tmp/table-$round.txt"
+echo
+done
+
+# --- Over the rounds -------------------------------------------------------------
+if [ "$rounds" -gt 1 ]; then
+    grep -h '^ours/MuJoCo elliptic' "$tmp"/table-*.txt | awk '
+        { idle[NR] = $(NF - 2); grasp[NR] = $NF }
+        function median(a, n,    i, j, t) {
+            for (i = 2; i <= n; i++) for (j = i; j > 1 && a[j - 1] > a[j]; j--) { t = a[j]; a[j] = a[j - 1]; a[j - 1] = t }
+            return (n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
+        }
+        END {
+            printf "ours/MuJoCo elliptic over %d rounds, grasping:", NR
+            for (i = 1; i <= NR; i++) printf " %s", grasp[i]
+            printf "   median %.2f\n", median(grasp, NR)
+            printf "ours/MuJoCo elliptic over %d rounds, idle:    ", NR
+            for (i = 1; i <= NR; i++) printf " %s", idle[i]
+            printf "   median %.2f\n", median(idle, NR)
+        }'
+fi
