@@ -706,8 +706,20 @@ async fn a_step_retried_with_its_request_id_runs_once() {
     let id = create(&mut c, "stick", 4).await.session_id;
     let mut req = discrete(&id, 8, false);
     req.request_id = 41;
-    // The caller gives up 10 ms into a behavior of about 3 simulated
-    // seconds; the world runs it to its end all the same.
+    // Frames drawn at every other sample keep the behavior (about 3 simulated
+    // seconds, a few milliseconds of physics) busy well past the caller's
+    // 10 ms, however fast the physics; they leave its end unchanged.
+    req.frames = Some(v1::FrameRequest {
+        every: 2,
+        settings: Some(v1::RenderSettings {
+            camera: "oblique".into(),
+            width: 320,
+            height: 240,
+            format: v1::ImageFormat::Png as i32,
+        }),
+    });
+    // The caller gives up 10 ms into the behavior; the world runs it to
+    // its end all the same.
     let mut hasty = tonic::Request::new(req.clone());
     hasty.set_timeout(Duration::from_millis(10));
     let err = c.step(hasty).await.unwrap_err();
