@@ -64,9 +64,9 @@ pub const ARM_DAMPING: f32 = 200.0;
 /// mean of the two inner faces' contact forces; opening presses outward with
 /// it on the outer faces.
 pub const GRIP_FORCE: f32 = 26.0;
-/// The force bound (N): holding an opening, the fingers stop before pressing
-/// harder than this, as does one finger that pushes something along before
-/// its twin touches. It bounds the fingers' own motion only: a finger
+/// The force bound (N): holding an opening, the fingers stop before the mean
+/// of the two faces' forces passes it; one finger that pushes something along
+/// before its twin touches stops at it. It bounds the fingers' own motion only: a finger
 /// standing still is part of the hand.
 pub const FINGER_MAX_FORCE: f32 = 30.0;
 /// Finger speed with nothing in the way (m/s).
