@@ -6,15 +6,20 @@
 //! `--server-pid PID` to read its memory). For each client count N of
 //! `--clients` (default 1,2,4,8,16,32,64) it runs N client tasks for
 //! `--seconds` (default 10), each on a channel of its own with a session of
-//! its own (`--object`, default stick), repeating a fixed cycle of
-//! discrete actions: reset-robot, touch-object(0), close-gripper,
-//! lift-arm(+20), rotate-arm(+20), open-gripper, rotate-arm(-20). Each N
-//! prints one row: behaviors per wall second, simulated seconds per wall
-//! second (the sessions' `sim_time` advance summed over the clients), the
-//! p50 and p99 latency of a Step, the errors by status code, and the
-//! server's resident memory (VmRSS) before the sessions were created and
-//! at the end of the run, the sessions still open (the next row's "before"
-//! shows what closing them gave back).
+//! its own (`--object`, default stick), repeating a fixed cycle: a Reset
+//! (the session's seed again, so the object is placed where it was at the
+//! start), then the discrete actions touch-object(0), close-gripper,
+//! lift-arm(+20), rotate-arm(+20), rotate-wrist(+20), rotate-wrist(-20),
+//! rotate-arm(-20), lower-arm, open-gripper: the object is held from the
+//! lift to the lowering, most of the simulated time, and set down where it
+//! was picked up. Each N prints one row: behaviors (Steps) per wall
+//! second, simulated seconds per wall second (the Steps' physics steps
+//! times the time step, summed over the clients), the share of simulated
+//! time in behaviors that end with the object held (within 4 cm of the grip
+//! point), the p50 and p99 latency of a Step, the errors by status code,
+//! and the server's resident memory (VmRSS) before the sessions were
+//! created and at the end of the run, the sessions still open (the next
+//! row's "before" shows what closing them gave back).
 //!
 //! `--soak MINUTES` runs one client count (`--clients`, default 4) for that
 //! long instead, prints a line every `--every` seconds (default 30) with
@@ -26,9 +31,9 @@
 //! cargo run --release -p sim-server --example load -- --soak 120
 //! ```
 //!
-//! The clients run in this process on a multi-thread runtime: on a small
-//! machine they share the cores with the server, so read the figures as
-//! what one machine does with both.
+//! The clients run in this process on one current-thread runtime (as the
+//! babbler's do): on a small machine they share the cores with the server,
+//! so read the figures as what one machine does with both.
 
 use std::collections::BTreeMap;
 use std::net::TcpListener;
@@ -40,15 +45,20 @@ use std::time::{Duration, Instant};
 
 use affordance_proto::v1::simulator_client::SimulatorClient;
 use affordance_proto::v1::{self, step_request::Action};
-use affordance_world::{ACTIONS, ObjectKind};
+use affordance_world::{ACTIONS, ObjectKind, robot, scene};
 use anyhow::{Context, bail};
 use clap::{CommandFactory, Parser, error::ErrorKind};
 use tokio::task::JoinSet;
 use tonic::transport::Channel;
 
-/// The cycle of discrete actions (indices into the action table) that every
-/// client repeats.
-const CYCLE: [u32; 7] = [0, 8, 13, 10, 1, 12, 2];
+/// The discrete actions (indices into the action table) that every client
+/// repeats after each Reset: touch-object(0), close-gripper, lift-arm(+20),
+/// rotate-arm(+20), rotate-wrist(+20), rotate-wrist(-20), rotate-arm(-20),
+/// lower-arm, open-gripper.
+const CYCLE: [u32; 9] = [8, 13, 10, 1, 3, 4, 2, 11, 12];
+
+/// An object whose centre is this near the grip point (m) is held.
+const HELD_WITHIN: f64 = 0.04;
 
 /// The client counts of a load run when `--clients` is not given.
 const DEFAULT_CLIENTS: [u32; 7] = [1, 2, 4, 8, 16, 32, 64];
@@ -132,6 +142,8 @@ fn plain_server_url(s: &str) -> Result<String, String> {
 struct Tally {
     behaviors: u64,
     sim_seconds: f64,
+    /// Simulated seconds of the behaviors that ended with the object held.
+    held_seconds: f64,
     latencies_us: Vec<u32>,
     errors: BTreeMap<String, u64>,
 }
@@ -140,6 +152,7 @@ impl Tally {
     fn add(&mut self, other: Tally) {
         self.behaviors += other.behaviors;
         self.sim_seconds += other.sim_seconds;
+        self.held_seconds += other.held_seconds;
         self.latencies_us.extend(other.latencies_us);
         for (code, n) in other.errors {
             *self.errors.entry(code).or_default() += n;
@@ -149,6 +162,38 @@ impl Tally {
     fn error(&mut self, code: String) {
         *self.errors.entry(code).or_default() += 1;
     }
+
+    /// The share of the simulated time with the object held, in per cent.
+    fn held_percent(&self) -> String {
+        if self.sim_seconds > 0.0 {
+            format!("{:.0}", 100.0 * self.held_seconds / self.sim_seconds)
+        } else {
+            "-".to_string()
+        }
+    }
+}
+
+/// Whether a Step ends holding the object: both inner finger sensors
+/// pressed, and the object's centre within [`HELD_WITHIN`] of the grip point.
+fn held(r: &v1::StepResponse) -> bool {
+    let tactile = robot::MARKERS.len() * 3;
+    let pressed = r.observation.as_ref().is_some_and(|o| {
+        [robot::LEFT_INNER, robot::RIGHT_INNER]
+            .iter()
+            .all(|&i| o.values.get(tactile + i).is_some_and(|&f| f > 0.0))
+    });
+    let near = r.true_state.as_ref().is_some_and(|t| {
+        t.object_position.len() == 3
+            && t.grip_point.len() == 3
+            && t.object_position
+                .iter()
+                .zip(&t.grip_point)
+                .map(|(o, g)| (o - g) * (o - g))
+                .sum::<f64>()
+                .sqrt()
+                < HELD_WITHIN
+    });
+    pressed && near
 }
 
 /// Counters the clients of a soak update as they go.
@@ -269,7 +314,7 @@ async fn wait_ready(target: &mut Target) -> anyhow::Result<String> {
 struct Client {
     client: SimulatorClient<Channel>,
     session_id: String,
-    sim_time: f64,
+    seed: u64,
 }
 
 async fn open_client(url: String, object: String, seed: u64) -> Result<Client, String> {
@@ -291,17 +336,34 @@ async fn open_client(url: String, object: String, seed: u64) -> Result<Client, S
     Ok(Client {
         client,
         session_id: created.session_id,
-        sim_time: created.observation.map_or(0.0, |o| o.sim_time),
+        seed,
     })
 }
 
 /// Runs the cycle until `deadline`; a Step started before it runs to its end.
 async fn run_client(mut c: Client, deadline: Instant, progress: Arc<Progress>) -> (Client, Tally) {
     let mut tally = Tally::default();
-    let mut request_id = 0u64;
-    while Instant::now() < deadline {
-        let index = CYCLE[request_id as usize % CYCLE.len()];
-        request_id += 1;
+    let dt = f64::from(scene::DT);
+    // Requests are numbered from 1, in the order they are sent.
+    for request_id in 1u64.. {
+        if Instant::now() >= deadline {
+            break;
+        }
+        let turn = (request_id - 1) as usize % (CYCLE.len() + 1);
+        let Some(&index) = CYCLE.get(turn) else {
+            let reset = v1::ResetRequest {
+                session_id: c.session_id.clone(),
+                seed: Some(c.seed),
+                request_id,
+                ..Default::default()
+            };
+            if let Err(status) = c.client.reset(reset).await {
+                tally.error(format!("{:?}", status.code()));
+                progress.errors.fetch_add(1, Ordering::Relaxed);
+                tokio::time::sleep(Duration::from_millis(10)).await;
+            }
+            continue;
+        };
         let request = v1::StepRequest {
             session_id: c.session_id.clone(),
             action: Some(Action::Discrete(index)),
@@ -315,14 +377,13 @@ async fn run_client(mut c: Client, deadline: Instant, progress: Arc<Progress>) -
                 tally
                     .latencies_us
                     .push(elapsed.as_micros().min(u128::from(u32::MAX)) as u32);
-                let now = r
-                    .into_inner()
-                    .observation
-                    .map_or(c.sim_time, |o| o.sim_time);
-                let advance = (now - c.sim_time).max(0.0);
-                c.sim_time = now;
+                let r = r.into_inner();
+                let advance = f64::from(r.steps) * dt;
                 tally.behaviors += 1;
                 tally.sim_seconds += advance;
+                if held(&r) {
+                    tally.held_seconds += advance;
+                }
                 progress.behaviors.fetch_add(1, Ordering::Relaxed);
                 progress
                     .sim_nanos
@@ -445,19 +506,20 @@ fn errors_text(errors: &BTreeMap<String, u64>) -> String {
 }
 
 fn cycle_text() -> String {
-    CYCLE
+    let steps: Vec<String> = CYCLE
         .iter()
         .map(|&i| ACTIONS[i as usize].to_string())
-        .collect::<Vec<_>>()
-        .join(" ")
+        .collect();
+    format!("Reset, {}", steps.join(" "))
 }
 
 async fn load(mut target: Target, cli: &Cli, counts: &[u32]) -> anyhow::Result<()> {
     println!(
-        "{:>7} {:>11} {:>12} {:>7} {:>7} {:>13} {:>13}  errors",
+        "{:>7} {:>11} {:>12} {:>6} {:>7} {:>7} {:>13} {:>13}  errors",
         "clients",
         "behaviors/s",
         "sim s/wall s",
+        "held %",
         "p50 ms",
         "p99 ms",
         "RSS before MB",
@@ -470,10 +532,11 @@ async fn load(mut target: Target, cli: &Cli, counts: &[u32]) -> anyhow::Result<(
         let wall = run.wall.as_secs_f64();
         run.tally.latencies_us.sort_unstable();
         println!(
-            "{:>7} {:>11.1} {:>12.1} {:>7} {:>7} {:>13} {:>13}  {}",
+            "{:>7} {:>11.1} {:>12.1} {:>6} {:>7} {:>7} {:>13} {:>13}  {}",
             n,
             run.tally.behaviors as f64 / wall,
             run.tally.sim_seconds / wall,
+            run.tally.held_percent(),
             quantile_ms(&run.tally.latencies_us, 0.50),
             quantile_ms(&run.tally.latencies_us, 0.99),
             mb(run.rss_before),
@@ -532,11 +595,12 @@ async fn soak(mut target: Target, cli: &Cli, n: u32, minutes: f64) -> anyhow::Re
     let rss_closed = target.rss_kb();
     tally.latencies_us.sort_unstable();
     println!(
-        "soak done: {} behaviors in {:.1} min, {:.1} behaviors/s, {:.1} sim s/wall s, p50 {} ms, p99 {} ms, errors {}",
+        "soak done: {} behaviors in {:.1} min, {:.1} behaviors/s, {:.1} sim s/wall s ({}% held), p50 {} ms, p99 {} ms, errors {}",
         tally.behaviors,
         wall / 60.0,
         tally.behaviors as f64 / wall,
         tally.sim_seconds / wall,
+        tally.held_percent(),
         quantile_ms(&tally.latencies_us, 0.50),
         quantile_ms(&tally.latencies_us, 0.99),
         errors_text(&tally.errors),
@@ -578,7 +642,7 @@ fn main() -> ExitCode {
             "--server-pid {pid}: cannot read VmRSS from /proc/{pid}/status (no such process?)"
         ));
     }
-    let result = tokio::runtime::Builder::new_multi_thread()
+    let result = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .context("starting the runtime")
