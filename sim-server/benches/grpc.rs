@@ -131,23 +131,65 @@ fn latency() {
         }
         panic!("the sim-server process did not start");
     });
-    let mut times: Vec<Duration> = (0..3000)
-        .map(|_| {
-            let start = Instant::now();
-            rt.block_on(c.close_session(v1::CloseSessionRequest {
-                session_id: "none".into(),
-            }))
-            .unwrap_err();
-            start.elapsed()
-        })
-        .skip(500)
-        .collect();
-    times.sort();
-    let at = |q: f64| times[((times.len() - 1) as f64 * q) as usize].as_secs_f64() * 1e6;
+    let quantiles = |mut times: Vec<Duration>| {
+        times.sort();
+        let at = |q: f64| times[((times.len() - 1) as f64 * q) as usize].as_secs_f64() * 1e6;
+        (at(0.5), at(0.99))
+    };
+    let (p50, p99) = quantiles(
+        (0..3000)
+            .map(|_| {
+                let start = Instant::now();
+                rt.block_on(c.close_session(v1::CloseSessionRequest {
+                    session_id: "none".into(),
+                }))
+                .unwrap_err();
+                start.elapsed()
+            })
+            .skip(500)
+            .collect(),
+    );
     println!(
-        "cheap rpc (CloseSession of an unknown id) to a separate sim-server process: p50 {:.0} µs, p99 {:.0} µs (client: tokio current-thread; server: tokio multi-thread)",
-        at(0.5),
-        at(0.99)
+        "cheap rpc (CloseSession of an unknown id) to a separate sim-server process: p50 {p50:.0} µs, p99 {p99:.0} µs (client: tokio current-thread; server: tokio multi-thread)"
+    );
+    // A Step that takes one physics step (open-gripper with the gripper
+    // already open), asked again as soon as it is answered: the network and
+    // the session's thread, nearly no physics.
+    let session = rt
+        .block_on(c.create_session(v1::CreateSessionRequest {
+            object: "stick".into(),
+            seed: 1,
+            ..Default::default()
+        }))
+        .unwrap()
+        .into_inner()
+        .session_id;
+    let open = |c: &mut SimulatorClient<Channel>| {
+        let start = Instant::now();
+        let r = rt
+            .block_on(c.step(v1::StepRequest {
+                session_id: session.clone(),
+                action: Some(Action::Discrete(12)),
+                ..Default::default()
+            }))
+            .unwrap()
+            .into_inner();
+        (start.elapsed(), r.steps)
+    };
+    open(&mut c);
+    let mut steps = 0;
+    let (p50, p99) = quantiles(
+        (0..3000)
+            .map(|_| {
+                let (t, n) = open(&mut c);
+                steps = steps.max(n);
+                t
+            })
+            .skip(500)
+            .collect(),
+    );
+    println!(
+        "a Step of {steps} physics step(s), asked again at once, same process: p50 {p50:.0} µs, p99 {p99:.0} µs"
     );
     let _ = child.kill();
     let _ = child.wait();

@@ -91,14 +91,92 @@ impl Drop for TurnGuard {
 /// retry of it (the service's own type, kept opaque here).
 pub type Memo = Arc<Mutex<Option<(u64, Box<dyn Any + Send>)>>>;
 
+/// How long a session's thread keeps watching for its next request after
+/// answering one, before it sleeps, when a core is spare (see [`Cores`]).
+/// A client that asks again at once (a learner, an RL loop) is answered
+/// without the wake-up of a sleeping thread, about 70 µs of a Step's round
+/// trip on a small virtual machine; 250 µs covers a loopback round trip.
+pub const WATCH_FOR_NEXT: Duration = Duration::from_micros(250);
+
+/// The cores that session threads may take: a thread that has answered a
+/// request watches for the next one (instead of sleeping at once) only
+/// while fewer threads than this are running or watching, so that watching
+/// never takes a core that another session's world, or the network, needs.
+#[derive(Debug)]
+pub struct Cores {
+    taken: AtomicUsize,
+    spare: usize,
+}
+
+impl Cores {
+    /// For this machine: one core less than it has (one for the network),
+    /// and at least one.
+    pub fn of_this_machine() -> Arc<Self> {
+        let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+        Self::new(n.saturating_sub(1).max(1))
+    }
+
+    /// At most `spare` threads running or watching at once (0: none watch).
+    pub fn new(spare: usize) -> Arc<Self> {
+        Arc::new(Cores {
+            taken: AtomicUsize::new(0),
+            spare,
+        })
+    }
+
+    /// The next job from `rx`, watching for it for up to [`WATCH_FOR_NEXT`]
+    /// while a core is spare, then sleeping until it comes; `None` once the
+    /// session is gone. The caller holds a core while it runs the job, and
+    /// gives it back with [`Cores::release`].
+    fn next_job(&self, rx: &mpsc::Receiver<Job>) -> Option<Job> {
+        if self.taken.fetch_add(1, Ordering::AcqRel) < self.spare {
+            let start = Instant::now();
+            loop {
+                match rx.try_recv() {
+                    Ok(job) => return Some(job),
+                    Err(mpsc::TryRecvError::Disconnected) => {
+                        self.release();
+                        return None;
+                    }
+                    Err(mpsc::TryRecvError::Empty) if start.elapsed() < WATCH_FOR_NEXT => {
+                        std::hint::spin_loop();
+                    }
+                    Err(mpsc::TryRecvError::Empty) => break,
+                }
+            }
+        }
+        self.release();
+        let job = rx.recv().ok()?;
+        self.taken.fetch_add(1, Ordering::AcqRel);
+        Some(job)
+    }
+
+    fn release(&self) {
+        self.taken.fetch_sub(1, Ordering::AcqRel);
+    }
+
+    /// Threads running or watching now.
+    #[cfg(test)]
+    fn taken(&self) -> usize {
+        self.taken.load(Ordering::Acquire)
+    }
+}
+
 impl Session {
-    fn start(world: World, name: String, created_by: u64) -> std::io::Result<Self> {
+    fn start(
+        world: World,
+        name: String,
+        created_by: u64,
+        cores: Arc<Cores>,
+    ) -> std::io::Result<Self> {
         let (tx, rx) = mpsc::channel::<Job>();
         std::thread::Builder::new().name(name).spawn(move || {
             let mut world = world;
             // Ends when the session is dropped (the sender with it).
-            while let Ok(job) = rx.recv() {
-                if catch_unwind(AssertUnwindSafe(|| job(&mut world))).is_err() {
+            while let Some(job) = cores.next_job(&rx) {
+                let crashed = catch_unwind(AssertUnwindSafe(|| job(&mut world))).is_err();
+                cores.release();
+                if crashed {
                     // The world may be half-updated: refuse it until Reset.
                     world.mark_diverged();
                 }
@@ -238,6 +316,8 @@ pub struct Sessions {
     /// CreateSession request ids and the session each made (None while it
     /// is being made): a retry of a CreateSession gets the same session.
     creations: Mutex<HashMap<u64, Creation>>,
+    /// The cores the sessions' threads share.
+    cores: Arc<Cores>,
 }
 
 /// The session a CreateSession request made, once it has, with the
@@ -245,13 +325,20 @@ pub struct Sessions {
 pub type Creation = Arc<tokio::sync::Mutex<Option<(String, u64)>>>;
 
 impl Sessions {
-    /// A registry holding at most `max` sessions.
+    /// A registry holding at most `max` sessions, whose threads share this
+    /// machine's cores.
     pub fn new(max: usize) -> Self {
+        Self::with_cores(max, Cores::of_this_machine())
+    }
+
+    /// A registry holding at most `max` sessions, whose threads share `cores`.
+    pub fn with_cores(max: usize, cores: Arc<Cores>) -> Self {
         Sessions {
             map: Mutex::new(HashMap::new()),
             max,
             counter: AtomicU64::new(0),
             creations: Mutex::default(),
+            cores,
         }
     }
 
@@ -317,8 +404,13 @@ impl Sessions {
         }
         let n = self.counter.fetch_add(1, Ordering::Relaxed);
         let id = format!("s{n}-{}", random_hex()?);
-        let session = Session::start(world, format!("world-{n}"), request_id)
-            .map_err(|e| SessionError::Thread(e.to_string()))?;
+        let session = Session::start(
+            world,
+            format!("world-{n}"),
+            request_id,
+            Arc::clone(&self.cores),
+        )
+        .map_err(|e| SessionError::Thread(e.to_string()))?;
         map.insert(id.clone(), Arc::new(session));
         Ok(id)
     }
@@ -441,6 +533,66 @@ mod tests {
                 .unwrap();
             assert!(!sa.run(&a, 0, |w| w.diverged()).await.unwrap());
         });
+    }
+
+    /// Waits up to a second for at most `awake` session threads to be
+    /// running or watching.
+    fn settles_to(cores: &Cores, awake: usize) -> bool {
+        let give_up = Instant::now() + Duration::from_secs(1);
+        while cores.taken() > awake {
+            if Instant::now() > give_up {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        true
+    }
+
+    #[test]
+    fn session_threads_give_their_cores_back_after_requests_and_panics() {
+        let rt = runtime();
+        for spare in [0, 1, 2] {
+            let cores = Cores::new(spare);
+            let s = Sessions::with_cores(4, Arc::clone(&cores));
+            let ids: Vec<String> = (0..3).map(|_| s.insert(world()).unwrap()).collect();
+            rt.block_on(async {
+                for round in 0..20 {
+                    let mut runs = tokio::task::JoinSet::new();
+                    for id in &ids {
+                        let (session, id) = (s.get(id).unwrap(), id.clone());
+                        runs.spawn(async move { session.run(&id, 0, |w| w.advance(2)).await });
+                    }
+                    while let Some(r) = runs.join_next().await {
+                        r.unwrap().unwrap();
+                    }
+                    // Once every request is answered, at most the spare
+                    // cores' threads watch.
+                    assert!(
+                        settles_to(&cores, spare),
+                        "round {round}: {}",
+                        cores.taken()
+                    );
+                }
+                let a = s.get(&ids[0]).unwrap();
+                let r: Result<(), _> = a.run(&ids[0], 0, |_| panic!("a bug")).await;
+                assert!(r.is_err());
+            });
+            assert!(
+                settles_to(&cores, 0),
+                "spare {spare}: {} taken",
+                cores.taken()
+            );
+            // A session still answers after its thread went to sleep.
+            let b = s.get(&ids[1]).unwrap();
+            rt.block_on(async { b.run(&ids[1], 0, |w| w.advance(1)).await })
+                .unwrap();
+            assert!(settles_to(&cores, 0));
+            drop(b);
+            for id in &ids {
+                s.remove(id).unwrap();
+            }
+            assert!(settles_to(&cores, 0));
+        }
     }
 
     #[test]
