@@ -66,8 +66,10 @@ pub const ARM_DAMPING: f32 = 200.0;
 pub const GRIP_FORCE: f32 = 26.0;
 /// The force bound (N): holding an opening, the fingers stop before the mean
 /// of the two faces' forces passes it; one finger that pushes something along
-/// before its twin touches stops at it. It bounds the fingers' own motion only: a finger
-/// standing still is part of the hand.
+/// before its twin touches stops at it; and in every mode the gripper gives
+/// way to a push along its travel past it (the arm pressing a finger into
+/// something): the mean of the inner faces' forces less that of the outer
+/// faces', as a linkage sums them.
 pub const FINGER_MAX_FORCE: f32 = 30.0;
 /// Finger speed with nothing in the way (m/s).
 pub const FINGER_SPEED: f32 = 0.1;

@@ -994,6 +994,19 @@ impl World {
                 dx
             }
         };
+        // Whatever the fingers are doing, the gripper gives way to a push
+        // along its travel (the arm pressing a finger into something) once
+        // it passes the force bound: the push, per finger, is the mean of the
+        // inner faces' forces less that of the outer faces' (positive opens).
+        let push = inner - outer;
+        let push_before = last_in - last_out;
+        let dx = if push > scene::FINGER_MAX_FORCE {
+            dx.max(-press(push, push_before, scene::FINGER_MAX_FORCE))
+        } else if push < -scene::FINGER_MAX_FORCE {
+            dx.min(press(-push, -push_before, scene::FINGER_MAX_FORCE))
+        } else {
+            dx
+        };
         let dx = if dx.abs() < scene::FINGER_STILL {
             0.0
         } else {
@@ -1300,6 +1313,73 @@ pub fn rest_pose(kind: ObjectKind, placement: Placement) -> Pose {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The fingers' travel after one drive of the gripper in `grip`, from a
+    /// travel of 2 cm, with the faces' forces `now` after `before` (left
+    /// inner, left outer, right inner, right outer).
+    fn driven(grip: Grip, before: [f32; 4], now: [f32; 4]) -> f32 {
+        let mut w = World::new(ObjectKind::Stick, 1, 0, None).expect("a world");
+        w.finger = 0.02;
+        w.grip = grip;
+        let [li, lo, ri, ro] = before;
+        w.last_squeeze = [0.5 * (li + ri), 0.5 * (lo + ro)];
+        let [li, lo, ri, ro] = now;
+        w.touch.sensors = [0.0; 5];
+        for (i, f) in [
+            (LEFT_INNER, li),
+            (LEFT_OUTER, lo),
+            (RIGHT_INNER, ri),
+            (RIGHT_OUTER, ro),
+        ] {
+            w.touch.sensors[i] = f;
+        }
+        w.drive_gripper();
+        w.finger
+    }
+
+    #[test]
+    fn the_gripper_travels_pushes_squeezes_and_gives_way_as_its_law_says() {
+        let step = scene::FINGER_SPEED * DT;
+        let none = [0.0; 4];
+        let close = |b, n| driven(Grip::Close, b, n) - 0.02;
+        let open = |b, n| driven(Grip::Open, b, n) - 0.02;
+        let hold = |b, n| driven(Grip::Hold(0.02), b, n) - 0.02;
+        let near = |a: f32, b: f32| (a - b).abs() < 1e-7;
+        // Free travel at full speed; one finger pushes along under the bound
+        // and stops at it.
+        assert!(near(close(none, none), -step));
+        assert!(near(open(none, none), step));
+        assert!(near(close(none, [10.0, 0.0, 0.0, 0.0]), -step));
+        assert!(near(close(none, [31.0, 0.0, 0.0, 0.0]), 0.0));
+        assert!(near(open(none, [0.0, 0.0, 0.0, 31.0]), 0.0));
+        // Both faces on: the squeeze goes a fifth of the way to 26 N, after
+        // undoing the last step's growth; at 26 N and steady it stays put.
+        let squeeze = 6.0 * scene::GRIP_RESPONSE / scene::GRIP_FORCE_GROWTH;
+        let both = |f: f32| [f, 0.0, f, 0.0];
+        assert!(near(close(both(20.0), both(20.0)), -squeeze));
+        assert!(near(close(both(26.0), both(26.0)), 0.0));
+        assert!(close(both(20.0), both(24.0)) > -squeeze, "growth is undone");
+        // Holding still, a push within the bound is borne; past it, the
+        // gripper gives way in the direction of the push, in both modes.
+        let outer = |f: f32| [0.0, f, 0.0, f];
+        assert!(near(hold(outer(25.0), outer(25.0)), 0.0));
+        let give = 10.0 * scene::GRIP_RESPONSE / scene::GRIP_FORCE_GROWTH;
+        assert!(near(hold(outer(40.0), outer(40.0)), -give));
+        assert!(near(hold(both(40.0), both(40.0)), give));
+        assert!(open(outer(40.0), outer(40.0)) <= -give + 1e-7);
+        assert!(open(none, [0.0, 70.0, 0.0, 0.0]) < 0.0);
+        // One finger pushed alone counts half: 60 N is the bound's mean.
+        assert!(near(hold(none, [0.0, 55.0, 0.0, 0.0]), 0.0));
+        assert!(hold(none, [0.0, 70.0, 0.0, 0.0]) < 0.0);
+        // A closed gripper has nowhere to give way to.
+        let mut w = World::new(ObjectKind::Stick, 1, 0, None).expect("a world");
+        w.finger = 0.0;
+        w.grip = Grip::Hold(0.0);
+        w.touch.sensors[LEFT_OUTER] = 100.0;
+        w.touch.sensors[RIGHT_OUTER] = 100.0;
+        w.drive_gripper();
+        assert_eq!(w.finger, 0.0);
+    }
 
     #[test]
     fn level_objects_rest_level_and_the_mallet_tilts() {
