@@ -109,11 +109,12 @@ pub struct Cores {
 }
 
 impl Cores {
-    /// For this machine: one core less than it has (one for the network),
-    /// and at least one.
+    /// For this machine: one core less than it has (one for the network;
+    /// so on one core no thread watches, as it would hold the core the next
+    /// request has to come through).
     pub fn of_this_machine() -> Arc<Self> {
         let n = std::thread::available_parallelism().map_or(1, |n| n.get());
-        Self::new(n.saturating_sub(1).max(1))
+        Self::new(n.saturating_sub(1))
     }
 
     /// At most `spare` threads running or watching at once (0: none watch).
