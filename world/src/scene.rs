@@ -71,6 +71,14 @@ pub const GRIP_FORCE: f32 = 26.0;
 /// something): the mean of the inner faces' forces less that of the outer
 /// faces', as a linkage sums them.
 pub const FINGER_MAX_FORCE: f32 = 30.0;
+/// How near its limit (rad) a joint's limit constraint is on. rapier builds
+/// a limit's constraint every step, an LU solve of the arm's multibody,
+/// whether or not the joint is anywhere near the limit, and the constraint
+/// acts only past it: on within 0.1 rad (a joint would need 20 rad/s to
+/// cross that in a step), the limits hold as before, the physics is
+/// bit-identical, and a step holding the stick costs 3.3 % fewer
+/// instructions (`bench/instructions.sh`).
+pub const LIMIT_WATCH: f32 = 0.1;
 /// Finger speed with nothing in the way (m/s).
 pub const FINGER_SPEED: f32 = 0.1;
 /// How fast the contact force of a finger pressed into what it holds grows,

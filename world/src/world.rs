@@ -943,9 +943,9 @@ impl World {
 
     fn apply_motors(&mut self) {
         let mb = &mut self.sets.multibody_joints;
-        for (h, target) in self.arm.joints.into_iter().zip(self.cmd) {
+        for ((h, target), (_, _, limits)) in self.arm.joints.into_iter().zip(self.cmd).zip(JOINTS) {
             let gains = (scene::ARM_STIFFNESS, scene::ARM_DAMPING);
-            set_motor(mb, h, JointAxis::AngX, target, gains);
+            set_motor(mb, h, JointAxis::AngX, target, gains, limits);
         }
         self.drive_gripper();
     }
@@ -1226,13 +1226,19 @@ fn set_motor(
     axis: JointAxis,
     target: f32,
     (stiffness, damping): (f32, f32),
+    [lo, hi]: [f32; 2],
 ) {
     if let Some((m, link)) = joints.get_mut(h)
         && let Some(l) = m.link_mut(link)
     {
-        l.joint
-            .data
-            .set_motor_position(axis, target, stiffness, damping);
+        let q = l.joint.coords()[axis as usize];
+        let data = &mut l.joint.data;
+        data.set_motor_position(axis, target, stiffness, damping);
+        let near = q < lo + scene::LIMIT_WATCH || q > hi - scene::LIMIT_WATCH;
+        let mask = JointAxesMask::from(axis);
+        if near != data.limit_axes.contains(mask) {
+            data.limit_axes.set(mask, near);
+        }
     }
 }
 
@@ -1335,6 +1341,31 @@ mod tests {
         }
         w.drive_gripper();
         w.finger
+    }
+
+    #[test]
+    fn joints_driven_past_their_limits_stop_at_them() {
+        // The limit constraints are on only near the limits (see
+        // `scene::LIMIT_WATCH`): driven past one, a joint still stops there.
+        for (joint, over) in [(robot::WAIST, 0.5), (robot::WRIST_ROLL, -0.5)] {
+            let mut w = World::new(ObjectKind::Stick, 1, 0, None).expect("a world");
+            let [lo, hi] = JOINTS[joint].2;
+            let limit = if over > 0.0 { hi } else { lo };
+            w.cmd[joint] = limit + over;
+            w.advance(600);
+            // The limit is soft: the motor pulling 0.5 rad past it holds the
+            // joint 0.05 rad beyond, as it did with the limits always on.
+            let past = (w.measured_joints()[joint] - limit) * over.signum();
+            assert!(
+                (-0.01..0.06).contains(&past),
+                "{}: {past} rad past its limit {limit}",
+                JOINTS[joint].1
+            );
+            // And it leaves the limit again when driven back.
+            w.cmd[joint] = 0.0;
+            w.advance(600);
+            assert!(w.measured_joints()[joint].abs() < 0.02);
+        }
     }
 
     #[test]
