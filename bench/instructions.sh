@@ -15,7 +15,6 @@
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-cd "$root"
 steps=4000
 bins=()
 while [ $# -gt 0 ]; do
@@ -25,16 +24,18 @@ while [ $# -gt 0 ]; do
             shift 2 || { echo "--steps needs a count" >&2; exit 2; }
             ;;
         --bin)
-            [ -x "${2:-}" ] || { echo "--bin needs an executable held_steps binary: got '${2:-}'" >&2; exit 2; }
-            bins+=("$2")
+            [ -f "${2:-}" ] && [ -x "${2:-}" ] || { echo "--bin needs an executable held_steps binary: got '${2:-}'" >&2; exit 2; }
+            bins+=("$(cd "$(dirname "$2")" && pwd)/$(basename "$2")")
             shift 2
             ;;
         *) echo "unknown argument: $1 (usage: bench/instructions.sh [--steps N] [--bin PATH]...)" >&2; exit 2 ;;
     esac
 done
 case "$steps" in
-    ''|*[!0-9]*|0) echo "--steps must be a whole number from 1: got '$steps'" >&2; exit 2 ;;
+    ''|*[!0-9]*|0*) echo "--steps must be a whole number from 1 to 10000000, without leading zeros: got '$steps'" >&2; exit 2 ;;
 esac
+[ "${#steps}" -le 8 ] && [ "$steps" -le 10000000 ] || { echo "--steps must be at most 10000000: got '$steps'" >&2; exit 2; }
+cd "$root"
 [ "${#bins[@]}" -le 2 ] || { echo "at most two --bin" >&2; exit 2; }
 command -v valgrind >/dev/null || { echo "valgrind is not installed (Debian: apt install valgrind)" >&2; exit 1; }
 if [ "${#bins[@]}" -eq 0 ]; then
@@ -43,10 +44,17 @@ if [ "${#bins[@]}" -eq 0 ]; then
     bins=("${CARGO_TARGET_DIR:-$root/target}/release/examples/held_steps")
 fi
 
-# Instructions a run of `bin case n` executes.
+# Instructions a run of `bin case n` executes; a run that fails (a panic, a
+# dropped object) stops the script with what it said.
+log="$(mktemp)"
+trap 'rm -f "$log"' EXIT
 count() {
-    valgrind --tool=callgrind --callgrind-out-file=/dev/null "$1" "$2" "$3" 2>&1 >/dev/null \
-        | sed -n 's/.*Collected : *\([0-9]*\).*/\1/p'
+    if ! valgrind --tool=callgrind --callgrind-out-file=/dev/null "$1" "$2" "$3" >/dev/null 2>"$log"; then
+        echo "$1 $2 $3 failed:" >&2
+        grep -v '^==' "$log" >&2 || true
+        exit 1
+    fi
+    sed -n 's/.*Collected : *\([0-9]*\).*/\1/p' "$log"
 }
 
 header="case"
@@ -63,6 +71,7 @@ for case in idle stick dumbbell; do
         base=$(count "$b" "$case" 0)
         long=$(count "$b" "$case" "$steps")
         [ -n "$base" ] && [ -n "$long" ] || { echo "valgrind did not count $b $case" >&2; exit 1; }
+        [ "$long" -gt "$base" ] || { echo "$b $case: no instructions counted for the steps" >&2; exit 1; }
         p=$(( (long - base) / steps ))
         per+=("$p")
         row="$row | $p"

@@ -15,8 +15,8 @@
 //! was picked up. Each N prints one row: behaviors (Steps) per wall
 //! second, simulated seconds per wall second (the Steps' physics steps
 //! times the time step, summed over the clients), the share of simulated
-//! time in behaviors that end with the object held (within 4 cm of the grip
-//! point), the p50 and p99 latency of a Step, the errors by status code,
+//! time in behaviors that end with the object held (both inner finger
+//! sensors pressed), the p50 and p99 latency of a Step, the errors by status code,
 //! and the server's resident memory (VmRSS) before the sessions were
 //! created and at the end of the run, the sessions still open (the next
 //! row's "before" shows what closing them gave back).
@@ -56,9 +56,6 @@ use tonic::transport::Channel;
 /// rotate-arm(+20), rotate-wrist(+20), rotate-wrist(-20), rotate-arm(-20),
 /// lower-arm, open-gripper.
 const CYCLE: [u32; 9] = [8, 13, 10, 1, 3, 4, 2, 11, 12];
-
-/// An object whose centre is this near the grip point (m) is held.
-const HELD_WITHIN: f64 = 0.04;
 
 /// The client counts of a load run when `--clients` is not given.
 const DEFAULT_CLIENTS: [u32; 7] = [1, 2, 4, 8, 16, 32, 64];
@@ -174,26 +171,14 @@ impl Tally {
 }
 
 /// Whether a Step ends holding the object: both inner finger sensors
-/// pressed, and the object's centre within [`HELD_WITHIN`] of the grip point.
+/// pressed (in this cycle only the object can be between the fingers).
 fn held(r: &v1::StepResponse) -> bool {
     let tactile = robot::MARKERS.len() * 3;
-    let pressed = r.observation.as_ref().is_some_and(|o| {
+    r.observation.as_ref().is_some_and(|o| {
         [robot::LEFT_INNER, robot::RIGHT_INNER]
             .iter()
             .all(|&i| o.values.get(tactile + i).is_some_and(|&f| f > 0.0))
-    });
-    let near = r.true_state.as_ref().is_some_and(|t| {
-        t.object_position.len() == 3
-            && t.grip_point.len() == 3
-            && t.object_position
-                .iter()
-                .zip(&t.grip_point)
-                .map(|(o, g)| (o - g) * (o - g))
-                .sum::<f64>()
-                .sqrt()
-                < HELD_WITHIN
-    });
-    pressed && near
+    })
 }
 
 /// Counters the clients of a soak update as they go.
@@ -344,26 +329,33 @@ async fn open_client(url: String, object: String, seed: u64) -> Result<Client, S
 async fn run_client(mut c: Client, deadline: Instant, progress: Arc<Progress>) -> (Client, Tally) {
     let mut tally = Tally::default();
     let dt = f64::from(scene::DT);
-    // Requests are numbered from 1, in the order they are sent.
+    // Each cycle is a Reset, then CYCLE; a Reset that fails is tried again
+    // (numbered anew), so that no cycle starts elsewhere than the seed's
+    // placement. Requests are numbered from 1, in the order they are sent.
+    let mut turn = 0usize;
     for request_id in 1u64.. {
         if Instant::now() >= deadline {
             break;
         }
-        let turn = (request_id - 1) as usize % (CYCLE.len() + 1);
-        let Some(&index) = CYCLE.get(turn) else {
+        let step = turn % (CYCLE.len() + 1);
+        let Some(&index) = step.checked_sub(1).and_then(|i| CYCLE.get(i)) else {
             let reset = v1::ResetRequest {
                 session_id: c.session_id.clone(),
                 seed: Some(c.seed),
                 request_id,
                 ..Default::default()
             };
-            if let Err(status) = c.client.reset(reset).await {
-                tally.error(format!("{:?}", status.code()));
-                progress.errors.fetch_add(1, Ordering::Relaxed);
-                tokio::time::sleep(Duration::from_millis(10)).await;
+            match c.client.reset(reset).await {
+                Ok(_) => turn += 1,
+                Err(status) => {
+                    tally.error(format!("{:?}", status.code()));
+                    progress.errors.fetch_add(1, Ordering::Relaxed);
+                    tokio::time::sleep(Duration::from_millis(10)).await;
+                }
             }
             continue;
         };
+        turn += 1;
         let request = v1::StepRequest {
             session_id: c.session_id.clone(),
             action: Some(Action::Discrete(index)),

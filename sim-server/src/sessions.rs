@@ -99,13 +99,16 @@ pub type Memo = Arc<Mutex<Option<(u64, Box<dyn Any + Send>)>>>;
 pub const WATCH_FOR_NEXT: Duration = Duration::from_micros(250);
 
 /// The cores that session threads may take: a thread that has answered a
-/// request watches for the next one (instead of sleeping at once) only
-/// while fewer threads than this are running or watching, so that watching
-/// never takes a core that another session's world, or the network, needs.
+/// request starts watching for the next one (instead of sleeping at once)
+/// only while fewer threads than `spare` are running or watching, so that
+/// watching does not take a core another session's world, or the network,
+/// needs (a watch already under way runs its time out). Running threads
+/// are counted however many there are.
 #[derive(Debug)]
 pub struct Cores {
     taken: AtomicUsize,
     spare: usize,
+    watch: Duration,
 }
 
 impl Cores {
@@ -117,15 +120,22 @@ impl Cores {
         Self::new(n.saturating_sub(1))
     }
 
-    /// At most `spare` threads running or watching at once (0: none watch).
+    /// Threads start watching, for [`WATCH_FOR_NEXT`], only while fewer
+    /// than `spare` are running or watching (0: none watch).
     pub fn new(spare: usize) -> Arc<Self> {
+        Self::with_watch(spare, WATCH_FOR_NEXT)
+    }
+
+    /// As [`Cores::new`], each watch lasting `watch`.
+    pub fn with_watch(spare: usize, watch: Duration) -> Arc<Self> {
         Arc::new(Cores {
             taken: AtomicUsize::new(0),
             spare,
+            watch,
         })
     }
 
-    /// The next job from `rx`, watching for it for up to [`WATCH_FOR_NEXT`]
+    /// The next job from `rx`, watching for it for up to the watch's time
     /// while a core is spare, then sleeping until it comes; `None` once the
     /// session is gone. The caller holds a core while it runs the job, and
     /// gives it back with [`Cores::release`].
@@ -139,7 +149,7 @@ impl Cores {
                         self.release();
                         return None;
                     }
-                    Err(mpsc::TryRecvError::Empty) if start.elapsed() < WATCH_FOR_NEXT => {
+                    Err(mpsc::TryRecvError::Empty) if start.elapsed() < self.watch => {
                         std::hint::spin_loop();
                     }
                     Err(mpsc::TryRecvError::Empty) => break,
@@ -547,6 +557,55 @@ mod tests {
             std::thread::sleep(Duration::from_millis(1));
         }
         true
+    }
+
+    /// A job for [`Cores::next_job`] that does nothing.
+    fn nothing() -> Job {
+        Box::new(|_| {})
+    }
+
+    #[test]
+    fn a_thread_watches_only_while_a_core_is_spare_and_counts_what_it_holds() {
+        let long = Duration::from_secs(30);
+        // A job already queued, or the session gone, with and without a
+        // spare core: the job is held until released; gone takes nothing.
+        for spare in [0, 1] {
+            let cores = Cores::with_watch(spare, long);
+            let (tx, rx) = mpsc::channel::<Job>();
+            tx.send(nothing()).unwrap();
+            assert!(cores.next_job(&rx).is_some());
+            assert_eq!(cores.taken(), 1, "a running job holds a core");
+            cores.release();
+            drop(tx);
+            assert!(cores.next_job(&rx).is_none());
+            assert_eq!(cores.taken(), 0, "spare {spare}: gone, nothing held");
+        }
+        // With a core spare, a thread waiting for its next job watches
+        // (holds a core); with none spare (another thread running), it
+        // sleeps (holds none); either way the job it gets is held.
+        for (spare, busy) in [(1, 0), (1, 1), (2, 1)] {
+            let cores = Cores::with_watch(spare, long);
+            for _ in 0..busy {
+                cores.taken.fetch_add(1, Ordering::AcqRel);
+            }
+            let (tx, rx) = mpsc::channel::<Job>();
+            let waiting = {
+                let cores = Arc::clone(&cores);
+                std::thread::spawn(move || {
+                    let got = cores.next_job(&rx).is_some();
+                    (got, cores.taken())
+                })
+            };
+            std::thread::sleep(Duration::from_millis(200));
+            let watching = busy < spare;
+            assert_eq!(
+                cores.taken(),
+                busy + usize::from(watching),
+                "spare {spare}, {busy} busy: watching {watching}"
+            );
+            tx.send(nothing()).unwrap();
+            assert_eq!(waiting.join().unwrap(), (true, busy + 1));
+        }
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Sets a world up (idle at the start pose, or holding an object after h0,
 //! touch-object(0), close-gripper and lift-arm(+20)), then runs a given
-//! number of physics steps more, and prints where the object ended. Run
+//! number of physics steps more, and prints how far above where it rested
+//! the object ended (exit 1 if a held object is not 10 cm up). Run
 //! under an instruction counter twice, with 0 steps and with N, the
 //! difference over N is what one step costs, free of the machine's noise:
 //! `bench/instructions.sh` does that.
@@ -37,6 +38,7 @@ fn main() -> ExitCode {
         }
     };
     let mut w = World::new(object, 3, 0, None).expect("a valid world");
+    let rest = w.truth().object_position[2];
     if hold {
         let grasp =
             parse_sequence("h0 touch-object(0) close-gripper lift-arm(+20)").expect("valid");
@@ -46,9 +48,15 @@ fn main() -> ExitCode {
     }
     w.advance(steps);
     let t = w.truth();
+    let rise = t.object_position[2] - rest;
     println!(
-        "{case}: {steps} steps; object at {:.4?}, grip point at {:.4?}",
-        t.object_position, t.grip_point
+        "{case}: {steps} steps; the object {:.1} cm above where it rested",
+        rise * 100.0
     );
+    // A holding case that dropped its object measured something else.
+    if hold && rise < 0.1 {
+        eprintln!("{case}: the object is not held at the end");
+        return ExitCode::FAILURE;
+    }
     ExitCode::SUCCESS
 }

@@ -954,7 +954,8 @@ impl World {
     /// last: at [`scene::FINGER_SPEED`] with nothing in the way (or one
     /// finger pushing under the force bound); with both faces on what they
     /// squeeze, so that the squeeze approaches [`scene::GRIP_FORCE`]; holding
-    /// an opening, towards it without passing the force bound.
+    /// an opening, towards it without passing the force bound; and, in every
+    /// mode, giving way to a push along the travel past the force bound.
     fn drive_gripper(&mut self) {
         let s = self.touch.sensors;
         let inner = 0.5 * (s[LEFT_INNER] + s[RIGHT_INNER]);
@@ -1397,7 +1398,9 @@ mod tests {
         let give = 10.0 * scene::GRIP_RESPONSE / scene::GRIP_FORCE_GROWTH;
         assert!(near(hold(outer(40.0), outer(40.0)), -give));
         assert!(near(hold(both(40.0), both(40.0)), give));
-        assert!(open(outer(40.0), outer(40.0)) <= -give + 1e-7);
+        // Closing or opening, a finger pushed alone past 60 N (where the
+        // mode itself would stand still, at its bound) gives way too.
+        assert!(close(none, [70.0, 0.0, 0.0, 0.0]) > 0.0);
         assert!(open(none, [0.0, 70.0, 0.0, 0.0]) < 0.0);
         // One finger pushed alone counts half: 60 N is the bound's mean.
         assert!(near(hold(none, [0.0, 55.0, 0.0, 0.0]), 0.0));
