@@ -189,7 +189,7 @@ fn latency() {
             .collect(),
     );
     println!(
-        "a Step of {steps} physics step(s), asked again at once, same process: p50 {p50:.0} µs, p99 {p99:.0} µs"
+        "a Step of {steps} physics step(s), asked again at once, to the same process: p50 {p50:.0} µs, p99 {p99:.0} µs"
     );
     let _ = child.kill();
     let _ = child.wait();

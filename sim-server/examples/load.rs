@@ -45,6 +45,7 @@ use std::time::{Duration, Instant};
 
 use affordance_proto::v1::simulator_client::SimulatorClient;
 use affordance_proto::v1::{self, step_request::Action};
+use affordance_world::observation::LAYOUT;
 use affordance_world::{ACTIONS, ObjectKind, robot, scene};
 use anyhow::{Context, bail};
 use clap::{CommandFactory, Parser, error::ErrorKind};
@@ -173,7 +174,10 @@ impl Tally {
 /// Whether a Step ends holding the object: both inner finger sensors
 /// pressed (in this cycle only the object can be between the fingers).
 fn held(r: &v1::StepResponse) -> bool {
-    let tactile = robot::MARKERS.len() * 3;
+    let tactile = LAYOUT
+        .iter()
+        .find(|b| b.name == "touch")
+        .map_or(usize::MAX, |b| b.offset);
     r.observation.as_ref().is_some_and(|o| {
         [robot::LEFT_INNER, robot::RIGHT_INNER]
             .iter()

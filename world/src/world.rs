@@ -1236,10 +1236,7 @@ fn set_motor(
         let data = &mut l.joint.data;
         data.set_motor_position(axis, target, stiffness, damping);
         let near = q < lo + scene::LIMIT_WATCH || q > hi - scene::LIMIT_WATCH;
-        let mask = JointAxesMask::from(axis);
-        if near != data.limit_axes.contains(mask) {
-            data.limit_axes.set(mask, near);
-        }
+        data.limit_axes.set(JointAxesMask::from(axis), near);
     }
 }
 
