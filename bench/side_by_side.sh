@@ -7,6 +7,12 @@
 #   bench/side_by_side.sh --rounds 5   # 5 rounds, rapier then MuJoCo in each:
 #                                      # every round's table, then the ratios
 #                                      # over the rounds and their median
+#   bench/side_by_side.sh --api        # also through the API in each round,
+#                                      # after MuJoCo: a sim-server process
+#                                      # driven over loopback gRPC by one
+#                                      # client (sim-server's load example,
+#                                      # the stick cycle), against MuJoCo's
+#                                      # grasping steps/s of the same round
 #
 # The Rust example is built in release (CARGO_TARGET_DIR is honoured).
 # MuJoCo: python3 is used if it imports mujoco and numpy; otherwise the venv
@@ -14,13 +20,20 @@
 set -euo pipefail
 
 rounds=1
+api=0
+windows=5
+window_s=2
 while [ $# -gt 0 ]; do
     case "$1" in
+        --api)
+            api=1
+            shift
+            ;;
         --rounds)
             rounds="${2:-}"
             shift 2 || { echo "--rounds needs a count" >&2; exit 2; }
             ;;
-        *) echo "unknown argument: $1 (usage: bench/side_by_side.sh [--rounds N])" >&2; exit 2 ;;
+        *) echo "unknown argument: $1 (usage: bench/side_by_side.sh [--rounds N] [--api])" >&2; exit 2 ;;
     esac
 done
 case "$rounds" in
@@ -52,6 +65,10 @@ fi
 # --- Run both, one after the other (never at once: they would share cores) ----
 echo "building the world's steps example (release)..." >&2
 cargo build --release --quiet -p affordance-world --example steps
+if [ "$api" = 1 ]; then
+    echo "building sim-server and its load example (release)..." >&2
+    cargo build --release --quiet -p sim-server --bin sim-server --example load
+fi
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 for round in $(seq 1 "$rounds"); do
@@ -60,12 +77,25 @@ echo "running rapier (world/examples/steps.rs)..." >&2
 cargo run --release --quiet -p affordance-world --example steps >"$tmp/rapier.txt"
 echo "running MuJoCo (bench/mujoco_scene.py)..." >&2
 "$py" bench/mujoco_scene.py >"$tmp/mujoco.txt"
+if [ "$api" = 1 ]; then
+    # One server process, one client, $windows windows of $window_s s each
+    # (a fresh session per window): the median window, as the engines'
+    # figures are medians of their timed loops.
+    echo "running sim-server through the API (sim-server/examples/load.rs)..." >&2
+    clients="$(printf '1%.0s,' $(seq 1 "$windows"))"
+    cargo run --release --quiet -p sim-server --example load -- \
+        --clients "${clients%,}" --seconds "$window_s" >"$tmp/api.txt"
+fi
 
 echo
 echo "--- rapier (world/examples/steps.rs) ---"
 cat "$tmp/rapier.txt"
 echo "--- MuJoCo (bench/mujoco_scene.py) ---"
 cat "$tmp/mujoco.txt"
+if [ "$api" = 1 ]; then
+    echo "--- through the API (sim-server/examples/load.rs, one client) ---"
+    cat "$tmp/api.txt"
+fi
 echo
 
 # --- The table -----------------------------------------------------------------
@@ -104,6 +134,29 @@ awk '
         }
     }
 ' "$tmp/rapier.txt" "$tmp/mujoco.txt" | tee "$tmp/table-$round.txt"
+if [ "$api" = 1 ]; then
+    # The load rows: clients, behaviors/s, sim s/wall s, held %, ...; a
+    # physics step is 0.005 s of simulated time (SPEC section 2).
+    awk -v windows="$windows" -v window_s="$window_s" '
+        function median(a, n,    i, j, t) {
+            for (i = 2; i <= n; i++) for (j = i; j > 1 && a[j - 1] > a[j]; j--) { t = a[j]; a[j] = a[j - 1]; a[j - 1] = t }
+            return (n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
+        }
+        FNR == 1 { file++ }
+        file == 1 && /^steps_per_s_cycle:/ { cycle = $2 }
+        file == 2 && /^\[elliptic\]/ { elliptic = 1 }
+        file == 2 && elliptic && /^steps_per_s_grasping:/ { mj = $2 }
+        file == 3 && $1 == "1" && NF >= 8 { sim[++n] = $3; held[n] = $4; if ($NF != "0") errors++ }
+        END {
+            if (n != windows || mj == "" || cycle == "") { print "through the API: the load run gave " n " of " windows " windows" > "/dev/stderr"; exit 1 }
+            if (errors) { print "through the API: " errors " windows had errors" > "/dev/stderr"; exit 1 }
+            steps = median(sim, n) / 0.005
+            printf "through the API (one client, %d windows of %d s, median): %.0f steps/s, held %s %% of the simulated time\n", n, window_s, steps, median(held, n)
+            printf "the same cycle in process (steps example): %.0f steps/s; through the API/in process: %.2f\n", cycle, steps / cycle
+            printf "through the API/MuJoCo elliptic, impratio 10: grasping %.2f\n", steps / mj
+        }
+    ' "$tmp/rapier.txt" "$tmp/mujoco.txt" "$tmp/api.txt" | tee -a "$tmp/table-$round.txt"
+fi
 echo
 done
 
@@ -123,4 +176,17 @@ if [ "$rounds" -gt 1 ]; then
             for (i = 1; i <= NR; i++) printf " %s", idle[i]
             printf "   median %.2f\n", median(idle, NR)
         }'
+    if [ "$api" = 1 ]; then
+        grep -h '^through the API/MuJoCo' "$tmp"/table-*.txt | awk '
+            { r[NR] = $NF }
+            function median(a, n,    i, j, t) {
+                for (i = 2; i <= n; i++) for (j = i; j > 1 && a[j - 1] > a[j]; j--) { t = a[j]; a[j] = a[j - 1]; a[j - 1] = t }
+                return (n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
+            }
+            END {
+                printf "through the API/MuJoCo elliptic over %d rounds, grasping:", NR
+                for (i = 1; i <= NR; i++) printf " %s", r[i]
+                printf "   median %.2f\n", median(r, NR)
+            }'
+    fi
 fi

@@ -46,17 +46,15 @@ use std::time::{Duration, Instant};
 use affordance_proto::v1::simulator_client::SimulatorClient;
 use affordance_proto::v1::{self, step_request::Action};
 use affordance_world::observation::LAYOUT;
-use affordance_world::{ACTIONS, ObjectKind, robot, scene};
+use affordance_world::{ACTIONS, HOLDING_CYCLE, ObjectKind, robot, scene};
 use anyhow::{Context, bail};
 use clap::{CommandFactory, Parser, error::ErrorKind};
 use tokio::task::JoinSet;
 use tonic::transport::Channel;
 
-/// The discrete actions (indices into the action table) that every client
-/// repeats after each Reset: touch-object(0), close-gripper, lift-arm(+20),
-/// rotate-arm(+20), rotate-wrist(+20), rotate-wrist(-20), rotate-arm(-20),
-/// lower-arm, open-gripper.
-const CYCLE: [u32; 9] = [8, 13, 10, 1, 3, 4, 2, 11, 12];
+/// The discrete actions that every client repeats after each Reset (the
+/// world's steps example runs the same cycle in process).
+const CYCLE: [u32; 9] = HOLDING_CYCLE;
 
 /// The client counts of a load run when `--clients` is not given.
 const DEFAULT_CLIENTS: [u32; 7] = [1, 2, 4, 8, 16, 32, 64];

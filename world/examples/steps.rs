@@ -1,13 +1,17 @@
 //! Physics steps per second of the world (idle, holding the stick, holding
-//! the dumbbell) and the worst hand-frame spread of the held stick over the
-//! wrist and arm behaviors, as `key: value` lines that
-//! `bench/side_by_side.sh` reads next to MuJoCo's figures.
+//! the dumbbell, and through the behaviors of [`HOLDING_CYCLE`] with the
+//! stick, as `sim-server`'s load example drives them through the API) and
+//! the worst hand-frame spread of the held stick over the wrist and arm
+//! behaviors, as `key: value` lines that `bench/side_by_side.sh` reads next
+//! to MuJoCo's figures.
 //!
 //! `cargo run --release -p affordance-world --example steps`
 
 use std::time::Instant;
 
-use affordance_world::{ObjectKind, World, hand_frame_spread, parse_sequence, scene};
+use affordance_world::{
+    HOLDING_CYCLE, ObjectKind, World, hand_frame_spread, parse_sequence, scene,
+};
 
 /// Steps in one timed loop, and timed loops per figure (the median is printed).
 const STEPS: u32 = 2000;
@@ -32,6 +36,28 @@ fn steps_per_second(w: &mut World) -> f64 {
             }
             f64::from(STEPS) / t.elapsed().as_secs_f64()
         })
+        .collect();
+    rates.sort_by(f64::total_cmp);
+    rates[REPEATS / 2]
+}
+
+/// Median physics steps/s of the behaviors of [`HOLDING_CYCLE`] with the
+/// stick, each loop a reset to the load example's seed (1) and the cycle,
+/// the steps counted as the load example counts them (the behaviors' own,
+/// not the reset's settling), the time of the whole loop.
+fn cycle_steps_per_second() -> f64 {
+    let mut w = World::new(ObjectKind::Stick, 1, 0, None).expect("a valid world");
+    let mut rates: Vec<f64> = (0..=REPEATS)
+        .map(|_| {
+            let t = Instant::now();
+            w.reset(Some(1), None, None).expect("a valid reset");
+            let steps: u32 = HOLDING_CYCLE
+                .iter()
+                .map(|&a| w.step_action(a).expect("the cycle runs").steps)
+                .sum();
+            f64::from(steps) / t.elapsed().as_secs_f64()
+        })
+        .skip(1)
         .collect();
     rates.sort_by(f64::total_cmp);
     rates[REPEATS / 2]
@@ -74,6 +100,7 @@ fn main() {
     let after = from_grip(&held_stick);
     let slip = norm(std::array::from_fn(|i| after[i] - before[i]));
     let dumbbell = steps_per_second(&mut holding(ObjectKind::Dumbbell));
+    let cycle = cycle_steps_per_second();
     println!("engine: {}", scene::ENGINE);
     println!(
         "settings: {} solver iteration{}, {} stabilization, dt {}",
@@ -95,6 +122,7 @@ fn main() {
     );
     println!("hold_held: {}", yes(norm(after) < 0.04));
     println!("steps_per_s_grasping_dumbbell: {dumbbell:.0}");
+    println!("steps_per_s_cycle: {cycle:.0}");
     let (spread, held) = grasp_spread(ObjectKind::Stick);
     println!("grasp_spread_cm: {spread:.2}");
     println!("grasp_held: {}", yes(held));

@@ -299,6 +299,16 @@ impl fmt::Display for Behavior {
     }
 }
 
+/// A benchmark's cycle of discrete actions (indices into [`ACTIONS`]),
+/// run after a reset to the same seed: touch-object(0), close-gripper,
+/// lift-arm(+20), rotate-arm(+20), rotate-wrist(+20), rotate-wrist(-20),
+/// rotate-arm(-20), lower-arm, open-gripper. The object is held from the
+/// lift to the lowering, most of the simulated time, and set down where it
+/// was picked up. `sim-server`'s load example drives it through the API and
+/// the world's steps example runs it in process, so that the two figures
+/// are of the same work.
+pub const HOLDING_CYCLE: [u32; 9] = [8, 13, 10, 1, 3, 4, 2, 11, 12];
+
 /// The discrete action table (SPEC §3), index 0..=13.
 pub const ACTIONS: [Behavior; 14] = [
     Behavior {

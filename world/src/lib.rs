@@ -22,7 +22,7 @@ pub mod scene;
 pub mod text;
 pub mod world;
 
-pub use behavior::{ACTIONS, Behavior, BehaviorError, BehaviorKind, parse_sequence};
+pub use behavior::{ACTIONS, Behavior, BehaviorError, BehaviorKind, HOLDING_CYCLE, parse_sequence};
 pub use catalogue::{CATALOGUE, Catalogue, ObjectKind};
 pub use objects_file::{ObjectsFileError, load_objects_files, parse_objects};
 pub use observation::{FLAT_LEN, Observation};
