@@ -11,8 +11,10 @@
 #                                      # after MuJoCo: a sim-server process
 #                                      # driven over loopback gRPC by one
 #                                      # client (sim-server's load example,
-#                                      # the stick cycle), against MuJoCo's
-#                                      # grasping steps/s of the same round
+#                                      # the stick cycle), a Step a behavior
+#                                      # and then a StepSequence a cycle,
+#                                      # against MuJoCo's grasping steps/s of
+#                                      # the same round
 #
 # The Rust example is built in release (CARGO_TARGET_DIR is honoured).
 # MuJoCo: python3 is used if it imports mujoco and numpy; otherwise the venv
@@ -84,7 +86,9 @@ if [ "$api" = 1 ]; then
     echo "running sim-server through the API (sim-server/examples/load.rs)..." >&2
     clients="$(printf '1%.0s,' $(seq 1 "$windows"))"
     cargo run --release --quiet -p sim-server --example load -- \
-        --clients "${clients%,}" --seconds "$window_s" >"$tmp/api.txt"
+        --clients "${clients%,}" --seconds "$window_s" >"$tmp/api-step.txt"
+    cargo run --release --quiet -p sim-server --example load -- \
+        --clients "${clients%,}" --seconds "$window_s" --sequence >"$tmp/api-sequence.txt"
 fi
 
 echo
@@ -93,8 +97,10 @@ cat "$tmp/rapier.txt"
 echo "--- MuJoCo (bench/mujoco_scene.py) ---"
 cat "$tmp/mujoco.txt"
 if [ "$api" = 1 ]; then
-    echo "--- through the API (sim-server/examples/load.rs, one client) ---"
-    cat "$tmp/api.txt"
+    echo "--- through the API (sim-server/examples/load.rs, one client), a Step a behavior ---"
+    cat "$tmp/api-step.txt"
+    echo "--- through the API, a StepSequence a cycle (--sequence) ---"
+    cat "$tmp/api-sequence.txt"
 fi
 echo
 
@@ -137,7 +143,8 @@ awk '
 if [ "$api" = 1 ]; then
     # The load rows: clients, behaviors/s, sim s/wall s, held %, ...; a
     # physics step is 0.005 s of simulated time (SPEC section 2).
-    awk -v windows="$windows" -v window_s="$window_s" '
+    for mode in step sequence; do
+    awk -v windows="$windows" -v window_s="$window_s" -v mode="$mode" '
         function median(a, n,    i, j, t) {
             for (i = 2; i <= n; i++) for (j = i; j > 1 && a[j - 1] > a[j]; j--) { t = a[j]; a[j] = a[j - 1]; a[j - 1] = t }
             return (n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
@@ -151,11 +158,13 @@ if [ "$api" = 1 ]; then
             if (n != windows || mj == "" || cycle == "") { print "through the API: the load run gave " n " of " windows " windows" > "/dev/stderr"; exit 1 }
             if (errors) { print "through the API: " errors " windows had errors" > "/dev/stderr"; exit 1 }
             steps = median(sim, n) / 0.005
-            printf "through the API (one client, %d windows of %d s, median): %.0f steps/s, held %s %% of the simulated time\n", n, window_s, steps, median(held, n)
-            printf "the same cycle in process (steps example): %.0f steps/s; through the API/in process: %.2f\n", cycle, steps / cycle
-            printf "through the API/MuJoCo elliptic, impratio 10: grasping %.2f\n", steps / mj
+            how = (mode == "step") ? "a Step a behavior" : "a StepSequence a cycle"
+            printf "through the API, %s (one client, %d windows of %d s, median): %.0f steps/s, held %s %% of the simulated time\n", how, n, window_s, steps, median(held, n)
+            printf "through the API, %s/the same cycle in process (%.0f steps/s): %.2f\n", how, cycle, steps / cycle
+            printf "through the API, %s/MuJoCo elliptic, impratio 10: grasping %.2f\n", how, steps / mj
         }
-    ' "$tmp/rapier.txt" "$tmp/mujoco.txt" "$tmp/api.txt" | tee -a "$tmp/table-$round.txt"
+    ' "$tmp/rapier.txt" "$tmp/mujoco.txt" "$tmp/api-$mode.txt" | tee -a "$tmp/table-$round.txt"
+    done
 fi
 echo
 done
@@ -177,16 +186,18 @@ if [ "$rounds" -gt 1 ]; then
             printf "   median %.2f\n", median(idle, NR)
         }'
     if [ "$api" = 1 ]; then
-        grep -h '^through the API/MuJoCo' "$tmp"/table-*.txt | awk '
+        for how in "a Step a behavior" "a StepSequence a cycle"; do
+        grep -h "^through the API, $how/MuJoCo" "$tmp"/table-*.txt | awk -v how="$how" '
             { r[NR] = $NF }
             function median(a, n,    i, j, t) {
                 for (i = 2; i <= n; i++) for (j = i; j > 1 && a[j - 1] > a[j]; j--) { t = a[j]; a[j] = a[j - 1]; a[j - 1] = t }
                 return (n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
             }
             END {
-                printf "through the API/MuJoCo elliptic over %d rounds, grasping:", NR
+                printf "through the API, %s/MuJoCo elliptic over %d rounds, grasping:", how, NR
                 for (i = 1; i <= NR; i++) printf " %s", r[i]
                 printf "   median %.2f\n", median(r, NR)
             }'
+        done
     fi
 fi

@@ -21,6 +21,10 @@
 //! created and at the end of the run, the sessions still open (the next
 //! row's "before" shows what closing them gave back).
 //!
+//! With `--sequence`, each cycle's behaviors go as one StepSequence after
+//! the Reset instead of a Step each: two round trips a cycle instead of
+//! ten (the p50 and p99 are then of the StepSequences).
+//!
 //! `--soak MINUTES` runs one client count (`--clients`, default 4) for that
 //! long instead, prints a line every `--every` seconds (default 30) with
 //! the RSS, and the RSS growth at the end.
@@ -97,6 +101,10 @@ struct Cli {
     /// The process id of the --server, to read its memory from /proc.
     #[arg(long, value_name = "PID", requires = "server")]
     server_pid: Option<u32>,
+    /// Send each cycle's behaviors as one StepSequence instead of a Step
+    /// each (a row's latencies are then of the StepSequences).
+    #[arg(long)]
+    sequence: bool,
 }
 
 fn positive_seconds(s: &str) -> Result<f64, String> {
@@ -157,6 +165,25 @@ impl Tally {
 
     fn error(&mut self, code: String) {
         *self.errors.entry(code).or_default() += 1;
+    }
+
+    fn latency(&mut self, elapsed: Duration) {
+        self.latencies_us
+            .push(elapsed.as_micros().min(u128::from(u32::MAX)) as u32);
+    }
+
+    /// Counts a behavior that ran, here and in `progress`.
+    fn behavior(&mut self, r: &v1::StepResponse, progress: &Progress) {
+        let advance = f64::from(r.steps) * f64::from(scene::DT);
+        self.behaviors += 1;
+        self.sim_seconds += advance;
+        if held(r) {
+            self.held_seconds += advance;
+        }
+        progress.behaviors.fetch_add(1, Ordering::Relaxed);
+        progress
+            .sim_nanos
+            .fetch_add((advance * 1e9) as u64, Ordering::Relaxed);
     }
 
     /// The share of the simulated time with the object held, in per cent.
@@ -302,9 +329,15 @@ struct Client {
     client: SimulatorClient<Channel>,
     session_id: String,
     seed: u64,
+    sequence: bool,
 }
 
-async fn open_client(url: String, object: String, seed: u64) -> Result<Client, String> {
+async fn open_client(
+    url: String,
+    object: String,
+    seed: u64,
+    sequence: bool,
+) -> Result<Client, String> {
     let channel = Channel::from_shared(url)
         .map_err(|e| format!("bad URL: {e}"))?
         .connect()
@@ -324,13 +357,13 @@ async fn open_client(url: String, object: String, seed: u64) -> Result<Client, S
         client,
         session_id: created.session_id,
         seed,
+        sequence,
     })
 }
 
 /// Runs the cycle until `deadline`; a Step started before it runs to its end.
 async fn run_client(mut c: Client, deadline: Instant, progress: Arc<Progress>) -> (Client, Tally) {
     let mut tally = Tally::default();
-    let dt = f64::from(scene::DT);
     // Each cycle is a Reset, then CYCLE; a Reset that fails is tried again
     // (numbered anew), so that no cycle starts elsewhere than the seed's
     // placement. Requests are numbered from 1, in the order they are sent.
@@ -357,6 +390,42 @@ async fn run_client(mut c: Client, deadline: Instant, progress: Arc<Progress>) -
             }
             continue;
         };
+        if c.sequence {
+            let request = v1::StepSequenceRequest {
+                session_id: c.session_id.clone(),
+                actions: CYCLE
+                    .iter()
+                    .map(|&i| v1::SequenceAction {
+                        action: Some(v1::sequence_action::Action::Discrete(i)),
+                    })
+                    .collect(),
+                request_id,
+                ..Default::default()
+            };
+            let start = Instant::now();
+            match c.client.step_sequence(request).await {
+                Ok(r) => {
+                    tally.latency(start.elapsed());
+                    let r = r.into_inner();
+                    for step in &r.steps {
+                        tally.behavior(step, &progress);
+                    }
+                    if r.stopped.is_empty() {
+                        turn += CYCLE.len();
+                    } else {
+                        tally.error("stopped".to_string());
+                        progress.errors.fetch_add(1, Ordering::Relaxed);
+                        turn = 0;
+                    }
+                }
+                Err(status) => {
+                    tally.error(format!("{:?}", status.code()));
+                    progress.errors.fetch_add(1, Ordering::Relaxed);
+                    tokio::time::sleep(Duration::from_millis(10)).await;
+                }
+            }
+            continue;
+        }
         turn += 1;
         let request = v1::StepRequest {
             session_id: c.session_id.clone(),
@@ -367,21 +436,8 @@ async fn run_client(mut c: Client, deadline: Instant, progress: Arc<Progress>) -
         let start = Instant::now();
         match c.client.step(request).await {
             Ok(r) => {
-                let elapsed = start.elapsed();
-                tally
-                    .latencies_us
-                    .push(elapsed.as_micros().min(u128::from(u32::MAX)) as u32);
-                let r = r.into_inner();
-                let advance = f64::from(r.steps) * dt;
-                tally.behaviors += 1;
-                tally.sim_seconds += advance;
-                if held(&r) {
-                    tally.held_seconds += advance;
-                }
-                progress.behaviors.fetch_add(1, Ordering::Relaxed);
-                progress
-                    .sim_nanos
-                    .fetch_add((advance * 1e9) as u64, Ordering::Relaxed);
+                tally.latency(start.elapsed());
+                tally.behavior(&r.into_inner(), &progress);
             }
             Err(status) => {
                 tally.error(format!("{:?}", status.code()));
@@ -403,14 +459,15 @@ struct Run {
 }
 
 /// Creates the sessions of `n` clients (errors counted in the tally).
-async fn open_clients(url: &str, object: &str, seed: u64, n: u32) -> (Vec<Client>, Tally) {
+async fn open_clients(target: &Target, cli: &Cli, n: u32) -> (Vec<Client>, Tally) {
     let mut tally = Tally::default();
     let mut opening = JoinSet::new();
     for i in 0..n {
         opening.spawn(open_client(
-            url.to_string(),
-            object.to_string(),
-            seed.wrapping_add(u64::from(i)),
+            target.url.clone(),
+            cli.object.clone(),
+            cli.seed.wrapping_add(u64::from(i)),
+            cli.sequence,
         ));
     }
     let mut clients = Vec::new();
@@ -468,7 +525,7 @@ async fn close_clients(clients: Vec<Client>) {
 
 async fn run_load(target: &Target, cli: &Cli, n: u32) -> Run {
     let rss_before = target.rss_kb();
-    let (clients, mut tally) = open_clients(&target.url, &cli.object, cli.seed, n).await;
+    let (clients, mut tally) = open_clients(target, cli, n).await;
     let start = Instant::now();
     let deadline = start + Duration::from_secs_f64(cli.seconds);
     let running = start_clients(clients, deadline, &Arc::new(Progress::default()));
@@ -544,7 +601,7 @@ async fn load(mut target: Target, cli: &Cli, counts: &[u32]) -> anyhow::Result<(
 
 async fn soak(mut target: Target, cli: &Cli, n: u32, minutes: f64) -> anyhow::Result<()> {
     let rss_empty = target.rss_kb();
-    let (clients, mut tally) = open_clients(&target.url, &cli.object, cli.seed, n).await;
+    let (clients, mut tally) = open_clients(&target, cli, n).await;
     let opened = clients.len();
     let rss_start = target.rss_kb();
     println!(

@@ -2,7 +2,8 @@
 //! types and back, runs every world on its session's thread (so one slow
 //! session never stalls the executor or another session), and maps every
 //! domain error to one status code with a message that names the remedy.
-//! Steps and Resets numbered by a request id are answered once: a retry
+//! Steps, StepSequences and Resets numbered by a request id are answered
+//! once: a retry
 //! gets the kept response; CreateSession by its request id likewise. The
 //! bytes of the frames that requests draw, and that kept responses hold,
 //! come from one server-wide budget.
@@ -45,6 +46,17 @@ pub enum Fault {
     /// A Step without an action.
     #[error("the request has no action: set `discrete` (0..=13) or `behavior`")]
     NoAction,
+    /// A StepSequence with no behaviors, or more than [`MAX_SEQUENCE`].
+    #[error("a sequence has {0} behaviors: give 1 to {MAX_SEQUENCE} (split a longer one)")]
+    SequenceLength(usize),
+    /// A behavior of a StepSequence that is not valid.
+    #[error("behavior {index} of the sequence (from 0): {fault}")]
+    InSequence {
+        /// Its place in the sequence, from 0.
+        index: usize,
+        /// What is wrong with it.
+        fault: Box<Fault>,
+    },
     /// A behavior kind that is unspecified or unknown.
     #[error("behavior kind {0} is not valid: use one of 1..=9 (RESET_ROBOT .. CLOSE_GRIPPER)")]
     Kind(i32),
@@ -96,6 +108,8 @@ impl From<Fault> for Status {
             | Fault::Object(_)
             | Fault::NoAction
             | Fault::Kind(_)
+            | Fault::SequenceLength(_)
+            | Fault::InSequence { .. }
             | Fault::ReusedId(_) => Status::invalid_argument(message),
             Fault::Session(SessionError::Busy(_)) => Status::aborted(message),
             Fault::FrameBudget { .. } | Fault::FrameTooBig { .. } => {
@@ -118,6 +132,9 @@ pub struct SimulatorService {
     spec: v1::Spec,
     frames: FrameBudget,
 }
+
+/// The most behaviors one StepSequence runs.
+pub const MAX_SEQUENCE: usize = 64;
 
 /// Default server-wide budget for the bytes of frames (MiB).
 pub const DEFAULT_FRAME_BUDGET_MIB: usize = 256;
@@ -265,19 +282,44 @@ fn kind_of(value: i32) -> Result<BehaviorKind, Fault> {
 }
 
 fn behavior_of(action: Option<v1::step_request::Action>) -> Result<Behavior, Fault> {
-    let b = match action.ok_or(Fault::NoAction)? {
-        v1::step_request::Action::Discrete(i) => {
-            Behavior::from_action(i).map_err(WorldError::from)?
-        }
-        v1::step_request::Action::Behavior(b) => {
-            let b = Behavior {
-                kind: kind_of(b.kind)?,
-                parameter: b.parameter,
-            };
-            b.validate().map_err(WorldError::from)?;
-            b
-        }
+    match action.ok_or(Fault::NoAction)? {
+        v1::step_request::Action::Discrete(i) => discrete(i),
+        v1::step_request::Action::Behavior(b) => parametrized(b),
+    }
+}
+
+/// A sequence's behaviors, every one checked.
+fn sequence_of(actions: Vec<v1::SequenceAction>) -> Result<Vec<Behavior>, Fault> {
+    if actions.is_empty() || actions.len() > MAX_SEQUENCE {
+        return Err(Fault::SequenceLength(actions.len()));
+    }
+    actions
+        .into_iter()
+        .enumerate()
+        .map(|(index, a)| {
+            match a.action.ok_or(Fault::NoAction) {
+                Ok(v1::sequence_action::Action::Discrete(i)) => discrete(i),
+                Ok(v1::sequence_action::Action::Behavior(b)) => parametrized(b),
+                Err(f) => Err(f),
+            }
+            .map_err(|f| Fault::InSequence {
+                index,
+                fault: Box::new(f),
+            })
+        })
+        .collect()
+}
+
+fn discrete(index: u32) -> Result<Behavior, Fault> {
+    Ok(Behavior::from_action(index).map_err(WorldError::from)?)
+}
+
+fn parametrized(b: v1::Behavior) -> Result<Behavior, Fault> {
+    let b = Behavior {
+        kind: kind_of(b.kind)?,
+        parameter: b.parameter,
     };
+    b.validate().map_err(WorldError::from)?;
     Ok(b)
 }
 
@@ -481,6 +523,28 @@ impl Simulator for SimulatorService {
         Ok(Response::new(response))
     }
 
+    async fn step_sequence(
+        &self,
+        request: Request<v1::StepSequenceRequest>,
+    ) -> Result<Response<v1::StepSequenceResponse>, Status> {
+        let req = request.into_inner();
+        let print = fingerprint(&req);
+        let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
+        let behaviors = sequence_of(req.actions)?;
+        let include = req.include_trajectory;
+        let request_id = req.request_id;
+        let memo = session.last_step();
+        let response = session
+            .run(&req.session_id, request_id, move |world| {
+                answer_once(&memo, request_id, print, || {
+                    Ok((run_sequence(world, &behaviors, include)?, None))
+                })
+            })
+            .await
+            .map_err(Fault::from)??;
+        Ok(Response::new(response))
+    }
+
     async fn render(
         &self,
         request: Request<v1::RenderRequest>,
@@ -604,6 +668,31 @@ fn run_step(
         .into_iter()
         .map(|(t, image)| proto_image(t, image, format))
         .collect::<Result<_, _>>()?;
+    Ok(response)
+}
+
+/// Runs `behaviors` in order until one cannot run (the world diverged):
+/// the first's failure is the request's, a later one's ends the sequence
+/// with what ran and why the next did not.
+fn run_sequence(
+    world: &mut World,
+    behaviors: &[Behavior],
+    include: bool,
+) -> Result<v1::StepSequenceResponse, Fault> {
+    let mut response = v1::StepSequenceResponse {
+        steps: Vec::with_capacity(behaviors.len()),
+        stopped: String::new(),
+    };
+    for &b in behaviors {
+        match world.step(b) {
+            Ok(r) => response.steps.push(step_response(r, include)),
+            Err(e) if response.steps.is_empty() => return Err(e.into()),
+            Err(e) => {
+                response.stopped = Status::from(Fault::from(e)).message().to_string();
+                break;
+            }
+        }
+    }
     Ok(response)
 }
 
@@ -740,6 +829,45 @@ mod tests {
         assert_eq!(solver.prediction_distance_m, 0.005);
         assert!(!solver.contact_recycling);
         assert_eq!(spec().dt, 0.005);
+    }
+
+    #[test]
+    fn a_sequence_on_a_diverged_world_fails_as_its_first_step_would() {
+        let mut world = World::new(ObjectKind::Stick, 1, 0, None).unwrap();
+        let behaviors = [ACTIONS[8], ACTIONS[13]];
+        let ran = run_sequence(&mut world, &behaviors, false).unwrap();
+        assert_eq!((ran.steps.len(), ran.stopped.as_str()), (2, ""));
+        world.mark_diverged();
+        let e = Status::from(run_sequence(&mut world, &behaviors, false).unwrap_err());
+        let step = Status::from(Fault::from(world.step(ACTIONS[8]).unwrap_err()));
+        assert_eq!(e.code(), tonic::Code::FailedPrecondition);
+        assert_eq!((e.code(), e.message()), (step.code(), step.message()));
+    }
+
+    #[test]
+    fn sequences_are_checked_whole_before_they_run() {
+        let a = |i| v1::SequenceAction {
+            action: Some(v1::sequence_action::Action::Discrete(i)),
+        };
+        assert_eq!(
+            sequence_of(vec![a(8), a(13)]).unwrap(),
+            [ACTIONS[8], ACTIONS[13]]
+        );
+        assert!(matches!(
+            sequence_of(Vec::new()),
+            Err(Fault::SequenceLength(0))
+        ));
+        assert!(matches!(
+            sequence_of(vec![a(0); MAX_SEQUENCE + 1]),
+            Err(Fault::SequenceLength(65))
+        ));
+        assert_eq!(sequence_of(vec![a(0); MAX_SEQUENCE]).unwrap().len(), 64);
+        match sequence_of(vec![a(8), a(99)]) {
+            Err(Fault::InSequence { index: 1, fault }) => {
+                assert!(matches!(*fault, Fault::World(_)), "{fault}");
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

@@ -3,7 +3,8 @@
 //! object, every action, the observation layout, trajectories on request,
 //! every error case with its status code, tokens, closing and expiry, and
 //! that concurrent sessions give what the same sessions give one by one;
-//! Render and the frames of a Step.
+//! StepSequence against the same Steps, its refusals and its retry; Render
+//! and the frames of a Step.
 
 use std::time::Duration;
 
@@ -293,6 +294,184 @@ async fn bad_requests_get_their_status_codes() {
         .unwrap_err();
     assert_eq!(e.code(), Code::NotFound);
     create(&mut c, "beam", 3).await;
+    server.shutdown().await;
+}
+
+fn sequence(session_id: &str, actions: Vec<v1::SequenceAction>) -> v1::StepSequenceRequest {
+    v1::StepSequenceRequest {
+        session_id: session_id.into(),
+        actions,
+        include_trajectory: true,
+        request_id: 0,
+    }
+}
+
+fn in_sequence(index: u32) -> v1::SequenceAction {
+    v1::SequenceAction {
+        action: Some(v1::sequence_action::Action::Discrete(index)),
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_step_sequence_answers_as_its_steps_would() {
+    let server = TestServer::start(ServerConfig::default()).await;
+    let mut c = server.client().await;
+    let by_steps = create(&mut c, "stick", 5).await.session_id;
+    let by_sequence = create(&mut c, "stick", 5).await.session_id;
+    // The holding cycle, its lift given as a behavior with a parameter.
+    let cycle = affordance_world::HOLDING_CYCLE;
+    let mut steps = Vec::new();
+    for &index in &cycle {
+        let r = c.step(discrete(&by_steps, index, true)).await.unwrap();
+        steps.push(r.into_inner());
+    }
+    let mut actions: Vec<v1::SequenceAction> = cycle.iter().map(|&i| in_sequence(i)).collect();
+    actions[2] = v1::SequenceAction {
+        action: Some(v1::sequence_action::Action::Behavior(v1::Behavior {
+            kind: v1::BehaviorKind::LiftArm as i32,
+            parameter: 20.0,
+        })),
+    };
+    let r = c
+        .step_sequence(sequence(&by_sequence, actions))
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(r.stopped, "");
+    assert_eq!(r.steps.len(), cycle.len());
+    for (i, (a, b)) in steps.iter().zip(&r.steps).enumerate() {
+        assert_eq!(a, b, "behavior {i} of the cycle");
+        assert!(b.trajectory.len() >= 2, "behavior {i}: its samples");
+    }
+    // The object was held from the lift to the lowering.
+    assert!(
+        r.steps[2].true_state.as_ref().unwrap().object_position[2] > 0.1,
+        "the lift raised the stick"
+    );
+    // Without include_trajectory, no samples; the session goes on from
+    // where the sequence left it, as after the Steps.
+    let mut once = sequence(&by_sequence, vec![in_sequence(0)]);
+    once.include_trajectory = false;
+    let r = c.step_sequence(once).await.unwrap().into_inner();
+    assert!(r.steps[0].trajectory.is_empty());
+    let after = c.step(discrete(&by_steps, 0, false)).await.unwrap();
+    assert_eq!(r.steps[0], after.into_inner());
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_bad_step_sequence_is_refused_whole_and_runs_nothing() {
+    let server = TestServer::start(ServerConfig::default()).await;
+    let mut c = server.client().await;
+    let s = create(&mut c, "stick", 2).await.session_id;
+    let twin = create(&mut c, "stick", 2).await.session_id;
+    let kind = |kind: v1::BehaviorKind, parameter: f64| v1::SequenceAction {
+        action: Some(v1::sequence_action::Action::Behavior(v1::Behavior {
+            kind: kind as i32,
+            parameter,
+        })),
+    };
+    let cases: Vec<(v1::StepSequenceRequest, Code, &str)> = vec![
+        (
+            sequence(&s, Vec::new()),
+            Code::InvalidArgument,
+            "has 0 behaviors",
+        ),
+        (
+            sequence(&s, vec![in_sequence(0); 65]),
+            Code::InvalidArgument,
+            "has 65 behaviors: give 1 to 64",
+        ),
+        (
+            sequence(&s, vec![in_sequence(8), in_sequence(13), in_sequence(14)]),
+            Code::InvalidArgument,
+            "behavior 2 of the sequence (from 0)",
+        ),
+        (
+            sequence(
+                &s,
+                vec![in_sequence(8), kind(v1::BehaviorKind::RotateArm, 91.0)],
+            ),
+            Code::InvalidArgument,
+            "-90..=90",
+        ),
+        (
+            sequence(&s, vec![v1::SequenceAction { action: None }]),
+            Code::InvalidArgument,
+            "behavior 0 of the sequence (from 0): the request has no action",
+        ),
+        (
+            sequence(&s, vec![kind(v1::BehaviorKind::Unspecified, 0.0)]),
+            Code::InvalidArgument,
+            "kind 0",
+        ),
+        (
+            sequence("no-such-session", vec![in_sequence(0)]),
+            Code::NotFound,
+            "does not exist",
+        ),
+    ];
+    for (req, code, needle) in cases {
+        let e = c.step_sequence(req).await.unwrap_err();
+        assert_eq!(e.code(), code, "{}", e.message());
+        assert!(
+            e.message().contains(needle),
+            "{:?} lacks {needle:?}",
+            e.message()
+        );
+    }
+    // Nothing ran: the session's next behavior is its twin's first.
+    let a = c.step(discrete(&s, 8, false)).await.unwrap().into_inner();
+    let b = c
+        .step(discrete(&twin, 8, false))
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(a, b);
+    // 64 behaviors are taken.
+    let r = c
+        .step_sequence(sequence(&s, vec![in_sequence(5); 64]))
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(r.steps.len(), 64);
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_retried_step_sequence_runs_once() {
+    let server = TestServer::start(ServerConfig::default()).await;
+    let mut c = server.client().await;
+    let s = create(&mut c, "stick", 4).await.session_id;
+    let twin = create(&mut c, "stick", 4).await.session_id;
+    let mut req = sequence(&s, vec![in_sequence(8), in_sequence(13), in_sequence(10)]);
+    req.request_id = 9;
+    let first = c.step_sequence(req.clone()).await.unwrap().into_inner();
+    let again = c.step_sequence(req.clone()).await.unwrap().into_inner();
+    assert_eq!(first, again);
+    // Another request under id 9 is refused, a Step or another sequence.
+    let mut step = discrete(&s, 0, false);
+    step.request_id = 9;
+    assert_eq!(
+        c.step(step).await.unwrap_err().code(),
+        Code::InvalidArgument
+    );
+    let mut other = req.clone();
+    other.actions.pop();
+    let e = c.step_sequence(other).await.unwrap_err();
+    assert_eq!(e.code(), Code::InvalidArgument, "{}", e.message());
+    assert!(e.message().contains("request_id 9"), "{}", e.message());
+    // The sequence ran once: the twin, run once, is where the session is.
+    let mut once = sequence(&twin, req.actions.clone());
+    once.request_id = 1;
+    c.step_sequence(once).await.unwrap();
+    let a = c.step(discrete(&s, 12, false)).await.unwrap().into_inner();
+    let b = c
+        .step(discrete(&twin, 12, false))
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(a, b);
     server.shutdown().await;
 }
 
