@@ -1,7 +1,7 @@
 //! Property tests of the server and the sequence parser, with proptest.
 //!
 //! - Arbitrary traffic: sequences of rpcs (GetSpec, CreateSession, Reset,
-//!   Step, Render, CloseSession, and raw bodies that are not valid
+//!   Step, StepSequence, Render, CloseSession, and raw bodies that are not valid
 //!   protobuf) with arbitrary field values, across a few sessions of an
 //!   in-process server. Every answer is OK or a status whose code is one of
 //!   INVALID_ARGUMENT, NOT_FOUND, RESOURCE_EXHAUSTED, FAILED_PRECONDITION,
@@ -237,11 +237,12 @@ fn target() -> impl Strategy<Value = Target> {
 }
 
 /// The rpcs a raw body goes to.
-const METHODS: [&str; 6] = [
+const METHODS: [&str; 7] = [
     "GetSpec",
     "CreateSession",
     "Reset",
     "Step",
+    "StepSequence",
     "Render",
     "CloseSession",
 ];
@@ -253,6 +254,7 @@ enum Op {
     Create(v1::CreateSessionRequest),
     Reset(Target, v1::ResetRequest),
     Step(Target, v1::StepRequest),
+    Sequence(Target, v1::StepSequenceRequest),
     Render(Target, v1::RenderRequest),
     Close(Target),
     /// A body that need not be protobuf, to one of [`METHODS`].
@@ -280,8 +282,8 @@ fn create_request() -> impl Strategy<Value = v1::CreateSessionRequest> {
     )
 }
 
-fn step_request() -> impl Strategy<Value = v1::StepRequest> {
-    let action = prop::option::weighted(
+fn action() -> impl Strategy<Value = Option<Action>> {
+    prop::option::weighted(
         0.95,
         prop_oneof![
             4 => valid_behavior(),
@@ -289,7 +291,34 @@ fn step_request() -> impl Strategy<Value = v1::StepRequest> {
             2 => (int_i32(10), double())
                 .prop_map(|(kind, parameter)| Action::Behavior(v1::Behavior { kind, parameter })),
         ],
-    );
+    )
+}
+
+/// Mostly 1 to 4 behaviors (each as a Step's action), sometimes none or
+/// more than the 64 a sequence may have.
+fn step_sequence_request() -> impl Strategy<Value = v1::StepSequenceRequest> {
+    let count = prop_oneof![8 => 1..=4usize, 1 => Just(0usize), 1 => Just(65usize)];
+    let actions = count.prop_flat_map(|n| prop::collection::vec(action(), n));
+    (actions, any::<bool>(), prop_oneof![0..3u64, any::<u64>()]).prop_map(
+        |(actions, include_trajectory, request_id)| v1::StepSequenceRequest {
+            actions: actions
+                .into_iter()
+                .map(|a| v1::SequenceAction {
+                    action: a.map(|a| match a {
+                        Action::Discrete(i) => v1::sequence_action::Action::Discrete(i),
+                        Action::Behavior(b) => v1::sequence_action::Action::Behavior(b),
+                    }),
+                })
+                .collect(),
+            include_trajectory,
+            request_id,
+            ..Default::default()
+        },
+    )
+}
+
+fn step_request() -> impl Strategy<Value = v1::StepRequest> {
+    let action = action();
     // Frames, when asked, are small or refused; few unless `every` is small.
     let frames = prop::option::weighted(
         0.15,
@@ -342,6 +371,7 @@ fn op() -> impl Strategy<Value = Op> {
             })
         ),
         4 => (target(), step_request()).prop_map(|(t, s)| Op::Step(t, s)),
+        1 => (target(), step_sequence_request()).prop_map(|(t, s)| Op::Sequence(t, s)),
         1 => (target(), settings(true))
             .prop_map(|(t, settings)| Op::Render(t, v1::RenderRequest { settings, ..Default::default() })),
         1 => target().prop_map(Op::Close),
@@ -606,6 +636,27 @@ async fn arbitrary_traffic(
                 };
                 if let Some(r) = judge(&op, &session_id, c.step(patient(r)).await, u) {
                     check_observation(&op, r.observation);
+                }
+            }
+            Op::Sequence(t, r) => {
+                let session_id = id(t);
+                let r = v1::StepSequenceRequest {
+                    session_id: session_id.clone(),
+                    ..r.clone()
+                };
+                let expected = r.actions.len();
+                if let Some(r) = judge(&op, &session_id, c.step_sequence(patient(r)).await, u) {
+                    // Checked whole before it runs: all of it ran, or the
+                    // world diverged on the way.
+                    assert!(
+                        r.steps.len() == expected || !r.stopped.is_empty(),
+                        "{op:?}: {} of {expected} behaviors, stopped {:?}",
+                        r.steps.len(),
+                        r.stopped
+                    );
+                    for step in r.steps {
+                        check_observation(&op, step.observation);
+                    }
                 }
             }
             Op::Render(t, r) => {
