@@ -14,9 +14,12 @@ bench/side_by_side.sh, for each solver setting:
       rotate-wrist and pitch-wrist, +-20 deg each, at the world's speeds.
 
 Timing: time.perf_counter around a tight `mujoco.mj_step` loop, one thread,
-median of several repeats.
+median of several repeats. With --windows N, also (c) steps/s holding the
+stick over N windows of --window-s seconds each (the median window), each
+window a run of loops that start again from the stick just grasped: timed
+as bench/side_by_side.sh --api times a sim-server process.
 
-    python3 bench/mujoco_scene.py [--settings default|elliptic|both]
+    python3 bench/mujoco_scene.py [--settings default|elliptic|both] [--windows N]
 """
 
 import argparse
@@ -337,6 +340,32 @@ def holding(settings, steps, repeats):
     return steps_per_s, np.linalg.norm(after - before) * 100, np.linalg.norm(after) < 0.04
 
 
+def windows(settings, steps, count, seconds):
+    """Median steps/s over `count` windows of `seconds` each, holding the
+    stick: loops of `steps` steps, each from the state just after the grasp
+    (copied back, inside the timing), until the window's time is up."""
+    s = grasped(settings)
+    m, d = s.model, s.data
+    start = mujoco.MjData(m)
+    mujoco.mj_copyData(start, m, d)
+    step, copy = mujoco.mj_step, mujoco.mj_copyData
+    rates = []
+    for _ in range(count):
+        done = 0
+        t = time.perf_counter()
+        while True:
+            copy(d, m, start)
+            for _ in range(steps):
+                step(m, d)
+            done += steps
+            elapsed = time.perf_counter() - t
+            if elapsed >= seconds:
+                break
+        rates.append(done / elapsed)
+    held = np.linalg.norm(s.stick_from_grip()) < 0.04
+    return statistics.median(rates), held
+
+
 def shaken(settings):
     """The worst hand-frame spread (cm) over rotate-arm, rotate-wrist and
     pitch-wrist, +-20 deg each, and whether the stick is still held."""
@@ -354,7 +383,11 @@ def main():
     ap.add_argument("--settings", choices=["default", "elliptic", "both"], default="both")
     ap.add_argument("--steps", type=int, default=2000, help="steps per timed loop")
     ap.add_argument("--repeats", type=int, default=7, help="timed loops per figure (median)")
+    ap.add_argument("--windows", type=int, default=0, help="timed windows holding the stick (0: none)")
+    ap.add_argument("--window-s", type=float, default=2.0, help="seconds per window")
     args = ap.parse_args()
+    if args.steps < 1 or args.repeats < 1 or args.windows < 0 or not 0 < args.window_s <= 600:
+        ap.error("--steps and --repeats must be at least 1, --windows at least 0, --window-s in (0, 600]")
     names = ["default", "elliptic"] if args.settings == "both" else [args.settings]
     print(f"engine: mujoco {mujoco.__version__}")
     for name in names:
@@ -366,6 +399,10 @@ def main():
         print(f"steps_per_s_grasping: {sps:.0f}")
         print(f"hold_slip_cm: {slip:.2f} over {args.steps * args.repeats} steps")
         print(f"hold_held: {'yes' if held else 'no'}")
+        if args.windows:
+            sps, held = windows(name, args.steps, args.windows, args.window_s)
+            print(f"steps_per_s_grasping_windows: {sps:.0f} (median of {args.windows} windows of {args.window_s:g} s)")
+            print(f"windows_held: {'yes' if held else 'no'}")
         worst, held = shaken(name)
         print(f"grasp_spread_cm: {worst:.2f}")
         print(f"grasp_held: {'yes' if held else 'no'}")

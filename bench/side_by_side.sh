@@ -78,7 +78,12 @@ for round in $(seq 1 "$rounds"); do
 echo "running rapier (world/examples/steps.rs)..." >&2
 cargo run --release --quiet -p affordance-world --example steps >"$tmp/rapier.txt"
 echo "running MuJoCo (bench/mujoco_scene.py)..." >&2
-"$py" bench/mujoco_scene.py >"$tmp/mujoco.txt"
+if [ "$api" = 1 ]; then
+    # MuJoCo holding the stick also timed over windows as long as the API's.
+    "$py" bench/mujoco_scene.py --windows "$windows" --window-s "$window_s" >"$tmp/mujoco.txt"
+else
+    "$py" bench/mujoco_scene.py >"$tmp/mujoco.txt"
+fi
 if [ "$api" = 1 ]; then
     # One server process, one client, $windows windows of $window_s s each
     # (a fresh session per window): the median window, as the engines'
@@ -153,15 +158,17 @@ if [ "$api" = 1 ]; then
         file == 1 && /^steps_per_s_cycle:/ { cycle = $2 }
         file == 2 && /^\[elliptic\]/ { elliptic = 1 }
         file == 2 && elliptic && /^steps_per_s_grasping:/ { mj = $2 }
+        file == 2 && elliptic && /^steps_per_s_grasping_windows:/ { mjw = $2 }
         file == 3 && $1 == "1" && NF >= 8 { sim[++n] = $3; held[n] = $4; if ($NF != "0") errors++ }
         END {
-            if (n != windows || mj == "" || cycle == "") { print "through the API: the load run gave " n " of " windows " windows" > "/dev/stderr"; exit 1 }
+            if (n != windows || mj == "" || mjw == "" || cycle == "") { print "through the API: the load run gave " n " of " windows " windows" > "/dev/stderr"; exit 1 }
             if (errors) { print "through the API: " errors " windows had errors" > "/dev/stderr"; exit 1 }
             steps = median(sim, n) / 0.005
             how = (mode == "step") ? "a Step a behavior" : "a StepSequence a cycle"
             printf "through the API, %s (one client, %d windows of %d s, median): %.0f steps/s, held %s %% of the simulated time\n", how, n, window_s, steps, median(held, n)
             printf "through the API, %s/the same cycle in process (%.0f steps/s): %.2f\n", how, cycle, steps / cycle
             printf "through the API, %s/MuJoCo elliptic, impratio 10: grasping %.2f\n", how, steps / mj
+            printf "through the API, %s/MuJoCo elliptic, impratio 10, timed over the same windows (%.0f steps/s): grasping %.2f\n", how, mjw, steps / mjw
         }
     ' "$tmp/rapier.txt" "$tmp/mujoco.txt" "$tmp/api-$mode.txt" | tee -a "$tmp/table-$round.txt"
     done
@@ -186,15 +193,18 @@ if [ "$rounds" -gt 1 ]; then
             printf "   median %.2f\n", median(idle, NR)
         }'
     if [ "$api" = 1 ]; then
-        for how in "a Step a behavior" "a StepSequence a cycle"; do
-        grep -h "^through the API, $how/MuJoCo" "$tmp"/table-*.txt | awk -v how="$how" '
+        for what in "a Step a behavior/MuJoCo elliptic, impratio 10:" "a Step a behavior/MuJoCo elliptic, impratio 10, timed" \
+            "a StepSequence a cycle/MuJoCo elliptic, impratio 10:" "a StepSequence a cycle/MuJoCo elliptic, impratio 10, timed"; do
+        how="${what%:}"
+        how="${how/, timed/, timed over the same windows}"
+        grep -hF "through the API, $what" "$tmp"/table-*.txt | awk -v how="$how" '
             { r[NR] = $NF }
             function median(a, n,    i, j, t) {
                 for (i = 2; i <= n; i++) for (j = i; j > 1 && a[j - 1] > a[j]; j--) { t = a[j]; a[j] = a[j - 1]; a[j - 1] = t }
                 return (n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
             }
             END {
-                printf "through the API, %s/MuJoCo elliptic over %d rounds, grasping:", how, NR
+                printf "through the API, %s, over %d rounds, grasping:", how, NR
                 for (i = 1; i <= NR; i++) printf " %s", r[i]
                 printf "   median %.2f\n", median(r, NR)
             }'

@@ -95,8 +95,13 @@ pub type Memo = Arc<Mutex<Option<(u64, Box<dyn Any + Send>)>>>;
 /// answering one, before it sleeps, when a core is spare (see [`Cores`]).
 /// A client that asks again at once (a learner, an RL loop) is answered
 /// without the wake-up of a sleeping thread, about 70 µs of a Step's round
-/// trip on a small virtual machine; 250 µs covers a loopback round trip.
-pub const WATCH_FOR_NEXT: Duration = Duration::from_micros(250);
+/// trip on a small virtual machine. After a behavior of a few milliseconds
+/// the client's and the network's threads have gone to sleep as well, and
+/// the next request comes 0.2–0.5 ms after the answer (p10–p90, loopback,
+/// one client): 1 ms covers that. With 250 µs the thread slept about half
+/// the time, and through the API a client got 4 % fewer physics steps per
+/// second (six rounds in turn, each won by 1 ms).
+pub const WATCH_FOR_NEXT: Duration = Duration::from_millis(1);
 
 /// The cores that session threads may take: a thread that has answered a
 /// request starts watching for the next one (instead of sleeping at once)
