@@ -64,6 +64,16 @@ EOF
     py="$venv/bin/python"
 fi
 
+# The median of a[1..n], for the awk programs below.
+median_awk='
+    function median(a, n,    i, j, t) {
+        for (i = 2; i <= n; i++) for (j = i; j > 1 && a[j - 1] > a[j]; j--) { t = a[j]; a[j] = a[j - 1]; a[j - 1] = t }
+        return (n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
+    }'
+
+# Every round's table, in the order the rounds ran.
+tables() { for r in $(seq 1 "$rounds"); do cat "$tmp/table-$r.txt"; done; }
+
 # --- Run both, one after the other (never at once: they would share cores) ----
 echo "building the world's steps example (release)..." >&2
 cargo build --release --quiet -p affordance-world --example steps
@@ -149,23 +159,21 @@ if [ "$api" = 1 ]; then
     # The load rows: clients, behaviors/s, sim s/wall s, held %, ...; a
     # physics step is 0.005 s of simulated time (SPEC section 2).
     for mode in step sequence; do
-    awk -v windows="$windows" -v window_s="$window_s" -v mode="$mode" '
-        function median(a, n,    i, j, t) {
-            for (i = 2; i <= n; i++) for (j = i; j > 1 && a[j - 1] > a[j]; j--) { t = a[j]; a[j] = a[j - 1]; a[j - 1] = t }
-            return (n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
-        }
+    awk -v windows="$windows" -v window_s="$window_s" -v mode="$mode" "$median_awk"'
         FNR == 1 { file++ }
         file == 1 && /^steps_per_s_cycle:/ { cycle = $2 }
         file == 2 && /^\[elliptic\]/ { elliptic = 1 }
         file == 2 && elliptic && /^steps_per_s_grasping:/ { mj = $2 }
         file == 2 && elliptic && /^steps_per_s_grasping_windows:/ { mjw = $2 }
+        file == 2 && elliptic && /^windows_held:/ { mjw_held = $2 }
         file == 3 && $1 == "1" && NF >= 8 { sim[++n] = $3; held[n] = $4; if ($NF != "0") errors++ }
         END {
             if (n != windows || mj == "" || mjw == "" || cycle == "") { print "through the API: the load run gave " n " of " windows " windows" > "/dev/stderr"; exit 1 }
             if (errors) { print "through the API: " errors " windows had errors" > "/dev/stderr"; exit 1 }
+            if (mjw_held != "yes") { print "MuJoCo dropped the stick during its timed windows: its windowed figure is of another workload" > "/dev/stderr"; exit 1 }
             steps = median(sim, n) / 0.005
             how = (mode == "step") ? "a Step a behavior" : "a StepSequence a cycle"
-            printf "through the API, %s (one client, %d windows of %d s, median): %.0f steps/s, held %s %% of the simulated time\n", how, n, window_s, steps, median(held, n)
+            printf "through the API, %s (one client, %d windows of %g s, median): %.0f steps/s, held %s %% of the simulated time\n", how, n, window_s, steps, median(held, n)
             printf "through the API, %s/the same cycle in process (%.0f steps/s): %.2f\n", how, cycle, steps / cycle
             printf "through the API, %s/MuJoCo elliptic, impratio 10: grasping %.2f\n", how, steps / mj
             printf "through the API, %s/MuJoCo elliptic, impratio 10, timed over the same windows (%.0f steps/s): grasping %.2f\n", how, mjw, steps / mjw
@@ -178,12 +186,8 @@ done
 
 # --- Over the rounds -------------------------------------------------------------
 if [ "$rounds" -gt 1 ]; then
-    grep -h '^ours/MuJoCo elliptic' "$tmp"/table-*.txt | awk '
+    tables | grep '^ours/MuJoCo elliptic' | awk "$median_awk"'
         { idle[NR] = $(NF - 2); grasp[NR] = $NF }
-        function median(a, n,    i, j, t) {
-            for (i = 2; i <= n; i++) for (j = i; j > 1 && a[j - 1] > a[j]; j--) { t = a[j]; a[j] = a[j - 1]; a[j - 1] = t }
-            return (n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
-        }
         END {
             printf "ours/MuJoCo elliptic over %d rounds, grasping:", NR
             for (i = 1; i <= NR; i++) printf " %s", grasp[i]
@@ -197,12 +201,8 @@ if [ "$rounds" -gt 1 ]; then
             "a StepSequence a cycle/MuJoCo elliptic, impratio 10:" "a StepSequence a cycle/MuJoCo elliptic, impratio 10, timed"; do
         how="${what%:}"
         how="${how/, timed/, timed over the same windows}"
-        grep -hF "through the API, $what" "$tmp"/table-*.txt | awk -v how="$how" '
+        tables | grep -F "through the API, $what" | awk -v how="$how" "$median_awk"'
             { r[NR] = $NF }
-            function median(a, n,    i, j, t) {
-                for (i = 2; i <= n; i++) for (j = i; j > 1 && a[j - 1] > a[j]; j--) { t = a[j]; a[j] = a[j - 1]; a[j - 1] = t }
-                return (n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
-            }
             END {
                 printf "through the API, %s, over %d rounds, grasping:", how, NR
                 for (i = 1; i <= NR; i++) printf " %s", r[i]

@@ -167,6 +167,12 @@ impl Tally {
         *self.errors.entry(code).or_default() += 1;
     }
 
+    /// Counts a request that failed, here and in `progress`.
+    fn refused(&mut self, code: String, progress: &Progress) {
+        self.error(code);
+        progress.errors.fetch_add(1, Ordering::Relaxed);
+    }
+
     fn latency(&mut self, elapsed: Duration) {
         self.latencies_us
             .push(elapsed.as_micros().min(u128::from(u32::MAX)) as u32);
@@ -383,8 +389,7 @@ async fn run_client(mut c: Client, deadline: Instant, progress: Arc<Progress>) -
             match c.client.reset(reset).await {
                 Ok(_) => turn += 1,
                 Err(status) => {
-                    tally.error(format!("{:?}", status.code()));
-                    progress.errors.fetch_add(1, Ordering::Relaxed);
+                    tally.refused(format!("{:?}", status.code()), &progress);
                     tokio::time::sleep(Duration::from_millis(10)).await;
                 }
             }
@@ -413,14 +418,14 @@ async fn run_client(mut c: Client, deadline: Instant, progress: Arc<Progress>) -
                     if r.stopped.is_empty() {
                         turn += CYCLE.len();
                     } else {
-                        tally.error("stopped".to_string());
-                        progress.errors.fetch_add(1, Ordering::Relaxed);
+                        tally.refused("stopped".to_string(), &progress);
                         turn = 0;
                     }
                 }
                 Err(status) => {
-                    tally.error(format!("{:?}", status.code()));
-                    progress.errors.fetch_add(1, Ordering::Relaxed);
+                    // The cycle starts again from its Reset.
+                    tally.refused(format!("{:?}", status.code()), &progress);
+                    turn = 0;
                     tokio::time::sleep(Duration::from_millis(10)).await;
                 }
             }
@@ -440,8 +445,7 @@ async fn run_client(mut c: Client, deadline: Instant, progress: Arc<Progress>) -
                 tally.behavior(&r.into_inner(), &progress);
             }
             Err(status) => {
-                tally.error(format!("{:?}", status.code()));
-                progress.errors.fetch_add(1, Ordering::Relaxed);
+                tally.refused(format!("{:?}", status.code()), &progress);
                 // Do not spin on a server that refuses everything.
                 tokio::time::sleep(Duration::from_millis(10)).await;
             }

@@ -49,6 +49,16 @@ pub enum Fault {
     /// A StepSequence with no behaviors, or more than [`MAX_SEQUENCE`].
     #[error("a sequence has {0} behaviors: give 1 to {MAX_SEQUENCE} (split a longer one)")]
     SequenceLength(usize),
+    /// A StepSequence whose trajectories could be too large for a response.
+    #[error(
+        "with include_trajectory, these behaviors' samples could take up to {mib:.1} MiB at this session's sample_every {every} (each behavior running to its time limit), and a StepSequence carries at most 3 MiB of them: split the sequence, leave include_trajectory off, or create the session with a larger sample_every"
+    )]
+    SequenceTrajectories {
+        /// MiB the samples could take at most.
+        mib: f64,
+        /// The session's sampling interval (physics steps).
+        every: u32,
+    },
     /// A behavior of a StepSequence that is not valid.
     #[error("behavior {index} of the sequence (from 0): {fault}")]
     InSequence {
@@ -91,7 +101,7 @@ pub enum Fault {
     /// A request id that was the session's previous request's, for another
     /// request.
     #[error(
-        "request_id {0} was that of the session's previous request, which was another request (a retry must repeat its request exactly): number every Step and Reset of a session anew, from a random start when several clients share a session"
+        "request_id {0} was that of the session's previous request, which was another request (a retry must repeat its request exactly): number every Step, StepSequence and Reset of a session anew, from a random start when several clients share a session"
     )]
     ReusedId(u64),
     /// A bug on the server's side.
@@ -109,6 +119,7 @@ impl From<Fault> for Status {
             | Fault::NoAction
             | Fault::Kind(_)
             | Fault::SequenceLength(_)
+            | Fault::SequenceTrajectories { .. }
             | Fault::InSequence { .. }
             | Fault::ReusedId(_) => Status::invalid_argument(message),
             Fault::Session(SessionError::Busy(_)) => Status::aborted(message),
@@ -135,6 +146,15 @@ pub struct SimulatorService {
 
 /// The most behaviors one StepSequence runs.
 pub const MAX_SEQUENCE: usize = 64;
+
+/// The most bytes of samples a StepSequence with trajectories may carry,
+/// counted before it runs as if every behavior ran to its time limit: a
+/// response stays under the 4 MiB that gRPC clients accept by default.
+pub const MAX_SEQUENCE_TRAJECTORY_BYTES: usize = 3 << 20;
+
+/// One encoded sample at most: the floats, the corner count, the time and
+/// the framing.
+const SAMPLE_BYTES: usize = affordance_world::FLAT_LEN * 4 + 24;
 
 /// Default server-wide budget for the bytes of frames (MiB).
 pub const DEFAULT_FRAME_BUDGET_MIB: usize = 256;
@@ -536,8 +556,11 @@ impl Simulator for SimulatorService {
         let memo = session.last_step();
         let response = session
             .run(&req.session_id, request_id, move |world| {
+                if include {
+                    trajectory_room(&behaviors, world.sample_every())?;
+                }
                 answer_once(&memo, request_id, print, || {
-                    Ok((run_sequence(world, &behaviors, include)?, None))
+                    Ok((run_sequence(world, &behaviors, include, World::step)?, None))
                 })
             })
             .await
@@ -671,20 +694,39 @@ fn run_step(
     Ok(response)
 }
 
-/// Runs `behaviors` in order until one cannot run (the world diverged):
-/// the first's failure is the request's, a later one's ends the sequence
-/// with what ran and why the next did not.
+/// Refuses trajectories that could pass [`MAX_SEQUENCE_TRAJECTORY_BYTES`]
+/// with the session's sampling interval `every`.
+fn trajectory_room(behaviors: &[Behavior], every: u32) -> Result<(), Fault> {
+    let samples: usize = behaviors
+        .iter()
+        .map(|b| (b.kind.spec().time_limit / every.max(1)) as usize + 3)
+        .sum();
+    let bytes = samples * SAMPLE_BYTES;
+    if bytes > MAX_SEQUENCE_TRAJECTORY_BYTES {
+        return Err(Fault::SequenceTrajectories {
+            mib: bytes as f64 / f64::from(1u32 << 20),
+            every,
+        });
+    }
+    Ok(())
+}
+
+/// Runs `behaviors` in order with `step` (the world's own, but for tests)
+/// until one has no response (the world diverged): the first's failure is
+/// the request's, a later one's ends the sequence with what ran and why the
+/// next has none.
 fn run_sequence(
     world: &mut World,
     behaviors: &[Behavior],
     include: bool,
+    mut step: impl FnMut(&mut World, Behavior) -> Result<StepResult, WorldError>,
 ) -> Result<v1::StepSequenceResponse, Fault> {
     let mut response = v1::StepSequenceResponse {
         steps: Vec::with_capacity(behaviors.len()),
         stopped: String::new(),
     };
     for &b in behaviors {
-        match world.step(b) {
+        match step(world, b) {
             Ok(r) => response.steps.push(step_response(r, include)),
             Err(e) if response.steps.is_empty() => return Err(e.into()),
             Err(e) => {
@@ -835,13 +877,54 @@ mod tests {
     fn a_sequence_on_a_diverged_world_fails_as_its_first_step_would() {
         let mut world = World::new(ObjectKind::Stick, 1, 0, None).unwrap();
         let behaviors = [ACTIONS[8], ACTIONS[13]];
-        let ran = run_sequence(&mut world, &behaviors, false).unwrap();
+        let ran = run_sequence(&mut world, &behaviors, false, World::step).unwrap();
         assert_eq!((ran.steps.len(), ran.stopped.as_str()), (2, ""));
         world.mark_diverged();
-        let e = Status::from(run_sequence(&mut world, &behaviors, false).unwrap_err());
+        let e = Status::from(run_sequence(&mut world, &behaviors, false, World::step).unwrap_err());
         let step = Status::from(Fault::from(world.step(ACTIONS[8]).unwrap_err()));
         assert_eq!(e.code(), tonic::Code::FailedPrecondition);
         assert_eq!((e.code(), e.message()), (step.code(), step.message()));
+    }
+
+    #[test]
+    fn a_world_that_diverges_mid_way_ends_the_sequence_with_what_ran() {
+        let mut world = World::new(ObjectKind::Stick, 1, 0, None).unwrap();
+        let behaviors = [ACTIONS[8], ACTIONS[13], ACTIONS[10], ACTIONS[1]];
+        let mut calls = 0;
+        // The third behavior diverges as it runs.
+        let step = |w: &mut World, b: Behavior| {
+            calls += 1;
+            if calls == 3 {
+                w.mark_diverged();
+            }
+            w.step(b)
+        };
+        let r = run_sequence(&mut world, &behaviors, true, step).unwrap();
+        assert_eq!(calls, 3, "nothing runs after the divergence");
+        assert_eq!(r.steps.len(), 2);
+        assert!(r.steps.iter().all(|s| s.trajectory.len() >= 2));
+        let diverged = Status::from(Fault::from(WorldError::Diverged));
+        assert_eq!(r.stopped, diverged.message());
+        assert!(r.stopped.contains("diverged"), "{}", r.stopped);
+    }
+
+    #[test]
+    fn trajectories_that_could_pass_3_mib_are_refused_before_anything_runs() {
+        // At the default sampling, 12 touches (2400 steps each, 243 samples
+        // at most) fit and 64 do not; without trajectories, 64 always fit.
+        let touches = |n| vec![ACTIONS[8]; n];
+        assert!(trajectory_room(&touches(12), DEFAULT_SAMPLE_EVERY).is_ok());
+        match trajectory_room(&touches(64), DEFAULT_SAMPLE_EVERY) {
+            Err(f @ Fault::SequenceTrajectories { every: 10, .. }) => {
+                assert!(f.to_string().contains("sample_every 10"), "{f}");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(trajectory_room(&touches(64), 1000).is_ok());
+        // The bound is what a response of the worst case would hold.
+        let worst = (2400 / DEFAULT_SAMPLE_EVERY as usize + 3) * SAMPLE_BYTES;
+        assert!(MAX_SEQUENCE_TRAJECTORY_BYTES / worst >= 12);
+        assert!(MAX_SEQUENCE_TRAJECTORY_BYTES / worst < 64);
     }
 
     #[test]

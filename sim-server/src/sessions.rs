@@ -87,8 +87,9 @@ impl Drop for TurnGuard {
     }
 }
 
-/// What the session's previous Step answered, under its request id, for a
-/// retry of it (the service's own type, kept opaque here).
+/// What the session's previous Step, StepSequence or Reset answered, under
+/// its request id, for a retry of it (the service's own type, kept opaque
+/// here).
 pub type Memo = Arc<Mutex<Option<(u64, Box<dyn Any + Send>)>>>;
 
 /// How long a session's thread keeps watching for its next request after
@@ -100,7 +101,8 @@ pub type Memo = Arc<Mutex<Option<(u64, Box<dyn Any + Send>)>>>;
 /// the next request comes 0.2–0.5 ms after the answer (p10–p90, loopback,
 /// one client): 1 ms covers that. With 250 µs the thread slept about half
 /// the time, and through the API a client got 4 % fewer physics steps per
-/// second (six rounds in turn, each won by 1 ms).
+/// second (six rounds in turn, each won by 1 ms). A watch costs up to 1 ms
+/// of a spare core per request.
 pub const WATCH_FOR_NEXT: Duration = Duration::from_millis(1);
 
 /// The cores that session threads may take: a thread that has answered a
@@ -233,8 +235,9 @@ impl Session {
         })
     }
 
-    /// The slot for the previous Step's response; jobs on the session's
-    /// thread read and write it in the order they run.
+    /// The slot for the previous Step's, StepSequence's or Reset's
+    /// response; jobs on the session's thread read and write it in the order
+    /// they run.
     pub fn last_step(&self) -> Memo {
         Arc::clone(&self.last_step)
     }

@@ -649,7 +649,7 @@ async fn arbitrary_traffic(
                     // Checked whole before it runs: all of it ran, or the
                     // world diverged on the way.
                     assert!(
-                        r.steps.len() == expected || !r.stopped.is_empty(),
+                        !r.steps.is_empty() && r.stopped.is_empty() == (r.steps.len() == expected),
                         "{op:?}: {} of {expected} behaviors, stopped {:?}",
                         r.steps.len(),
                         r.stopped

@@ -428,12 +428,21 @@ async fn a_bad_step_sequence_is_refused_whole_and_runs_nothing() {
         .unwrap()
         .into_inner();
     assert_eq!(a, b);
-    // 64 behaviors are taken.
-    let r = c
-        .step_sequence(sequence(&s, vec![in_sequence(5); 64]))
+    // 64 behaviors are taken; with their trajectories, 64 touches could
+    // pass 3 MiB of samples and are refused before any runs.
+    let mut touches = sequence(&s, vec![in_sequence(8); 64]);
+    let e = c.step_sequence(touches.clone()).await.unwrap_err();
+    assert_eq!(e.code(), Code::InvalidArgument, "{}", e.message());
+    assert!(e.message().contains("at most 3 MiB"), "{}", e.message());
+    let a = c.step(discrete(&s, 13, false)).await.unwrap().into_inner();
+    let b = c
+        .step(discrete(&twin, 13, false))
         .await
         .unwrap()
         .into_inner();
+    assert_eq!(a, b, "nothing ran");
+    touches.include_trajectory = false;
+    let r = c.step_sequence(touches).await.unwrap().into_inner();
     assert_eq!(r.steps.len(), 64);
     server.shutdown().await;
 }
