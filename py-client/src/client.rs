@@ -366,6 +366,7 @@ impl Client {
             x.set_item("min", b.min)?;
             x.set_item("max", b.max)?;
             x.set_item("summary", &b.summary)?;
+            x.set_item("time_limit_steps", b.time_limit_steps)?;
             behaviors.append(x)?;
         }
         d.set_item("behaviors", behaviors)?;

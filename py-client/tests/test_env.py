@@ -77,6 +77,8 @@ def test_the_spaces_come_from_the_servers_spec(stick):
     assert np.all(np.isfinite(stick.observation_space.low))
     assert tuple(a["text"] for a in spec["actions"]) == ba.ACTION_TEXTS
     assert tuple(o["name"] for o in spec["objects"]) == ba.OBJECTS
+    limits = {b["name"]: b["time_limit_steps"] for b in spec["behaviors"]}
+    assert limits["touch-object"] == 2400 and limits["open-gripper"] == 400
     # How the server runs its physics, as it says (for a run's records).
     assert spec["solver"]["engine"].startswith("rapier3d ")
     assert spec["solver"]["iterations"] == 1

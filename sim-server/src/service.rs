@@ -799,6 +799,7 @@ pub fn spec_with(catalogue: &Catalogue) -> v1::Spec {
                 min: b.range[0],
                 max: b.range[1],
                 summary: b.summary.to_string(),
+                time_limit_steps: b.time_limit,
             })
             .collect(),
         objects: catalogue
@@ -830,6 +831,8 @@ pub fn spec_with(catalogue: &Catalogue) -> v1::Spec {
         camera_position: CAMERA_POSITION.iter().map(|&c| decimal(c)).collect(),
         default_sample_every: DEFAULT_SAMPLE_EVERY,
         solver: Some(solver_spec(&affordance_world::scene::solver_settings())),
+        max_sequence: MAX_SEQUENCE as u32,
+        max_sequence_trajectory_bytes: MAX_SEQUENCE_TRAJECTORY_BYTES as u64,
     }
 }
 

@@ -64,6 +64,8 @@ async fn the_spec_describes_actions_objects_and_the_layout() {
         ("rotate-arm", "deg")
     );
     assert!(rotate.min < -20.0 && rotate.max > 20.0);
+    assert_eq!(rotate.time_limit_steps, 1200);
+    assert_eq!(spec.behaviors[4].time_limit_steps, 2400, "touch-object");
     let objects: Vec<(&str, u32)> = spec
         .objects
         .iter()
@@ -79,6 +81,8 @@ async fn the_spec_describes_actions_objects_and_the_layout() {
     assert_eq!(frames, ["arm", "wrist"]);
     assert_eq!(spec.dt, 0.005);
     assert_eq!(spec.camera_position, [0.35, 0.0, 1.5]);
+    assert_eq!(spec.max_sequence, 64);
+    assert_eq!(spec.max_sequence_trajectory_bytes, 3 << 20);
     server.shutdown().await;
 }
 

@@ -54,6 +54,8 @@ class SpecBehavior(TypedDict):
     min: float
     max: float
     summary: str
+    #: The most physics steps the behavior runs (past them: timed out).
+    time_limit_steps: int
 
 @type_check_only
 class SpecObjectBox(TypedDict):
