@@ -56,10 +56,6 @@ use clap::{CommandFactory, Parser, error::ErrorKind};
 use tokio::task::JoinSet;
 use tonic::transport::Channel;
 
-/// The discrete actions that every client repeats after each Reset (the
-/// world's steps example runs the same cycle in process).
-const CYCLE: [u32; 9] = HOLDING_CYCLE;
-
 /// The client counts of a load run when `--clients` is not given.
 const DEFAULT_CLIENTS: [u32; 7] = [1, 2, 4, 8, 16, 32, 64];
 
@@ -370,16 +366,16 @@ async fn open_client(
 /// Runs the cycle until `deadline`; a Step started before it runs to its end.
 async fn run_client(mut c: Client, deadline: Instant, progress: Arc<Progress>) -> (Client, Tally) {
     let mut tally = Tally::default();
-    // Each cycle is a Reset, then CYCLE; a Reset that fails is tried again
-    // (numbered anew), so that no cycle starts elsewhere than the seed's
-    // placement. Requests are numbered from 1, in the order they are sent.
+    // Each cycle is a Reset, then HOLDING_CYCLE; a Reset that fails is
+    // tried again (numbered anew), so that no cycle starts elsewhere than
+    // the seed's placement. Requests are numbered from 1, in the order they are sent.
     let mut turn = 0usize;
     for request_id in 1u64.. {
         if Instant::now() >= deadline {
             break;
         }
-        let step = turn % (CYCLE.len() + 1);
-        let Some(&index) = step.checked_sub(1).and_then(|i| CYCLE.get(i)) else {
+        let step = turn % (HOLDING_CYCLE.len() + 1);
+        let Some(&index) = step.checked_sub(1).and_then(|i| HOLDING_CYCLE.get(i)) else {
             let reset = v1::ResetRequest {
                 session_id: c.session_id.clone(),
                 seed: Some(c.seed),
@@ -398,7 +394,7 @@ async fn run_client(mut c: Client, deadline: Instant, progress: Arc<Progress>) -
         if c.sequence {
             let request = v1::StepSequenceRequest {
                 session_id: c.session_id.clone(),
-                actions: CYCLE
+                actions: HOLDING_CYCLE
                     .iter()
                     .map(|&i| v1::SequenceAction {
                         action: Some(v1::sequence_action::Action::Discrete(i)),
@@ -416,7 +412,7 @@ async fn run_client(mut c: Client, deadline: Instant, progress: Arc<Progress>) -
                         tally.behavior(step, &progress);
                     }
                     if r.stopped.is_empty() {
-                        turn += CYCLE.len();
+                        turn += HOLDING_CYCLE.len();
                     } else {
                         tally.refused("stopped".to_string(), &progress);
                         turn = 0;
@@ -561,7 +557,7 @@ fn errors_text(errors: &BTreeMap<String, u64>) -> String {
 }
 
 fn cycle_text() -> String {
-    let steps: Vec<String> = CYCLE
+    let steps: Vec<String> = HOLDING_CYCLE
         .iter()
         .map(|&i| ACTIONS[i as usize].to_string())
         .collect();

@@ -3,10 +3,9 @@
 //! session never stalls the executor or another session), and maps every
 //! domain error to one status code with a message that names the remedy.
 //! Steps, StepSequences and Resets numbered by a request id are answered
-//! once: a retry
-//! gets the kept response; CreateSession by its request id likewise. The
-//! bytes of the frames that requests draw, and that kept responses hold,
-//! come from one server-wide budget.
+//! once: a retry gets the kept response; CreateSession by its request id
+//! likewise. The bytes of the frames that requests draw, and that kept
+//! responses hold, come from one server-wide budget.
 
 use std::any::Any;
 use std::sync::Arc;
@@ -51,7 +50,7 @@ pub enum Fault {
     SequenceLength(usize),
     /// A StepSequence whose trajectories could be too large for a response.
     #[error(
-        "with include_trajectory, these behaviors' samples could take up to {mib:.1} MiB at this session's sample_every {every} (each behavior running to its time limit), and a StepSequence carries at most 3 MiB of them: split the sequence, leave include_trajectory off, or create the session with a larger sample_every"
+        "with include_trajectory, these behaviors' samples could take up to {mib:.1} MiB at this session's sample_every {every} (each behavior running to its time limit), and a StepSequence carries at most {MAX_SEQUENCE_TRAJECTORY_MIB} MiB of them: split the sequence, leave include_trajectory off, or create the session with a larger sample_every"
     )]
     SequenceTrajectories {
         /// MiB the samples could take at most.
@@ -147,10 +146,13 @@ pub struct SimulatorService {
 /// The most behaviors one StepSequence runs.
 pub const MAX_SEQUENCE: usize = 64;
 
-/// The most bytes of samples a StepSequence with trajectories may carry,
+/// The most MiB of samples a StepSequence with trajectories may carry,
 /// counted before it runs as if every behavior ran to its time limit: a
 /// response stays under the 4 MiB that gRPC clients accept by default.
-pub const MAX_SEQUENCE_TRAJECTORY_BYTES: usize = 3 << 20;
+pub const MAX_SEQUENCE_TRAJECTORY_MIB: usize = 3;
+
+/// [`MAX_SEQUENCE_TRAJECTORY_MIB`] in bytes.
+pub const MAX_SEQUENCE_TRAJECTORY_BYTES: usize = MAX_SEQUENCE_TRAJECTORY_MIB << 20;
 
 /// One encoded sample at most: the floats, the corner count, the time and
 /// the framing.
@@ -317,15 +319,16 @@ fn sequence_of(actions: Vec<v1::SequenceAction>) -> Result<Vec<Behavior>, Fault>
         .into_iter()
         .enumerate()
         .map(|(index, a)| {
-            match a.action.ok_or(Fault::NoAction) {
-                Ok(v1::sequence_action::Action::Discrete(i)) => discrete(i),
-                Ok(v1::sequence_action::Action::Behavior(b)) => parametrized(b),
-                Err(f) => Err(f),
-            }
-            .map_err(|f| Fault::InSequence {
-                index,
-                fault: Box::new(f),
-            })
+            let action = a.action.ok_or(Fault::NoAction);
+            action
+                .and_then(|a| match a {
+                    v1::sequence_action::Action::Discrete(i) => discrete(i),
+                    v1::sequence_action::Action::Behavior(b) => parametrized(b),
+                })
+                .map_err(|f| Fault::InSequence {
+                    index,
+                    fault: Box::new(f),
+                })
         })
         .collect()
 }
@@ -913,10 +916,12 @@ mod tests {
 
     #[test]
     fn trajectories_that_could_pass_3_mib_are_refused_before_anything_runs() {
-        // At the default sampling, 12 touches (2400 steps each, 243 samples
-        // at most) fit and 64 do not; without trajectories, 64 always fit.
+        // At the default sampling, 20 touches (2400 steps each, 243 samples
+        // at most, 150,660 bytes) fit in 3 MiB and 21 do not; sampled every
+        // 1000 steps, 64 fit.
         let touches = |n| vec![ACTIONS[8]; n];
-        assert!(trajectory_room(&touches(12), DEFAULT_SAMPLE_EVERY).is_ok());
+        assert!(trajectory_room(&touches(20), DEFAULT_SAMPLE_EVERY).is_ok());
+        assert!(trajectory_room(&touches(21), DEFAULT_SAMPLE_EVERY).is_err());
         match trajectory_room(&touches(64), DEFAULT_SAMPLE_EVERY) {
             Err(f @ Fault::SequenceTrajectories { every: 10, .. }) => {
                 assert!(f.to_string().contains("sample_every 10"), "{f}");
@@ -924,10 +929,6 @@ mod tests {
             other => panic!("{other:?}"),
         }
         assert!(trajectory_room(&touches(64), 1000).is_ok());
-        // The bound is what a response of the worst case would hold.
-        let worst = (2400 / DEFAULT_SAMPLE_EVERY as usize + 3) * SAMPLE_BYTES;
-        assert!(MAX_SEQUENCE_TRAJECTORY_BYTES / worst >= 12);
-        assert!(MAX_SEQUENCE_TRAJECTORY_BYTES / worst < 64);
     }
 
     #[test]

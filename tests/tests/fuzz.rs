@@ -1,8 +1,8 @@
 //! Property tests of the server and the sequence parser, with proptest.
 //!
 //! - Arbitrary traffic: sequences of rpcs (GetSpec, CreateSession, Reset,
-//!   Step, StepSequence, Render, CloseSession, and raw bodies that are not valid
-//!   protobuf) with arbitrary field values, across a few sessions of an
+//!   Step, StepSequence, Render, CloseSession, and raw bodies that are not
+//!   valid protobuf) with arbitrary field values, across a few sessions of an
 //!   in-process server. Every answer is OK or a status whose code is one of
 //!   INVALID_ARGUMENT, NOT_FOUND, RESOURCE_EXHAUSTED, FAILED_PRECONDITION,
 //!   ABORTED, OUT_OF_RANGE or UNAUTHENTICATED, with a message that is not

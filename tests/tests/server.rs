@@ -316,6 +316,22 @@ fn in_sequence(index: u32) -> v1::SequenceAction {
     }
 }
 
+/// Runs action `index` in session `a` and in its twin `b`, and checks that
+/// they answer alike: the same requests have run in both.
+async fn assert_twins(c: &mut SimulatorClient<Channel>, a: &str, b: &str, index: u32) {
+    let x = c
+        .step(discrete(a, index, false))
+        .await
+        .unwrap()
+        .into_inner();
+    let y = c
+        .step(discrete(b, index, false))
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(x, y, "action {index} in {a} and in its twin");
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_step_sequence_answers_as_its_steps_would() {
     let server = TestServer::start(ServerConfig::default()).await;
@@ -347,11 +363,11 @@ async fn a_step_sequence_answers_as_its_steps_would() {
         assert_eq!(a, b, "behavior {i} of the cycle");
         assert!(b.trajectory.len() >= 2, "behavior {i}: its samples");
     }
-    // The object was held from the lift to the lowering.
-    assert!(
-        r.steps[2].true_state.as_ref().unwrap().object_position[2] > 0.1,
-        "the lift raised the stick"
-    );
+    // The stick was up from the lift (2) to the lowering (7).
+    for (i, step) in r.steps.iter().enumerate() {
+        let z = step.true_state.as_ref().unwrap().object_position[2];
+        assert_eq!(z > 0.1, (2..7).contains(&i), "behavior {i}: z {z}");
+    }
     // Without include_trajectory, no samples; the session goes on from
     // where the sequence left it, as after the Steps.
     let mut once = sequence(&by_sequence, vec![in_sequence(0)]);
@@ -425,26 +441,14 @@ async fn a_bad_step_sequence_is_refused_whole_and_runs_nothing() {
         );
     }
     // Nothing ran: the session's next behavior is its twin's first.
-    let a = c.step(discrete(&s, 8, false)).await.unwrap().into_inner();
-    let b = c
-        .step(discrete(&twin, 8, false))
-        .await
-        .unwrap()
-        .into_inner();
-    assert_eq!(a, b);
+    assert_twins(&mut c, &s, &twin, 8).await;
     // 64 behaviors are taken; with their trajectories, 64 touches could
     // pass 3 MiB of samples and are refused before any runs.
     let mut touches = sequence(&s, vec![in_sequence(8); 64]);
     let e = c.step_sequence(touches.clone()).await.unwrap_err();
     assert_eq!(e.code(), Code::InvalidArgument, "{}", e.message());
     assert!(e.message().contains("at most 3 MiB"), "{}", e.message());
-    let a = c.step(discrete(&s, 13, false)).await.unwrap().into_inner();
-    let b = c
-        .step(discrete(&twin, 13, false))
-        .await
-        .unwrap()
-        .into_inner();
-    assert_eq!(a, b, "nothing ran");
+    assert_twins(&mut c, &s, &twin, 13).await;
     touches.include_trajectory = false;
     let r = c.step_sequence(touches).await.unwrap().into_inner();
     assert_eq!(r.steps.len(), 64);
@@ -478,13 +482,7 @@ async fn a_retried_step_sequence_runs_once() {
     let mut once = sequence(&twin, req.actions.clone());
     once.request_id = 1;
     c.step_sequence(once).await.unwrap();
-    let a = c.step(discrete(&s, 12, false)).await.unwrap().into_inner();
-    let b = c
-        .step(discrete(&twin, 12, false))
-        .await
-        .unwrap()
-        .into_inner();
-    assert_eq!(a, b);
+    assert_twins(&mut c, &s, &twin, 12).await;
     server.shutdown().await;
 }
 
