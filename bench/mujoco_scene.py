@@ -3,8 +3,21 @@
 
 The MJCF is generated from the constants of world/src/robot.rs, scene.rs and
 catalogue.rs (copied below): the table, the 5-joint arm with its two slide
-fingers, and the stick. The script prints, as `key: value` lines for
-bench/side_by_side.sh, for each solver setting:
+fingers, and the stick. The arm is modelled two ways (--arm):
+
+  stiff:   as the world models it: the links are mocap bodies (MuJoCo's
+           kinematic bodies) posed every step from the commanded joints by
+           forward kinematics; the hand, which must carry what it grasps by
+           friction, is driven as Gymnasium-Robotics' Fetch drives its
+           gripper: a free body welded to a mocap target (a mocap body has no
+           velocity, so its contacts would not drag a grasped object). The
+           weld's time constant is 2 dt, the stiffest MuJoCo advises. The
+           fingers are force-limited slide actuators on the hand.
+  dynamic: the arm as a chain of hinge joints with position servos (the
+           world's arm before it was made stiff).
+
+The script prints, as `key: value` lines for bench/side_by_side.sh, for each
+arm and solver setting:
 
   (a) physics steps/s idle: arm at its start pose, stick on the table;
   (b) steps/s holding the stick 20 cm above the table, and the grasp spread:
@@ -19,7 +32,7 @@ stick over N windows of --window-s seconds each (the median window), each
 window a run of loops that start again from the stick just grasped: timed
 as bench/side_by_side.sh --api times a sim-server process.
 
-    python3 bench/mujoco_scene.py [--settings default|elliptic|both] [--windows N]
+    python3 bench/mujoco_scene.py [--arm stiff|dynamic|both] [--settings default|elliptic|both] [--windows N]
 """
 
 import argparse
@@ -85,9 +98,63 @@ def box(name, half, pos, density, friction, contype, conaffinity):
     )
 
 
+def fingers_xml(arm):
+    fl, ft, fw = FINGER_SIZE
+    return f"""
+              <body name="left_finger">
+                <joint name="left_finger" type="slide" axis="0 1 0" range="0 {MAX_OPENING / 2}" limited="true"/>
+                {box("left_finger", (fl / 2, ft / 2, fw / 2), (PALM_OFFSET + fl / 2, ft / 2, 0), 4000, **arm)}
+              </body>
+              <body name="right_finger">
+                <joint name="right_finger" type="slide" axis="0 -1 0" range="0 {MAX_OPENING / 2}" limited="true"/>
+                {box("right_finger", (fl / 2, ft / 2, fw / 2), (PALM_OFFSET + fl / 2, -ft / 2, 0), 4000, **arm)}
+              </body>"""
+
+
+FINGER_ACTUATORS = f"""
+    <position name="left_finger" joint="left_finger" kp="{FINGER_STIFFNESS}" kv="{FINGER_DAMPING}"
+              forcerange="{-FINGER_MAX_FORCE} {FINGER_MAX_FORCE}" forcelimited="true"/>
+    <position name="right_finger" joint="right_finger" kp="{FINGER_STIFFNESS}" kv="{FINGER_DAMPING}"
+              forcerange="{-FINGER_MAX_FORCE} {FINGER_MAX_FORCE}" forcelimited="true"/>"""
+
+
+def mjcf_stiff(solver_opts, stick_pos, stick_quat=(1, 0, 0, 0)):
+    """The stiff arm: every link a mocap body, posed by set_arm()."""
+    arm = dict(friction=1.0, contype=A, conaffinity=T | O)
+    sp = " ".join(f"{v:g}" for v in stick_pos)
+    sq = " ".join(f"{v:g}" for v in stick_quat)
+    return f"""
+<mujoco model="binding-affordances-stiff">
+  <compiler angle="radian"/>
+  <option timestep="{DT}" gravity="0 0 {-GRAVITY}" integrator="implicitfast" {solver_opts}/>
+  <worldbody>
+    {box("table", (TABLE_HALF[0], TABLE_HALF[1], 0.025), (TABLE_CENTRE_X, 0, -0.025), 1000, 0.5, T, A | O)}
+    {box("floor", (4, 4, 0.05), (TABLE_CENTRE_X, 0, FLOOR_HEIGHT - 0.05), 1000, 0.5, T, O)}
+    <body name="waist" mocap="true">{box("waist", (0.05, 0.05, 0.11), (0, 0, 0.13), 1000, **arm)}</body>
+    <body name="upper_arm" mocap="true">{box("upper_arm", (0.125, 0.03, 0.03), (0.125, 0, 0), 2000, **arm)}</body>
+    <body name="forearm" mocap="true">{box("forearm", (0.12, 0.025, 0.025), (0.125, 0, 0), 2000, **arm)}</body>
+    <body name="wrist" mocap="true">{box("wrist", (0.015, 0.03, 0.03), (0.015, 0, 0), 2000, **arm)}</body>
+    <body name="hand_target" mocap="true"/>
+    <body name="hand">
+      <freejoint name="hand"/>
+      {box("palm", (0.025, 0.055, 0.02), (PALM_OFFSET - 0.025, 0, 0), 2000, **arm)}{fingers_xml(arm)}
+    </body>
+    <body name="stick" pos="{sp}" quat="{sq}">
+      <freejoint/>
+      {box("stick", tuple(s / 2 for s in STICK_SIZE), (0, 0, 0), WOOD_DENSITY, WOOD_FRICTION, O, T | A)}
+    </body>
+  </worldbody>
+  <equality>
+    <weld body1="hand_target" body2="hand" solref="{2 * DT:g} 1"/>
+  </equality>
+  <actuator>{FINGER_ACTUATORS}
+  </actuator>
+</mujoco>
+"""
+
+
 def mjcf(solver_opts, stick_pos, stick_quat=(1, 0, 0, 0)):
     """The scene as MJCF text. Gains are set after loading (see gains())."""
-    fl, ft, fw = FINGER_SIZE
     arm = dict(friction=1.0, contype=A, conaffinity=T | O)
     lim = [f"{lo:g} {hi:g}" for lo, hi in JOINT_LIMITS]
     sp = " ".join(f"{v:g}" for v in stick_pos)
@@ -113,15 +180,7 @@ def mjcf(solver_opts, stick_pos, stick_quat=(1, 0, 0, 0)):
             {box("wrist", (0.015, 0.03, 0.03), (0.015, 0, 0), 2000, **arm)}
             <body name="hand">
               <joint name="wrist_roll" type="hinge" axis="1 0 0" range="{lim[4]}" limited="true"/>
-              {box("palm", (0.025, 0.055, 0.02), (PALM_OFFSET - 0.025, 0, 0), 2000, **arm)}
-              <body name="left_finger">
-                <joint name="left_finger" type="slide" axis="0 1 0" range="0 {MAX_OPENING / 2}" limited="true"/>
-                {box("left_finger", (fl / 2, ft / 2, fw / 2), (PALM_OFFSET + fl / 2, ft / 2, 0), 4000, **arm)}
-              </body>
-              <body name="right_finger">
-                <joint name="right_finger" type="slide" axis="0 -1 0" range="0 {MAX_OPENING / 2}" limited="true"/>
-                {box("right_finger", (fl / 2, ft / 2, fw / 2), (PALM_OFFSET + fl / 2, -ft / 2, 0), 4000, **arm)}
-              </body>
+              {box("palm", (0.025, 0.055, 0.02), (PALM_OFFSET - 0.025, 0, 0), 2000, **arm)}{fingers_xml(arm)}
             </body>
           </body>
         </body>
@@ -137,11 +196,7 @@ def mjcf(solver_opts, stick_pos, stick_quat=(1, 0, 0, 0)):
     <position name="shoulder" joint="shoulder"/>
     <position name="elbow" joint="elbow"/>
     <position name="wrist_pitch" joint="wrist_pitch"/>
-    <position name="wrist_roll" joint="wrist_roll"/>
-    <position name="left_finger" joint="left_finger" kp="{FINGER_STIFFNESS}" kv="{FINGER_DAMPING}"
-              forcerange="{-FINGER_MAX_FORCE} {FINGER_MAX_FORCE}" forcelimited="true"/>
-    <position name="right_finger" joint="right_finger" kp="{FINGER_STIFFNESS}" kv="{FINGER_DAMPING}"
-              forcerange="{-FINGER_MAX_FORCE} {FINGER_MAX_FORCE}" forcelimited="true"/>
+    <position name="wrist_roll" joint="wrist_roll"/>{FINGER_ACTUATORS}
   </actuator>
 </mujoco>
 """
@@ -172,27 +227,71 @@ def grip_point(q):
     return np.array([r * math.cos(q[0]), r * math.sin(q[0]), z])
 
 
+def _rot(axis, angle):
+    c, s = math.cos(angle), math.sin(angle)
+    if axis == "x":
+        return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    if axis == "y":
+        return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def link_poses(q):
+    """scene.rs's link_poses: each link frame's (position, rotation matrix)."""
+    steps = [
+        ((0, 0, 0), "z", q[0]),
+        ((0, 0, SHOULDER_HEIGHT), "y", q[1]),
+        ((UPPER_ARM, 0, 0), "y", q[2]),
+        ((FOREARM, 0, 0), "y", q[3]),
+        ((0, 0, 0), "x", q[4]),
+    ]
+    pos, rot, out = np.zeros(3), np.eye(3), []
+    for offset, axis, angle in steps:
+        pos = pos + rot @ np.array(offset, dtype=float)
+        rot = rot @ _rot(axis, angle)
+        out.append((pos.copy(), rot.copy()))
+    return out
+
+
 # --- The simulation ------------------------------------------------------------
 
 
+LINKS = ("waist", "upper_arm", "forearm", "wrist", "hand_target")
+
+
 class Scene:
-    def __init__(self, settings, pose, fingers, stick_pos):
-        self.model = mujoco.MjModel.from_xml_string(mjcf(SETTINGS[settings], stick_pos))
+    def __init__(self, settings, pose, fingers, stick_pos, arm="dynamic"):
+        self.stiff = arm == "stiff"
+        xml = (mjcf_stiff if self.stiff else mjcf)(SETTINGS[settings], stick_pos)
+        self.model = mujoco.MjModel.from_xml_string(xml)
         self.data = mujoco.MjData(self.model)
         m, d = self.model, self.data
-        self.arm_q = [m.joint(n).qposadr[0] for n in ("waist", "shoulder", "elbow", "wrist_pitch", "wrist_roll")]
         self.finger_q = [m.joint(n).qposadr[0] for n in ("left_finger", "right_finger")]
         self.finger_v = [m.joint(n).dofadr[0] for n in ("left_finger", "right_finger")]
+        self.finger_ctrl = [m.actuator(n).id for n in ("left_finger", "right_finger")]
         self.hand = m.body("hand").id
         self.stick = m.body("stick").id
-        d.qpos[self.arm_q] = solve_ik(START_GRIP_POINT, math.pi / 2, 0.0)
-        self.gains()
-        d.qpos[self.arm_q] = pose
+        if self.stiff:
+            self.mocap = [m.body_mocapid[m.body(n).id] for n in LINKS]
+            pos, rot = link_poses(pose)[4]
+            quat = np.zeros(4)
+            mujoco.mju_mat2Quat(quat, rot.flatten())
+            a = m.joint("hand").qposadr[0]
+            d.qpos[a : a + 3], d.qpos[a + 3 : a + 7] = pos, quat
+        else:
+            self.arm_q = [m.joint(n).qposadr[0] for n in ("waist", "shoulder", "elbow", "wrist_pitch", "wrist_roll")]
+            d.qpos[self.arm_q] = solve_ik(START_GRIP_POINT, math.pi / 2, 0.0)
+            self.gains()
+            d.qpos[self.arm_q] = pose
         d.qpos[self.finger_q] = fingers
         self.cmd = np.array(pose, dtype=float)
         self.set_arm(self.cmd)
-        d.ctrl[5:7] = fingers
+        d.ctrl[self.finger_ctrl] = fingers
         mujoco.mj_forward(m, d)
+
+    def arm(self):
+        """The arm's joint positions: the commanded ones for the stiff arm."""
+        return self.cmd if self.stiff else self.data.qpos[self.arm_q]
 
     def gains(self):
         """Position gains as rapier's acceleration-based motor: stiffness and
@@ -213,7 +312,14 @@ class Scene:
 
     def set_arm(self, q):
         self.cmd = np.array(q, dtype=float)
-        self.data.ctrl[0:5] = self.cmd
+        if self.stiff:
+            quat = np.zeros(4)
+            for i, (pos, rot) in zip(self.mocap, link_poses(self.cmd)):
+                self.data.mocap_pos[i] = pos
+                mujoco.mju_mat2Quat(quat, rot.flatten())
+                self.data.mocap_quat[i] = quat
+        else:
+            self.data.ctrl[0:5] = self.cmd
 
     def step(self, n=1):
         for _ in range(n):
@@ -223,10 +329,10 @@ class Scene:
         """Drive both fingers FINGER_SQUEEZE past their mean travel (the world's
         finger motors before the fingers left its multibody)."""
         mean = self.data.qpos[self.finger_q].mean()
-        self.data.ctrl[5:7] = mean - FINGER_SQUEEZE
+        self.data.ctrl[self.finger_ctrl] = mean - FINGER_SQUEEZE
 
     def tracking_error(self):
-        return np.max(np.abs(self.data.qpos[self.arm_q] - self.cmd))
+        return np.max(np.abs(self.arm() - self.cmd))
 
     def settle(self, on_step=None):
         for _ in range(SETTLE_STEPS):
@@ -248,7 +354,7 @@ class Scene:
 
     def stick_from_grip(self):
         """The stick's centre minus the grip point (m, world frame)."""
-        return self.data.xpos[self.stick] - grip_point(self.data.qpos[self.arm_q])
+        return self.data.xpos[self.stick] - grip_point(self.arm())
 
     def joint_move(self, target):
         """world.rs's joint_move: smoothstep path at JOINT_SPEED peak, then
@@ -309,18 +415,18 @@ def rate(scene, steps, repeats):
 STICK_ON_TABLE = (0.30, 0.0, STICK_SIZE[2] / 2)
 
 
-def idle(settings, steps, repeats):
-    s = Scene(settings, solve_ik(START_GRIP_POINT, math.pi / 2, 0.0), START_OPENING / 2, STICK_ON_TABLE)
+def idle(settings, steps, repeats, arm):
+    s = Scene(settings, solve_ik(START_GRIP_POINT, math.pi / 2, 0.0), START_OPENING / 2, STICK_ON_TABLE, arm)
     s.step(200)
     return rate(s, steps, repeats)
 
 
-def grasped(settings):
+def grasped(settings, arm):
     """Fingers around the stick on the table, closed, lifted 20 cm."""
     # Fingertips 3 mm above the table, hand pointing down, fingers across the
     # stick (which lies along x): the stick is between the fingers at start.
     down = solve_ik((STICK_ON_TABLE[0], 0.0, 0.003), math.pi / 2, 0.0)
-    s = Scene(settings, down, START_OPENING / 2, STICK_ON_TABLE)
+    s = Scene(settings, down, START_OPENING / 2, STICK_ON_TABLE, arm)
     s.step(100)
     for _ in range(60):  # close-gripper: squeeze past the mean travel
         s.squeeze()
@@ -330,21 +436,21 @@ def grasped(settings):
     return s
 
 
-def holding(settings, steps, repeats):
+def holding(settings, steps, repeats, arm):
     """Steps/s holding the stick, how far (cm) it slid relative to the grip
     point over the timed steps, and whether it is still between the fingers."""
-    s = grasped(settings)
+    s = grasped(settings, arm)
     before = s.stick_from_grip()
     steps_per_s = rate(s, steps, repeats)
     after = s.stick_from_grip()
     return steps_per_s, np.linalg.norm(after - before) * 100, np.linalg.norm(after) < 0.04
 
 
-def windows(settings, steps, count, seconds):
+def windows(settings, steps, count, seconds, arm):
     """Median steps/s over `count` windows of `seconds` each, holding the
     stick: loops of `steps` steps, each from the state just after the grasp
     (copied back, inside the timing), until the window's time is up."""
-    s = grasped(settings)
+    s = grasped(settings, arm)
     m, d = s.model, s.data
     start = mujoco.MjData(m)
     mujoco.mj_copyData(start, m, d)
@@ -366,10 +472,10 @@ def windows(settings, steps, count, seconds):
     return statistics.median(rates), held
 
 
-def shaken(settings):
+def shaken(settings, arm):
     """The worst hand-frame spread (cm) over rotate-arm, rotate-wrist and
     pitch-wrist, +-20 deg each, and whether the stick is still held."""
-    s = grasped(settings)
+    s = grasped(settings, arm)
     worst = 0.0
     for joint, delta in ((0, 20), (4, 20), (3, -20), (0, -20), (4, -20), (3, 20)):
         target = s.cmd.copy()
@@ -380,6 +486,7 @@ def shaken(settings):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--arm", choices=["stiff", "dynamic", "both"], default="both")
     ap.add_argument("--settings", choices=["default", "elliptic", "both"], default="both")
     ap.add_argument("--steps", type=int, default=2000, help="steps per timed loop")
     ap.add_argument("--repeats", type=int, default=7, help="timed loops per figure (median)")
@@ -389,21 +496,22 @@ def main():
     if args.steps < 1 or args.repeats < 1 or args.windows < 0 or not 0 < args.window_s <= 600:
         ap.error("--steps and --repeats must be at least 1, --windows at least 0, --window-s in (0, 600]")
     names = ["default", "elliptic"] if args.settings == "both" else [args.settings]
+    arms = ["stiff", "dynamic"] if args.arm == "both" else [args.arm]
     print(f"engine: mujoco {mujoco.__version__}")
-    for name in names:
+    for arm, name in [(a, n) for a in arms for n in names]:
         opts = SETTINGS[name] or "pyramidal cones, impratio 1"
-        print(f"[{name}]")
+        print(f"[{arm} {name}]")
         print(f"settings: {opts.replace('=', ' ').replace(chr(34), '')}, Newton, implicitfast, dt {DT}")
-        print(f"steps_per_s_idle: {idle(name, args.steps, args.repeats):.0f}")
-        sps, slip, held = holding(name, args.steps, args.repeats)
+        print(f"steps_per_s_idle: {idle(name, args.steps, args.repeats, arm):.0f}")
+        sps, slip, held = holding(name, args.steps, args.repeats, arm)
         print(f"steps_per_s_grasping: {sps:.0f}")
         print(f"hold_slip_cm: {slip:.2f} over {args.steps * args.repeats} steps")
         print(f"hold_held: {'yes' if held else 'no'}")
         if args.windows:
-            sps, held = windows(name, args.steps, args.windows, args.window_s)
+            sps, held = windows(name, args.steps, args.windows, args.window_s, arm)
             print(f"steps_per_s_grasping_windows: {sps:.0f} (median of {args.windows} windows of {args.window_s:g} s)")
             print(f"windows_held: {'yes' if held else 'no'}")
-        worst, held = shaken(name)
+        worst, held = shaken(name, arm)
         print(f"grasp_spread_cm: {worst:.2f}")
         print(f"grasp_held: {'yes' if held else 'no'}")
         sys.stdout.flush()

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Physics steps/s and grasp spread of this project's world (rapier3d) and of
 # the same scene in MuJoCo (bench/mujoco_scene.py), one after the other, as
-# one table. See bench/README.md.
+# one table. MuJoCo runs the scene twice: with the arm stiff, as the world
+# models it (like for like), and with a dynamic arm of position servos (a
+# second row). See bench/README.md.
 #
 #   bench/side_by_side.sh              # from anywhere in the repository
 #   bench/side_by_side.sh --rounds 5   # 5 rounds, rapier then MuJoCo in each:
@@ -138,9 +140,11 @@ awk '
     END {
         eng["rapier"] = engine[1]
         name["rapier"] = "ours (" ours ")"
-        name["default"] = "default (pyramidal, impratio 1)"
-        name["elliptic"] = "elliptic, impratio 10"
-        fmt = "%-15s %-32s %14s %18s %18s %14s\n"
+        name["stiff default"] = "stiff arm, pyramidal, impratio 1"
+        name["stiff elliptic"] = "stiff arm, elliptic, impratio 10"
+        name["dynamic default"] = "dynamic arm, pyramidal, impratio 1"
+        name["dynamic elliptic"] = "dynamic arm, elliptic, impratio 10"
+        fmt = "%-15s %-36s %14s %18s %18s %14s\n"
         printf fmt, "engine", "settings", "steps/s idle", "steps/s grasping", "grasp spread (cm)", "held (hold/shake)"
         for (i = 1; i <= n; i++) {
             s = order[i]
@@ -151,7 +155,7 @@ awk '
         for (i = 1; i <= n; i++) {
             s = order[i]
             if (s == "rapier") continue
-            printf "ours/MuJoCo %-32s idle %.2f   grasping %.2f\n", name[s] ":", idle["rapier"] / idle[s], grasp["rapier"] / grasp[s]
+            printf "ours/MuJoCo %-36s idle %.2f   grasping %.2f\n", name[s] ":", idle["rapier"] / idle[s], grasp["rapier"] / grasp[s]
         }
     }
 ' "$tmp/rapier.txt" "$tmp/mujoco.txt" | tee "$tmp/table-$round.txt"
@@ -162,21 +166,23 @@ if [ "$api" = 1 ]; then
     awk -v windows="$windows" -v window_s="$window_s" -v mode="$mode" "$median_awk"'
         FNR == 1 { file++ }
         file == 1 && /^steps_per_s_cycle:/ { cycle = $2 }
-        file == 2 && /^\[elliptic\]/ { elliptic = 1 }
-        file == 2 && elliptic && /^steps_per_s_grasping:/ { mj = $2 }
-        file == 2 && elliptic && /^steps_per_s_grasping_windows:/ { mjw = $2 }
-        file == 2 && elliptic && /^windows_held:/ { mjw_held = $2 }
+        file == 2 && /^\[/ { section = $0 }
+        file == 2 && section == "[stiff elliptic]" && /^steps_per_s_grasping:/ { stiff = $2 }
+        file == 2 && section == "[dynamic elliptic]" && /^steps_per_s_grasping:/ { mj = $2 }
+        file == 2 && section == "[dynamic elliptic]" && /^steps_per_s_grasping_windows:/ { mjw = $2 }
+        file == 2 && section == "[dynamic elliptic]" && /^windows_held:/ { mjw_held = $2 }
         file == 3 && $1 == "1" && NF >= 8 { sim[++n] = $3; held[n] = $4; if ($NF != "0") errors++ }
         END {
-            if (n != windows || mj == "" || mjw == "" || cycle == "") { print "through the API: the load run gave " n " of " windows " windows" > "/dev/stderr"; exit 1 }
+            if (n != windows || mj == "" || mjw == "" || stiff == "" || cycle == "") { print "through the API: the load run gave " n " of " windows " windows" > "/dev/stderr"; exit 1 }
             if (errors) { print "through the API: " errors " windows had errors" > "/dev/stderr"; exit 1 }
             if (mjw_held != "yes") { print "MuJoCo dropped the stick during its timed windows: its windowed figure is of another workload" > "/dev/stderr"; exit 1 }
             steps = median(sim, n) / 0.005
             how = (mode == "step") ? "a Step a behavior" : "a StepSequence a cycle"
             printf "through the API, %s (one client, %d windows of %g s, median): %.0f steps/s, held %s %% of the simulated time\n", how, n, window_s, steps, median(held, n)
             printf "through the API, %s/the same cycle in process (%.0f steps/s): %.2f\n", how, cycle, steps / cycle
-            printf "through the API, %s/MuJoCo elliptic, impratio 10: grasping %.2f\n", how, steps / mj
-            printf "through the API, %s/MuJoCo elliptic, impratio 10, timed over the same windows (%.0f steps/s): grasping %.2f\n", how, mjw, steps / mjw
+            printf "through the API, %s/MuJoCo stiff arm, elliptic, impratio 10: grasping %.2f\n", how, steps / stiff
+            printf "through the API, %s/MuJoCo dynamic arm, elliptic, impratio 10: grasping %.2f\n", how, steps / mj
+            printf "through the API, %s/MuJoCo dynamic arm, elliptic, impratio 10, timed over the same windows (%.0f steps/s): grasping %.2f\n", how, mjw, steps / mjw
         }
     ' "$tmp/rapier.txt" "$tmp/mujoco.txt" "$tmp/api-$mode.txt" | tee -a "$tmp/table-$round.txt"
     done
@@ -186,19 +192,23 @@ done
 
 # --- Over the rounds -------------------------------------------------------------
 if [ "$rounds" -gt 1 ]; then
-    tables | grep '^ours/MuJoCo elliptic' | awk "$median_awk"'
+    for arm in stiff dynamic; do
+    tables | grep "^ours/MuJoCo $arm arm, elliptic" | awk -v arm="$arm" "$median_awk"'
         { idle[NR] = $(NF - 2); grasp[NR] = $NF }
         END {
-            printf "ours/MuJoCo elliptic over %d rounds, grasping:", NR
+            printf "ours/MuJoCo %s arm, elliptic over %d rounds, grasping:", arm, NR
             for (i = 1; i <= NR; i++) printf " %s", grasp[i]
             printf "   median %.2f\n", median(grasp, NR)
-            printf "ours/MuJoCo elliptic over %d rounds, idle:    ", NR
+            printf "ours/MuJoCo %s arm, elliptic over %d rounds, idle:    ", arm, NR
             for (i = 1; i <= NR; i++) printf " %s", idle[i]
             printf "   median %.2f\n", median(idle, NR)
         }'
+    done
     if [ "$api" = 1 ]; then
-        for what in "a Step a behavior/MuJoCo elliptic, impratio 10:" "a Step a behavior/MuJoCo elliptic, impratio 10, timed" \
-            "a StepSequence a cycle/MuJoCo elliptic, impratio 10:" "a StepSequence a cycle/MuJoCo elliptic, impratio 10, timed"; do
+        for what in "a Step a behavior/MuJoCo stiff arm, elliptic, impratio 10:" "a Step a behavior/MuJoCo dynamic arm, elliptic, impratio 10:" \
+            "a Step a behavior/MuJoCo dynamic arm, elliptic, impratio 10, timed" \
+            "a StepSequence a cycle/MuJoCo stiff arm, elliptic, impratio 10:" "a StepSequence a cycle/MuJoCo dynamic arm, elliptic, impratio 10:" \
+            "a StepSequence a cycle/MuJoCo dynamic arm, elliptic, impratio 10, timed"; do
         how="${what%:}"
         how="${how/, timed/, timed over the same windows}"
         tables | grep -F "through the API, $what" | awk -v how="$how" "$median_awk"'

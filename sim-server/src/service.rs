@@ -836,6 +836,55 @@ pub fn spec_with(catalogue: &Catalogue) -> v1::Spec {
         solver: Some(solver_spec(&affordance_world::scene::solver_settings())),
         max_sequence: MAX_SEQUENCE as u32,
         max_sequence_trajectory_bytes: MAX_SEQUENCE_TRAJECTORY_BYTES as u64,
+        arm: Some(arm_spec()),
+        motion_profiles: affordance_world::world::MOTION_PROFILES
+            .iter()
+            .map(|m| v1::MotionProfile {
+                name: m.name.to_string(),
+                summary: m.summary.to_string(),
+                peak_speed: decimal(m.peak_speed),
+                unit: m.unit.to_string(),
+                shape: m.shape.to_string(),
+            })
+            .collect(),
+        hand: Some(hand_spec()),
+    }
+}
+
+/// How the arm is modelled and what bounds its contacts, as published.
+fn arm_spec() -> v1::ArmSpec {
+    use affordance_world::{scene, world};
+    v1::ArmSpec {
+        model: scene::ARM_MODEL.to_string(),
+        servo_frequency_rad_s: decimal(scene::SERVO_FREQUENCY),
+        press_bound_n: decimal(scene::PRESS_BOUND),
+        press_filter_s: decimal(world::PRESS_FILTER),
+        table_stiffness_n_per_m: decimal(scene::TABLE_STIFFNESS),
+        grip_force_n: decimal(scene::GRIP_FORCE),
+        finger_max_force_n: decimal(scene::FINGER_MAX_FORCE),
+        finger_speed_m_s: decimal(scene::FINGER_SPEED),
+        settle_steps: world::SETTLE_STEPS,
+        settle_tolerance_rad: decimal(world::SETTLE_TOLERANCE),
+        back_off_m: decimal(world::BACK_OFF),
+        contact_settle_steps: world::CONTACT_SETTLE_STEPS,
+        slow_zone_m: decimal(world::SLOW_ZONE),
+        approach_clearance_m: decimal(world::APPROACH_CLEARANCE),
+    }
+}
+
+/// The hand's geometry, as published.
+fn hand_spec() -> v1::HandSpec {
+    use affordance_world::robot;
+    let [length, thickness, width] = robot::FINGER_SIZE;
+    v1::HandSpec {
+        finger_length_m: decimal(length),
+        finger_thickness_m: decimal(thickness),
+        finger_width_m: decimal(width),
+        min_opening_m: 0.0,
+        max_opening_m: decimal(robot::MAX_OPENING),
+        start_opening_m: decimal(robot::START_OPENING),
+        palm_offset_m: decimal(robot::PALM_OFFSET),
+        grip_offset_m: decimal(robot::GRIP_OFFSET),
     }
 }
 
@@ -877,6 +926,38 @@ mod tests {
         assert_eq!(solver.prediction_distance_m, 0.005);
         assert!(!solver.contact_recycling);
         assert_eq!(spec().dt, 0.005);
+    }
+
+    #[test]
+    fn the_spec_publishes_the_stiff_arm_its_motions_and_the_hand() {
+        let s = spec();
+        let arm = s.arm.unwrap();
+        assert!(arm.model.starts_with("stiff"), "{}", arm.model);
+        assert_eq!(arm.press_bound_n, 40.0);
+        assert_eq!(arm.table_stiffness_n_per_m, 100_000.0);
+        assert_eq!(arm.servo_frequency_rad_s, 100.0);
+        assert_eq!(arm.grip_force_n, 26.0);
+        assert_eq!(arm.settle_steps, 60);
+        assert_eq!(arm.back_off_m, 0.003);
+        let names: Vec<_> = s.motion_profiles.iter().map(|m| m.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "joint-move",
+                "home",
+                "release-rise",
+                "lift",
+                "approach",
+                "contact"
+            ]
+        );
+        let contact = &s.motion_profiles[5];
+        assert_eq!((contact.peak_speed, contact.unit.as_str()), (0.04, "m/s"));
+        let hand = s.hand.unwrap();
+        assert_eq!(hand.start_opening_m, 0.04);
+        assert_eq!(hand.max_opening_m, 0.08);
+        assert_eq!(hand.finger_length_m, 0.06);
+        assert_eq!(hand.grip_offset_m, 0.14);
     }
 
     #[test]

@@ -126,4 +126,7 @@ fn main() {
     let (spread, held) = grasp_spread(ObjectKind::Stick);
     println!("grasp_spread_cm: {spread:.2}");
     println!("grasp_held: {}", yes(held));
+    let (spread, held) = grasp_spread(ObjectKind::Dumbbell);
+    println!("grasp_spread_cm_dumbbell: {spread:.2}");
+    println!("grasp_held_dumbbell: {}", yes(held));
 }

@@ -1,12 +1,12 @@
-//! The scene as plain functions: the table, the arm as a multibody, an
+//! The scene as plain functions: the table, the arm as kinematic links, an
 //! object. The world, the tests and the benchmarks all build it here.
 
 use rapier3d::prelude::*;
 
 use crate::catalogue::ObjectKind;
 use crate::robot::{
-    ArmPose, ELBOW, FINGER_SIZE, FOREARM, JOINTS, LEFT_FINGER, Link, PALM_OFFSET, RIGHT_FINGER,
-    SHOULDER, SHOULDER_HEIGHT, UPPER_ARM, WAIST, WRIST_PITCH, WRIST_ROLL,
+    ArmPose, ELBOW, FINGER_SIZE, FOREARM, LEFT_FINGER, Link, PALM_OFFSET, RIGHT_FINGER, SHOULDER,
+    SHOULDER_HEIGHT, UPPER_ARM, WAIST, WRIST_PITCH, WRIST_ROLL,
 };
 
 /// Physics time step (s): 200 Hz, as in the paper.
@@ -14,12 +14,9 @@ pub const DT: f32 = 0.005;
 /// Gravity (m/s²), along −z.
 pub const GRAVITY: f32 = 9.81;
 
-/// Constraint solver iterations per step. rapier makes each one a substep
-/// and recomputes the arm's multibody dynamics in each, two thirds of a
-/// step's cost at two iterations: one substep runs 1.5–1.8 times as fast as
-/// two (bench/README.md). With
-/// the contact and grip settings below it keeps every grasp the physics
-/// tests pin (bench/README.md gives the margins over 48 placements).
+/// Constraint solver iterations per step. rapier makes each one a substep.
+/// With the contact and grip settings below one keeps every grasp the
+/// physics tests pin (bench/README.md gives the margins over 48 placements).
 pub const SOLVER_ITERATIONS: usize = 1;
 /// Internal stabilization iterations (rapier's default is 1).
 pub const STABILIZATION_ITERATIONS: usize = 0;
@@ -28,12 +25,10 @@ pub const STABILIZATION_ITERATIONS: usize = 0;
 pub const ALLOWED_PENETRATION: f32 = 0.0005;
 
 /// How close two colliders come before their contacts enter the solver (m).
-/// rapier's default, 2 cm, keeps every arm link within 2 cm of the table or
-/// the object in the solver, each contact row against the arm costing a
-/// solve of its multibody. 5 mm is about what the hand moves in a step at
-/// its fastest (h0's move home, high above the table) and 25 times what it
-/// moves in a touch's last centimetres; the main job takes about 14 % less
-/// time (0.86×).
+/// rapier's default, 2 cm, keeps every arm link within 2 cm of the object in
+/// the solver. 5 mm is about what the hand moves in a step at its fastest
+/// (h0's move home, high above the table) and 25 times what it moves in a
+/// touch's last centimetres.
 pub const PREDICTION_DISTANCE: f32 = 0.005;
 
 /// Natural frequency of the contact constraints between moving bodies (Hz):
@@ -50,19 +45,39 @@ pub const TABLE_CONTACT_FREQUENCY: f32 = 30.0;
 /// the table (rapier's default).
 pub const CONTACT_DAMPING_RATIO: f32 = 10.0;
 
-/// Arm joint motors: stiffness and damping of rapier's acceleration-based
-/// position motor (critically damped at 100 rad/s).
-pub const ARM_STIFFNESS: f32 = 1.0e4;
-/// See [`ARM_STIFFNESS`].
-pub const ARM_DAMPING: f32 = 200.0;
+/// The arm is stiff, as the position-servoed CRS A251 is: its links are
+/// kinematic bodies that follow the joint trajectories the motor schemas
+/// command, whatever pushes on them, and nothing the size of these objects
+/// deflects them. The joints follow their commands through the servo's
+/// closed-loop response, a critically damped second-order system of this
+/// natural frequency (rad/s): the response of the position motors the arm
+/// had before it was made stiff (stiffness 1e4 s⁻², damping 200 s⁻¹),
+/// without their sag under load. A joint's motion does not depend on what
+/// it touches: the behaviors stop the arm when the hand presses past
+/// [`PRESS_BOUND`].
+pub const SERVO_FREQUENCY: f32 = 100.0;
+/// How the arm is modelled, as `GetSpec` publishes it.
+pub const ARM_MODEL: &str = "stiff: kinematic links posed from position servos";
+/// The press bound (N): no contact force on the hand, nor that of a held
+/// object pressed onto the table, may pass it while the arm moves; a move
+/// that would press harder stops where it was a step earlier and ends
+/// BLOCKED. A grasp's squeeze is bounded by the gripper itself
+/// ([`FINGER_MAX_FORCE`]).
+pub const PRESS_BOUND: f32 = 40.0;
+/// Stiffness of the table top under the hand (N/m). A kinematic hand and the
+/// fixed table exchange no solver forces, so the world finds their contacts
+/// geometrically: each hand collider's deepest corner below the table top
+/// reads this stiffness times its depth on the sensor (or fingertip) that
+/// faces the table. 1e5 N/m (100 N per mm) is the order of a padded
+/// fingertip's contact stiffness (rubber pads of a few mm, Young's modulus
+/// of a few MPa, over a square centimetre), far softer than the laminate.
+pub const TABLE_STIFFNESS: f32 = 1.0e5;
 /// The gripper is a parallel gripper whose two fingers are coupled, as a
 /// linkage couples them: one coordinate, each finger's travel from the hand's
 /// midplane, that the world drives itself. The fingers are colliders of the
-/// hand's body, moved along its y axis, not links of the arm's multibody: as
-/// links they were two of its seven degrees of freedom and about a third of
-/// a step's cost (bench/README.md). Closing squeezes with this force (N), the
-/// mean of the two inner faces' contact forces; opening presses outward with
-/// it on the outer faces.
+/// hand's body, moved along its y axis. Closing squeezes with this force
+/// (N), the mean of the two inner faces' contact forces; opening presses
+/// outward with it on the outer faces.
 pub const GRIP_FORCE: f32 = 26.0;
 /// The force bound (N): holding an opening, the fingers stop before the mean
 /// of the two faces' forces passes it; one finger that pushes something along
@@ -71,22 +86,16 @@ pub const GRIP_FORCE: f32 = 26.0;
 /// something): the mean of the inner faces' forces less that of the outer
 /// faces', as a linkage sums them.
 pub const FINGER_MAX_FORCE: f32 = 30.0;
-/// How near its limit (rad) a joint's limit constraint is on. rapier builds
-/// a limit's constraint every step, an LU solve of the arm's multibody,
-/// whether or not the joint is anywhere near the limit, and the constraint
-/// acts only past it: on within 0.1 rad (a joint would need 20 rad/s to
-/// cross that in a step), the limits hold as before, the physics is
-/// bit-identical, and a step holding the stick costs 3.3 % fewer
-/// instructions (`bench/instructions.sh`).
-pub const LIMIT_WATCH: f32 = 0.1;
 /// Finger speed with nothing in the way (m/s).
 pub const FINGER_SPEED: f32 = 0.1;
 /// How fast the contact force of a finger pressed into what it holds grows,
-/// per metre pressed in beyond where the force stays as it is (N a step per
-/// m): what the solver's contacts do with the hand's two faces on either side
-/// of one object, measured on the mallet and the spindle with the solver
-/// settings below; other settings need it measured again.
-pub const GRIP_FORCE_GROWTH: f32 = 4500.0;
+/// per metre pressed in beyond where the force stays as it is, per kilogram
+/// of the object (N a step per m per kg). Against a kinematic finger rapier's
+/// soft contact corrects a penetration with an impulse proportional to the
+/// object's effective mass, so the growth is proportional to the mass; the
+/// constant is measured with the solver settings below (bench/README.md,
+/// the squeeze across masses); other settings need it measured again.
+pub const GRIP_GROWTH_PER_KG: f32 = 48_000.0;
 /// The share of the gap between the squeeze and its target that the gripper
 /// closes a step.
 pub const GRIP_RESPONSE: f32 = 0.2;
@@ -119,7 +128,7 @@ pub struct PhysicsSets {
     pub colliders: ColliderSet,
     /// Impulse joints (none in this scene).
     pub impulse_joints: ImpulseJointSet,
-    /// The arm.
+    /// Multibody joints (none in this scene: the arm is kinematic).
     pub multibody_joints: MultibodyJointSet,
     /// Islands.
     pub islands: IslandManager,
@@ -241,18 +250,17 @@ pub fn solver_settings() -> SolverSettings {
 /// Handles of the arm's parts.
 #[derive(Clone, Copy, Debug)]
 pub struct ArmHandles {
-    /// The fixed base, the multibody's root.
-    pub base: RigidBodyHandle,
-    /// Waist, upper arm, forearm, wrist, hand (the arm's [`Link`]s, in order).
+    /// Waist, upper arm, forearm, wrist, hand (the arm's [`Link`]s, in
+    /// order): kinematic bodies posed by [`link_poses`].
     pub links: [RigidBodyHandle; 5],
-    /// The five arm joints, in chain order.
-    pub joints: [MultibodyJointHandle; 5],
     /// The palm collider (the fifth tactile sensor).
     pub palm: ColliderHandle,
     /// The finger colliders, left (+y of the hand) and right: colliders of
     /// the hand's body, which the gripper slides along the hand's y axis
     /// ([`finger_pose`]).
     pub finger_colliders: [ColliderHandle; 2],
+    /// The table top's collider.
+    pub table: ColliderHandle,
 }
 
 impl ArmHandles {
@@ -300,13 +308,13 @@ pub fn build_robot_scene(pose: &ArmPose, finger: f32) -> (PhysicsSets, ArmHandle
     let mut s = PhysicsSets::new();
 
     // --- Table and floor ---------------------------------------------------
-    let table = s.bodies.insert(RigidBodyBuilder::fixed());
-    s.colliders.insert_with_parent(
+    let table_body = s.bodies.insert(RigidBodyBuilder::fixed());
+    let table = s.colliders.insert_with_parent(
         ColliderBuilder::cuboid(TABLE_HALF[0], TABLE_HALF[1], 0.025)
             .translation(Vector::new(TABLE_CENTRE_X, 0.0, -0.025))
             .friction(0.5)
             .collision_groups(groups(G_TABLE, G_ARM | G_HAND | G_OBJECT)),
-        table,
+        table_body,
         &mut s.bodies,
     );
     s.colliders.insert_with_parent(
@@ -314,22 +322,25 @@ pub fn build_robot_scene(pose: &ArmPose, finger: f32) -> (PhysicsSets, ArmHandle
             .translation(Vector::new(TABLE_CENTRE_X, 0.0, FLOOR_HEIGHT - 0.05))
             .friction(0.5)
             .collision_groups(groups(G_TABLE, G_OBJECT)),
-        table,
+        table_body,
         &mut s.bodies,
     );
 
-    // --- Arm links -----------------------------------------------------------
+    // --- Arm links ---------------------------------------------------------
+    // Kinematic bodies: the world poses them from the joints every step.
+    // Against the fixed table they make no contacts (rapier pairs kinematic
+    // bodies only with dynamic ones): the world reads the hand's contacts
+    // with the table geometrically.
     let arm_groups = groups(G_ARM, G_TABLE | G_OBJECT);
     let hand_groups = groups(G_HAND, G_TABLE | G_OBJECT);
-    let base = s.bodies.insert(RigidBodyBuilder::fixed());
-    let link = |s: &mut PhysicsSets, half: [f32; 3], centre: [f32; 3], density: f32, g| {
+    let poses = link_poses(pose);
+    let link = |s: &mut PhysicsSets, i: usize, half: [f32; 3], centre: [f32; 3], g| {
         let body = s
             .bodies
-            .insert(RigidBodyBuilder::dynamic().can_sleep(false));
+            .insert(RigidBodyBuilder::kinematic_position_based().pose(poses[i]));
         let collider = s.colliders.insert_with_parent(
             ColliderBuilder::cuboid(half[0], half[1], half[2])
                 .translation(Vector::from(centre))
-                .density(density)
                 .friction(1.0)
                 .collision_groups(g),
             body,
@@ -337,48 +348,35 @@ pub fn build_robot_scene(pose: &ArmPose, finger: f32) -> (PhysicsSets, ArmHandle
         );
         (body, collider)
     };
-    let (waist, _) = link(
-        &mut s,
-        [0.05, 0.05, 0.11],
-        [0.0, 0.0, 0.13],
-        1000.0,
-        arm_groups,
-    );
+    let (waist, _) = link(&mut s, 0, [0.05, 0.05, 0.11], [0.0, 0.0, 0.13], arm_groups);
     let (upper, _) = link(
         &mut s,
+        1,
         [0.125, 0.03, 0.03],
         [0.125, 0.0, 0.0],
-        2000.0,
         arm_groups,
     );
     let (fore, _) = link(
         &mut s,
+        2,
         [0.12, 0.025, 0.025],
         [0.125, 0.0, 0.0],
-        2000.0,
         arm_groups,
     );
     let (wrist, _) = link(
         &mut s,
+        3,
         [0.015, 0.03, 0.03],
         [0.015, 0.0, 0.0],
-        2000.0,
         arm_groups,
     );
     // The palm face is at x = PALM_OFFSET; the fingers slide along y.
-    let (hand, palm) = link(
-        &mut s,
-        [0.025, 0.055, 0.02],
-        [PALM_OFFSET - 0.025, 0.0, 0.0],
-        2000.0,
-        hand_groups,
-    );
+    let (hand, palm) = link(&mut s, 4, PALM_HALF, PALM_CENTRE, hand_groups);
     let [fl, ft, fw] = FINGER_SIZE;
     let finger_collider = |s: &mut PhysicsSets, side: usize| {
         s.colliders.insert_with_parent(
             ColliderBuilder::cuboid(fl / 2.0, ft / 2.0, fw / 2.0)
                 .position(finger_pose(side, finger))
-                .density(4000.0)
                 .friction(1.0)
                 .collision_groups(hand_groups),
             hand,
@@ -388,79 +386,43 @@ pub fn build_robot_scene(pose: &ArmPose, finger: f32) -> (PhysicsSets, ArmHandle
     let left_c = finger_collider(&mut s, LEFT_FINGER);
     let right_c = finger_collider(&mut s, RIGHT_FINGER);
 
-    // --- Joints (reduced coordinates) ---------------------------------------
-    let revolute = |axis: Vector, anchor: [f32; 3], limits: [f32; 2], torque: f32| {
-        RevoluteJointBuilder::new(axis)
-            .local_anchor1(Vector::from(anchor))
-            .local_anchor2(Vector::ZERO)
-            .limits(limits)
-            .motor_position(0.0, ARM_STIFFNESS, ARM_DAMPING)
-            .motor_max_force(torque)
-    };
-    let j = |i: usize| JOINTS[i].2;
-    let mj = &mut s.multibody_joints;
-    let joints = [
-        mj.insert(
-            base,
-            waist,
-            revolute(Vector::Z, [0.0; 3], j(WAIST), 400.0),
-            true,
-        ),
-        mj.insert(
-            waist,
-            upper,
-            revolute(Vector::Y, [0.0, 0.0, SHOULDER_HEIGHT], j(SHOULDER), 400.0),
-            true,
-        ),
-        mj.insert(
-            upper,
-            fore,
-            revolute(Vector::Y, [UPPER_ARM, 0.0, 0.0], j(ELBOW), 300.0),
-            true,
-        ),
-        mj.insert(
-            fore,
-            wrist,
-            revolute(Vector::Y, [FOREARM, 0.0, 0.0], j(WRIST_PITCH), 150.0),
-            true,
-        ),
-        mj.insert(
-            wrist,
-            hand,
-            revolute(Vector::X, [0.0; 3], j(WRIST_ROLL), 80.0),
-            true,
-        ),
-    ]
-    .map(|h| h.expect("arm joints form a tree"));
-    // --- Start posture -------------------------------------------------------
-    {
-        let (mb, _) = s
-            .multibody_joints
-            .get_mut(joints[WAIST])
-            .expect("the arm multibody exists");
-        mb.set_self_contacts_enabled(false);
-        // A never-stepped multibody must run forward kinematics once before
-        // its coordinates mean what they say.
-        mb.forward_kinematics(&s.bodies, true);
-        let mut disp = vec![0.0; mb.ndofs()];
-        for (h, value) in joints.iter().zip(pose.iter().copied()) {
-            let (mb, link) = s.multibody_joints.get(*h).expect("joint");
-            disp[mb.link(link).expect("link").assembly_id()] = value;
-        }
-        let (mb, _) = s.multibody_joints.get_mut(joints[WAIST]).expect("arm");
-        mb.apply_displacements(&disp);
-        mb.forward_kinematics(&s.bodies, true);
-        mb.update_rigid_bodies(&mut s.bodies, true);
-    }
-
     let handles = ArmHandles {
-        base,
         links: [waist, upper, fore, wrist, hand],
-        joints,
         palm,
         finger_colliders: [left_c, right_c],
+        table,
     };
     (s, handles)
+}
+
+/// Half-extents of the palm's box, in the hand frame (m).
+pub const PALM_HALF: [f32; 3] = [0.025, 0.055, 0.02];
+/// Centre of the palm's box in the hand frame (m): its face at
+/// [`PALM_OFFSET`].
+pub const PALM_CENTRE: [f32; 3] = [PALM_OFFSET - 0.025, 0.0, 0.0];
+
+/// Forward kinematics of the links: the world pose of each arm link's frame
+/// (waist, upper arm, forearm, wrist, hand; see [`robot::MARKERS`](crate::robot::MARKERS)
+/// for the frames) with the joints at `q`.
+pub fn link_poses(q: &ArmPose) -> [Pose; 5] {
+    let waist = Pose::from_rotation(Rotation::from_rotation_z(q[WAIST]));
+    let upper = waist
+        * Pose::from_parts(
+            Vector::new(0.0, 0.0, SHOULDER_HEIGHT),
+            Rotation::from_rotation_y(q[SHOULDER]),
+        );
+    let fore = upper
+        * Pose::from_parts(
+            Vector::new(UPPER_ARM, 0.0, 0.0),
+            Rotation::from_rotation_y(q[ELBOW]),
+        );
+    let wrist = fore
+        * Pose::from_parts(
+            Vector::new(FOREARM, 0.0, 0.0),
+            Rotation::from_rotation_y(q[WRIST_PITCH]),
+        );
+    let hand = wrist * Pose::from_rotation(Rotation::from_rotation_x(q[WRIST_ROLL]));
+    [waist, upper, fore, wrist, hand]
 }
 
 /// Adds `kind` as a dynamic body at `pose` (the object frame's pose).
@@ -485,6 +447,26 @@ pub fn add_object(s: &mut PhysicsSets, kind: ObjectKind, pose: Pose) -> ObjectHa
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_links_are_posed_where_the_closed_form_kinematics_puts_the_grip_point() {
+        for q in [
+            crate::robot::start_pose(),
+            [0.3, -0.2, 1.1, 0.6, -0.4],
+            [-1.0, 0.4, 0.9, 0.2, 1.3],
+        ] {
+            let hand = link_poses(&q)[4];
+            let grip = hand.transform_point(Vector::new(crate::robot::GRIP_OFFSET, 0.0, 0.0));
+            let expected = Vector::from(crate::robot::grip_point(&q));
+            assert!(
+                (grip - expected).length() < 1e-5,
+                "{grip:?} vs {expected:?}"
+            );
+            // The hand points along its x axis, pitched down by the pitch sum.
+            let x = hand.transform_vector(Vector::X);
+            assert!((x.z + crate::robot::hand_pitch(&q).sin()).abs() < 1e-5);
+        }
+    }
 
     #[test]
     fn the_published_engine_is_the_locked_rapier_and_the_settings_are_the_solvers() {

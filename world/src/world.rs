@@ -39,29 +39,44 @@ pub const TOUCH_THRESHOLD: f32 = 0.3;
 pub const GRIP_THRESHOLD: f32 = 0.5;
 
 /// Peak joint speed of joint-space moves (rad/s).
-const JOINT_SPEED: f32 = 1.0;
+pub const JOINT_SPEED: f32 = 1.0;
 /// Peak joint speed of h0's move home, with nothing in the hand (rad/s).
-const RESET_JOINT_SPEED: f32 = 2.0;
+pub const RESET_JOINT_SPEED: f32 = 2.0;
 /// Speed of h0's rise clear of the object, after letting go (m/s).
-const RESET_LIFT_SPEED: f32 = 0.25;
-/// Speeds of the Cartesian moves (m/s): transfer, approach, last centimetres.
-const LIFT_SPEED: f32 = 0.12;
-const APPROACH_SPEED: f32 = 0.10;
-/// The last centimetres go at 4 cm/s: at one substep, 5 cm/s left a touch on
+pub const RESET_LIFT_SPEED: f32 = 0.25;
+/// Speeds of the Cartesian moves (m/s): lift-arm and the rise before a
+/// touch's transfer...
+pub const LIFT_SPEED: f32 = 0.12;
+/// ...lower-arm and a touch's descent to just above the object...
+pub const APPROACH_SPEED: f32 = 0.10;
+/// ...and its last centimetres, at 4 cm/s: at one substep, 5 cm/s left a touch on
 /// the dumbbell's end block pressing with up to 8.6 N.
-const CONTACT_SPEED: f32 = 0.04;
+pub const CONTACT_SPEED: f32 = 0.04;
 /// Height above the object's top at which a touch starts its slow descent (m).
-const SLOW_ZONE: f32 = 0.02;
+pub const SLOW_ZONE: f32 = 0.02;
 /// Clearance above the object's top for the transfer to a touch (m).
-const APPROACH_CLEARANCE: f32 = 0.05;
+pub const APPROACH_CLEARANCE: f32 = 0.05;
 /// A move that ends farther than this from its goal was blocked (rad).
 const BLOCKED_ERROR: f32 = 0.1;
-/// Steps to let a move settle after its path ends.
-const SETTLE_STEPS: u32 = 60;
+/// Steps to let a move settle after its path ends, at most...
+pub const SETTLE_STEPS: u32 = 60;
+/// ...until every joint is this near its target (rad).
+pub const SETTLE_TOLERANCE: f32 = 0.004;
 /// How far the hand backs off from a contact that stopped it (m).
-const BACK_OFF: f32 = 0.003;
+pub const BACK_OFF: f32 = 0.003;
 /// Steps the arm settles after backing off.
-const CONTACT_SETTLE_STEPS: u32 = 20;
+pub const CONTACT_SETTLE_STEPS: u32 = 20;
+/// Time constant of the low-pass filter through which the arm's controller
+/// reads the press (s). A stiff arm that strikes an object at speed feels
+/// an impact impulse of a step or two (50 N for one step where a finger's
+/// edge met the beam at rotate-arm's speed); a force limit, like the
+/// filtered force/torque readings industrial controllers act on, responds to
+/// a sustained force: 20 ms passes a force held for 50 ms at 92 % of it.
+pub const PRESS_FILTER: f32 = 0.02;
+/// A joint this near its target (rad)...
+const SERVO_STILL: f32 = 1.0e-6;
+/// ...and this slow (rad/s: half a micro-radian a step) is at rest there.
+const SERVO_STILL_SPEED: f32 = 1.0e-4;
 /// h0 ends at the start posture: every joint within this of it (rad).
 const HOME_ERROR: f32 = 0.02;
 /// How far h0 closes the fingers away from what their outer faces press on (m).
@@ -70,6 +85,68 @@ const RELEASE_CLEARANCE: f32 = 0.01;
 const RELEASE_STEPS: u32 = 120;
 /// Steps a grasp keeps squeezing (or an opening keeps pressing) after its trigger.
 const GRIP_SETTLE_STEPS: u32 = 30;
+
+/// One motion of the motor schemas, as `GetSpec` publishes it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotionProfile {
+    /// Its name.
+    pub name: &'static str,
+    /// Which behaviors use it, and how.
+    pub summary: &'static str,
+    /// Peak speed, in `unit`.
+    pub peak_speed: f32,
+    /// `rad/s` (joint space, the fastest joint) or `m/s` (the grip point).
+    pub unit: &'static str,
+    /// `smoothstep` (peak 1.5 times the mean speed) or `constant`.
+    pub shape: &'static str,
+}
+
+/// Every motion the behaviors make; each ends with the settle
+/// ([`SETTLE_STEPS`], [`SETTLE_TOLERANCE`]).
+pub const MOTION_PROFILES: [MotionProfile; 6] = [
+    MotionProfile {
+        name: "joint-move",
+        summary: "rotate-arm, rotate-wrist, pitch-wrist, and a touch's transfer above the object",
+        peak_speed: JOINT_SPEED,
+        unit: "rad/s",
+        shape: "smoothstep",
+    },
+    MotionProfile {
+        name: "home",
+        summary: "reset-robot's move to the start posture",
+        peak_speed: RESET_JOINT_SPEED,
+        unit: "rad/s",
+        shape: "smoothstep",
+    },
+    MotionProfile {
+        name: "release-rise",
+        summary: "reset-robot's vertical rise to the start height, after letting go",
+        peak_speed: RESET_LIFT_SPEED,
+        unit: "m/s",
+        shape: "constant",
+    },
+    MotionProfile {
+        name: "lift",
+        summary: "lift-arm, and a touch's rise clear of the object before its transfer",
+        peak_speed: LIFT_SPEED,
+        unit: "m/s",
+        shape: "constant",
+    },
+    MotionProfile {
+        name: "approach",
+        summary: "lower-arm, and a touch's descent to slow_zone above the object's top",
+        peak_speed: APPROACH_SPEED,
+        unit: "m/s",
+        shape: "constant",
+    },
+    MotionProfile {
+        name: "contact",
+        summary: "a touch's last centimetres, to the first contact",
+        peak_speed: CONTACT_SPEED,
+        unit: "m/s",
+        shape: "constant",
+    },
+];
 
 /// What ended a behavior (the proto's `Outcome`), or a part of one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -251,6 +328,9 @@ pub struct StepResult {
     pub steps: u32,
     /// Whether the object is out of reach (or off the table) at the end.
     pub object_out_of_reach: bool,
+    /// The largest press on the hand while the arm moved (N, as the press
+    /// bound reads it; see [`scene::PRESS_BOUND`]).
+    pub peak_press: f32,
 }
 
 impl StepResult {
@@ -302,8 +382,23 @@ pub struct World {
     rng: ChaCha8Rng,
     seed: u64,
     sample_every: u32,
-    /// Joint targets the motors hold.
+    /// Joint targets the servos follow.
     cmd: ArmPose,
+    /// Joint positions (rad) and velocities (rad/s): the servos' state,
+    /// from which the links are posed.
+    q: ArmPose,
+    qd: ArmPose,
+    /// The joint positions a step earlier, where a move that pressed past
+    /// the press bound stops.
+    q_before: ArmPose,
+    /// The largest press on the hand after the last step (N), low-pass
+    /// filtered ([`PRESS_FILTER`]), against [`scene::PRESS_BOUND`].
+    press: f32,
+    /// The largest press while the arm moved in the running behavior (N).
+    peak_press: f32,
+    /// How hard the table resists each finger's opening after the last
+    /// step (N; negative: its closing).
+    table_against_opening: [f32; 2],
     grip: Grip,
     /// Each finger's travel: its inner face's distance from the hand's
     /// midplane (m).
@@ -348,6 +443,12 @@ impl World {
             seed,
             sample_every,
             cmd: start,
+            q: start,
+            qd: [0.0; 5],
+            q_before: start,
+            press: 0.0,
+            peak_press: 0.0,
+            table_against_opening: [0.0; 2],
             grip: Grip::Hold(START_OPENING / 2.0),
             finger: START_OPENING / 2.0,
             last_squeeze: [0.0; 2],
@@ -387,6 +488,11 @@ impl World {
         self.sets = self.template.clone();
         self.object = scene::add_object(&mut self.sets, kind, rest_pose(kind, placement));
         self.cmd = start;
+        self.q = start;
+        self.qd = [0.0; 5];
+        self.q_before = start;
+        self.press = 0.0;
+        self.table_against_opening = [0.0; 2];
         self.grip = Grip::Hold(START_OPENING / 2.0);
         self.finger = START_OPENING / 2.0;
         self.last_squeeze = [0.0; 2];
@@ -578,6 +684,7 @@ impl World {
         self.push_sample(hook);
         self.since_sample = 0;
         self.steps_in_behavior = 0;
+        self.peak_press = 0.0;
         self.step_deadline = behavior.kind.spec().time_limit;
         let p = behavior.parameter;
         let outcome = match behavior.kind {
@@ -620,6 +727,7 @@ impl World {
             trajectory: std::mem::take(&mut self.recording),
             steps: self.steps_in_behavior,
             object_out_of_reach: self.object_out_of_reach(),
+            peak_press: self.peak_press,
         })
     }
 
@@ -786,8 +894,8 @@ impl World {
             for j in 0..5 {
                 self.cmd[j] = from[j] + (target[j] - from[j]) * s;
             }
-            if self.behavior_step(hook) {
-                return Outcome::TimedOut;
+            if let Some(end) = self.guarded_step(None, hook) {
+                return end;
             }
         }
         self.settle(None, hook)
@@ -831,12 +939,15 @@ impl World {
     }
 
     /// One physics step of a move: TimedOut past the time limit, Touched
-    /// (after backing off) when the guard's trigger fires.
+    /// (after backing off) when the guard's trigger fires, Blocked (stopped
+    /// where it was a step earlier) when the hand presses past the press
+    /// bound.
     fn guarded_step(
         &mut self,
         guard: Option<&Touch>,
         hook: &mut SampleHook<'_>,
     ) -> Option<Outcome> {
+        let press_before = self.press;
         if self.behavior_step(hook) {
             return Some(Outcome::TimedOut);
         }
@@ -846,14 +957,33 @@ impl World {
             self.hold_here(hook);
             return Some(Outcome::Touched);
         }
+        self.peak_press = self.peak_press.max(self.press);
+        if self.press > scene::PRESS_BOUND && self.press > press_before {
+            self.stop_arm(hook);
+            return Some(Outcome::Blocked);
+        }
         None
+    }
+
+    /// Stops the arm where it was before the step that pressed past the
+    /// bound and lets it rest there.
+    fn stop_arm(&mut self, hook: &mut SampleHook<'_>) {
+        self.q = self.q_before;
+        self.qd = [0.0; 5];
+        self.cmd = self.q;
+        self.pose_links();
+        for _ in 0..CONTACT_SETTLE_STEPS {
+            if self.behavior_step(hook) {
+                break;
+            }
+        }
     }
 
     /// Holds the targets until the joints settle; Blocked if they stay far
     /// from them.
     fn settle(&mut self, guard: Option<&Touch>, hook: &mut SampleHook<'_>) -> Outcome {
         for _ in 0..SETTLE_STEPS {
-            if self.tracking_error() < 0.004 {
+            if self.tracking_error() < SETTLE_TOLERANCE {
                 break;
             }
             if let Some(end) = self.guarded_step(guard, hook) {
@@ -913,12 +1043,17 @@ impl World {
 
     // --- Physics and sensing -------------------------------------------------
 
-    /// One physics step with the current motor targets.
+    /// One physics step with the current joint targets.
     fn physics_step(&mut self) {
-        self.apply_motors();
+        self.drive_arm();
+        self.drive_gripper();
         self.sets.step(&mut self.pipeline, &self.params);
         self.steps += 1;
-        self.touch = self.read_touch();
+        let (touch, press, against_opening) = self.read_touch();
+        self.touch = touch;
+        self.table_against_opening = against_opening;
+        // The press through the force sensing's low-pass filter.
+        self.press += (press - self.press) * DT / (PRESS_FILTER + DT);
     }
 
     /// One physics step of the running behavior; records a sample when
@@ -941,13 +1076,44 @@ impl World {
         hook(self);
     }
 
-    fn apply_motors(&mut self) {
-        let mb = &mut self.sets.multibody_joints;
-        for ((h, target), (_, _, limits)) in self.arm.joints.into_iter().zip(self.cmd).zip(JOINTS) {
-            let gains = (scene::ARM_STIFFNESS, scene::ARM_DAMPING);
-            set_motor(mb, h, JointAxis::AngX, target, gains, limits);
+    /// Advances the joints one step along the servos' response to their
+    /// targets (see [`scene::SERVO_FREQUENCY`]; implicit Euler, stable at any
+    /// step), stopping each at its limits, and poses the links there for
+    /// the coming step.
+    fn drive_arm(&mut self) {
+        let w = scene::SERVO_FREQUENCY;
+        let (k, c) = (w * w, 2.0 * w);
+        self.q_before = self.q;
+        for (j, (_, _, [lo, hi])) in JOINTS.iter().enumerate() {
+            let error = self.cmd[j] - self.q[j];
+            if error.abs() < SERVO_STILL && self.qd[j].abs() < SERVO_STILL_SPEED {
+                self.q[j] = self.cmd[j].clamp(*lo, *hi);
+                self.qd[j] = 0.0;
+                continue;
+            }
+            let v = (self.qd[j] + DT * k * error) / (1.0 + DT * c + DT * DT * k);
+            let q = self.q[j] + DT * v;
+            let limited = q.clamp(*lo, *hi);
+            self.qd[j] = if limited == q { v } else { 0.0 };
+            self.q[j] = limited;
         }
-        self.drive_gripper();
+        if self.q != self.q_before {
+            self.pose_links();
+        }
+    }
+
+    /// Sets the links' next kinematic poses from the joints.
+    fn pose_links(&mut self) {
+        for (h, pose) in self.arm.links.iter().zip(scene::link_poses(&self.q)) {
+            self.sets.bodies[*h].set_next_kinematic_position(pose);
+        }
+    }
+
+    /// How fast the contact force on a finger pressed into the object grows
+    /// per metre pressed, per step (N/m): proportional to the object's mass
+    /// ([`scene::GRIP_GROWTH_PER_KG`]).
+    fn grip_growth(&self) -> f32 {
+        scene::GRIP_GROWTH_PER_KG * self.bodies()[self.object.body].mass()
     }
 
     /// Moves the coupled fingers for the next step, from the forces of the
@@ -974,8 +1140,9 @@ impl World {
         // towards `target` by a fixed share a step: the contact force of a
         // finger pressed in grows with how far it is pressed in (and stops
         // where it is not), so first undo the last step's growth.
+        let growth = self.grip_growth();
         let press = |now: f32, before: f32, target: f32| {
-            ((target - now) * scene::GRIP_RESPONSE - (now - before)) / scene::GRIP_FORCE_GROWTH
+            ((target - now) * scene::GRIP_RESPONSE - (now - before)) / growth
         };
         // Positive opens.
         let dx = match self.grip {
@@ -1008,6 +1175,16 @@ impl World {
         } else {
             dx
         };
+        // A finger driven into the table stalls at the force bound, as
+        // against anything else.
+        let [l, r] = self.table_against_opening;
+        let dx = if dx > 0.0 && l.max(r) >= scene::FINGER_MAX_FORCE {
+            0.0
+        } else if dx < 0.0 && (-l).max(-r) >= scene::FINGER_MAX_FORCE {
+            0.0
+        } else {
+            dx
+        };
         let dx = if dx.abs() < scene::FINGER_STILL {
             0.0
         } else {
@@ -1033,22 +1210,42 @@ impl World {
         }
     }
 
-    fn read_touch(&self) -> Touch {
+    /// The hand's contact forces after a step, and the press on it: the
+    /// object's contacts from the solver's impulses, the table's from the
+    /// hand colliders' depth below the table top ([`scene::TABLE_STIFFNESS`]).
+    /// The press is the largest force on any part of the hand but the faces
+    /// the gripper squeezes with (the inner faces closing, the outer ones
+    /// opening), and, while the hand touches the object, how much more than
+    /// its weight the object bears on the table.
+    fn read_touch(&self) -> (Touch, f32, [f32; 2]) {
         let mut t = Touch::default();
-        let hand = self.bodies()[self.arm.body(Link::Hand)].position();
+        let hand = *self.bodies()[self.arm.body(Link::Hand)].position();
         let y = hand.transform_vector(Vector::Y);
         let x = hand.transform_vector(Vector::X);
         let np = &self.sets.narrow_phase;
-        for (i, &fc) in self.arm.finger_colliders.iter().enumerate() {
+        // Where a force on finger `i` along `n` (from the finger to what it
+        // touches, world frame) is felt.
+        let feel = |t: &mut Touch, i: usize, n: Vector, f: f32| {
             // Inner faces look towards the other finger.
             let inner = if i == LEFT_FINGER { -y } else { y };
+            let along = n.dot(inner);
+            if along > 0.5 {
+                t.sensors[INNER_SENSORS[i]] += f;
+            } else if along < -0.5 {
+                t.sensors[OUTER_SENSORS[i]] += f;
+            } else if n.dot(x) > 0.5 {
+                t.tips[i] += f;
+            } else {
+                t.edges += f;
+            }
+        };
+        for (i, &fc) in self.arm.finger_colliders.iter().enumerate() {
             for pair in np.contact_pairs_with(fc) {
                 for m in pair.solver_manifolds() {
                     let impulse: f32 = m.points.iter().map(|p| p.data.impulse).sum();
                     if impulse <= 0.0 {
                         continue;
                     }
-                    let f = impulse / DT;
                     // The manifold normal points from collider 1 to collider 2;
                     // turn it to point from the finger to what it touches.
                     let n = if pair.collider1 == fc {
@@ -1056,16 +1253,7 @@ impl World {
                     } else {
                         -m.data.normal
                     };
-                    let along = n.dot(inner);
-                    if along > 0.5 {
-                        t.sensors[INNER_SENSORS[i]] += f;
-                    } else if along < -0.5 {
-                        t.sensors[OUTER_SENSORS[i]] += f;
-                    } else if n.dot(x) > 0.5 {
-                        t.tips[i] += f;
-                    } else {
-                        t.edges += f;
-                    }
+                    feel(&mut t, i, n, impulse / DT);
                 }
             }
         }
@@ -1075,7 +1263,57 @@ impl World {
                 t.sensors[PALM] += impulse.max(0.0) / DT;
             }
         }
-        t
+        let on_object = t.total() > 0.0;
+        // The table, where a hand collider reaches below its top; and how
+        // hard it resists each finger opening (negative: closing).
+        let mut against_opening = [0.0; 2];
+        if hand.translation.z < TABLE_REACH {
+            let down = Vector::NEG_Z;
+            let [fl, ft, fw] = robot::FINGER_SIZE;
+            for i in [LEFT_FINGER, robot::RIGHT_FINGER] {
+                let pose = hand * scene::finger_pose(i, self.finger);
+                let depth = depth_below_table(pose, [fl / 2.0, ft / 2.0, fw / 2.0]);
+                if depth > 0.0 {
+                    let f = scene::TABLE_STIFFNESS * depth;
+                    feel(&mut t, i, down, f);
+                    // The table resists a finger that travels into it with
+                    // the normal force's share along the travel and the
+                    // friction of sliding along its top.
+                    let outward = if i == LEFT_FINGER { y } else { -y };
+                    let c = down.dot(outward);
+                    let friction = TABLE_FINGER_FRICTION * (1.0 - c * c).max(0.0).sqrt();
+                    against_opening[i] = f * (c + c.signum() * friction);
+                }
+            }
+            let palm = hand * Pose::from_translation(Vector::from(scene::PALM_CENTRE));
+            t.sensors[PALM] += scene::TABLE_STIFFNESS * depth_below_table(palm, scene::PALM_HALF);
+        }
+        // The press.
+        let s = t.sensors;
+        let (inner, outer) = match self.grip {
+            Grip::Close => (0.0, s[LEFT_OUTER].max(s[RIGHT_OUTER])),
+            Grip::Open => (s[LEFT_INNER].max(s[RIGHT_INNER]), 0.0),
+            Grip::Hold(_) => (
+                s[LEFT_INNER].max(s[RIGHT_INNER]),
+                s[LEFT_OUTER].max(s[RIGHT_OUTER]),
+            ),
+        };
+        let mut press = [s[PALM], t.tips[0], t.tips[1], t.edges, inner, outer]
+            .into_iter()
+            .fold(0.0, f32::max);
+        if on_object {
+            let body = &self.bodies()[self.object.body];
+            let weight = body.mass() * scene::GRAVITY;
+            let mut on_table = 0.0;
+            for pair in np.contact_pairs_with(self.arm.table) {
+                for m in pair.solver_manifolds() {
+                    let impulse: f32 = m.points.iter().map(|p| p.data.impulse).sum();
+                    on_table += impulse.max(0.0) / DT;
+                }
+            }
+            press = press.max(on_table - weight);
+        }
+        (t, press, against_opening)
     }
 
     /// Whether some hand contact rose above its level at the start of the move.
@@ -1125,25 +1363,13 @@ impl World {
             .fold(0.0, f32::max)
     }
 
-    /// Arm joint positions (rad), as the joints' coordinates hold them.
+    /// Arm joint positions (rad), where the servos hold them.
     pub fn measured_joints(&self) -> ArmPose {
-        self.arm
-            .joints
-            .map(|h| self.joint_coordinate(h, JointAxis::AngX))
+        self.q
     }
 
     fn finger_travel(&self) -> [f32; 2] {
         [self.finger; 2]
-    }
-
-    /// The coordinate of the multibody joint `h` along `axis` (0 if the
-    /// joint is not there).
-    fn joint_coordinate(&self, h: MultibodyJointHandle, axis: JointAxis) -> f32 {
-        self.sets
-            .multibody_joints
-            .get(h)
-            .and_then(|(m, link)| m.link(link))
-            .map_or(0.0, |l| l.joint.coords()[axis as usize])
     }
 
     /// The object's speed: linear (m/s) plus a tenth of angular (rad/s).
@@ -1219,25 +1445,33 @@ pub fn hand_frame_spread(samples: &[Sample], object: ObjectKind) -> f32 {
     total / local.len() as f32
 }
 
-/// Drives the multibody joint `h` along `axis` to `target` with the
-/// motor's `(stiffness, damping)`; nothing if the joint is not there.
-fn set_motor(
-    joints: &mut MultibodyJointSet,
-    h: MultibodyJointHandle,
-    axis: JointAxis,
-    target: f32,
-    (stiffness, damping): (f32, f32),
-    [lo, hi]: [f32; 2],
-) {
-    if let Some((m, link)) = joints.get_mut(h)
-        && let Some(l) = m.link_mut(link)
-    {
-        let q = l.joint.coords()[axis as usize];
-        let data = &mut l.joint.data;
-        data.set_motor_position(axis, target, stiffness, damping);
-        let near = q < lo + scene::LIMIT_WATCH || q > hi - scene::LIMIT_WATCH;
-        data.limit_axes.set(JointAxesMask::from(axis), near);
+/// Friction between a finger and the table top: rapier's rule for a pair
+/// (the mean of the two coefficients) of the finger's 1.0 and the table's
+/// 0.5.
+const TABLE_FINGER_FRICTION: f32 = 0.75;
+
+/// Above this height of the wrist pitch axis (m), no part of the hand can
+/// reach the table top: the fingertips are 14 cm from it, the palm's corners
+/// nearer.
+const TABLE_REACH: f32 = 0.16;
+
+/// How deep the box of half-extents `half` at `pose` (world frame) reaches
+/// below the table top (m; 0 where it is above it or off the table).
+fn depth_below_table(pose: Pose, half: [f32; 3]) -> f32 {
+    let [x0, x1] = [
+        scene::TABLE_CENTRE_X - scene::TABLE_HALF[0],
+        scene::TABLE_CENTRE_X + scene::TABLE_HALF[0],
+    ];
+    let mut depth = 0.0f32;
+    for corner in 0..8 {
+        let sign = |bit: u32| if corner & bit == 0 { -1.0 } else { 1.0 };
+        let local = Vector::new(sign(1) * half[0], sign(2) * half[1], sign(4) * half[2]);
+        let p = pose.transform_point(local);
+        if p.z < 0.0 && (x0..=x1).contains(&p.x) && p.y.abs() <= scene::TABLE_HALF[1] {
+            depth = depth.max(-p.z);
+        }
     }
+    depth
 }
 
 fn camera(p: Vector) -> [f32; 3] {
@@ -1343,27 +1577,38 @@ mod tests {
 
     #[test]
     fn joints_driven_past_their_limits_stop_at_them() {
-        // The limit constraints are on only near the limits (see
-        // `scene::LIMIT_WATCH`): driven past one, a joint still stops there.
         for (joint, over) in [(robot::WAIST, 0.5), (robot::WRIST_ROLL, -0.5)] {
             let mut w = World::new(ObjectKind::Stick, 1, 0, None).expect("a world");
             let [lo, hi] = JOINTS[joint].2;
             let limit = if over > 0.0 { hi } else { lo };
             w.cmd[joint] = limit + over;
             w.advance(600);
-            // The limit is soft: the motor pulling 0.5 rad past it holds the
-            // joint 0.05 rad beyond, as it did with the limits always on.
-            let past = (w.measured_joints()[joint] - limit) * over.signum();
-            assert!(
-                (-0.01..0.06).contains(&past),
-                "{}: {past} rad past its limit {limit}",
-                JOINTS[joint].1
-            );
+            assert_eq!(w.measured_joints()[joint], limit, "{}", JOINTS[joint].1);
             // And it leaves the limit again when driven back.
             w.cmd[joint] = 0.0;
             w.advance(600);
             assert!(w.measured_joints()[joint].abs() < 0.02);
         }
+    }
+
+    #[test]
+    fn the_servos_follow_their_targets_whatever_the_load_and_pose_the_links() {
+        // A 0.1 rad step: the critically damped response reaches it without
+        // overshoot and rests there; the hand's body is where the closed-form
+        // kinematics puts it.
+        let mut w = World::new(ObjectKind::Stick, 1, 0, None).expect("a world");
+        let start = w.measured_joints();
+        w.cmd[robot::ELBOW] += 0.1;
+        let mut peak = 0.0f32;
+        for _ in 0..200 {
+            w.advance(1);
+            peak = peak.max(w.measured_joints()[robot::ELBOW] - start[robot::ELBOW]);
+        }
+        assert!(peak <= 0.1 + 1e-6, "overshoot to {peak}");
+        assert_eq!(w.measured_joints(), w.cmd);
+        let hand = *w.bodies()[w.arm.body(Link::Hand)].position();
+        let expected = scene::link_poses(&w.cmd)[Link::Hand as usize];
+        assert!((hand.translation - expected.translation).length() < 1e-6);
     }
 
     #[test]
@@ -1383,7 +1628,10 @@ mod tests {
         assert!(near(open(none, [0.0, 0.0, 0.0, 31.0]), 0.0));
         // Both faces on: the squeeze goes a fifth of the way to 26 N, after
         // undoing the last step's growth; at 26 N and steady it stays put.
-        let squeeze = 6.0 * scene::GRIP_RESPONSE / scene::GRIP_FORCE_GROWTH;
+        let growth = World::new(ObjectKind::Stick, 1, 0, None)
+            .expect("a world")
+            .grip_growth();
+        let squeeze = 6.0 * scene::GRIP_RESPONSE / growth;
         let both = |f: f32| [f, 0.0, f, 0.0];
         assert!(near(close(both(20.0), both(20.0)), -squeeze));
         assert!(near(close(both(26.0), both(26.0)), 0.0));
@@ -1392,7 +1640,7 @@ mod tests {
         // gripper gives way in the direction of the push, in both modes.
         let outer = |f: f32| [0.0, f, 0.0, f];
         assert!(near(hold(outer(25.0), outer(25.0)), 0.0));
-        let give = 10.0 * scene::GRIP_RESPONSE / scene::GRIP_FORCE_GROWTH;
+        let give = 10.0 * scene::GRIP_RESPONSE / growth;
         assert!(near(hold(outer(40.0), outer(40.0)), -give));
         assert!(near(hold(both(40.0), both(40.0)), give));
         // Closing or opening, a finger pushed alone past 60 N (where the
