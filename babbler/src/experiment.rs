@@ -19,7 +19,7 @@ use crate::learner::{Event, Learner, LearnerConfig, Strategy};
 use crate::perception::{Detect, Layout, Perception};
 use crate::report::markdown_report;
 use crate::results::{
-    Provenance, RepeatSummary, RunReport, StepReport, TableJson, per_frame, solver_text,
+    Provenance, RepeatSummary, RunReport, StepReport, TableJson, arm_text, per_frame, solver_text,
 };
 use crate::shape::Shape;
 use crate::table::Table;
@@ -262,6 +262,7 @@ pub fn learn_object(
         dt: spec.dt,
         server_version: spec.version.clone(),
         solver: solver_text(&spec),
+        arm: arm_text(&spec),
         servers,
         prior: plan.prior.as_ref().map(|p| p.display().to_string()),
         strategy: plan.strategy.name().to_string(),

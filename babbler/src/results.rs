@@ -56,6 +56,11 @@ pub struct Provenance {
     /// with the table, damping, allowed error, prediction distance, contact
     /// recycling.
     pub solver: String,
+    /// The server's arm model as its `Spec` publishes it: the model, the
+    /// servos' response, the press bound and the table's stiffness; empty in
+    /// tables made before it was recorded.
+    #[serde(default)]
+    pub arm: String,
     /// The servers used.
     pub servers: Vec<String>,
     /// The folder of familiar objects' tables carried over (`--prior`).
@@ -96,6 +101,21 @@ pub fn solver_text(spec: &affordance_proto::v1::Spec) -> String {
             s.allowed_error_m * 1000.0,
             s.prediction_distance_m * 1000.0,
             if s.contact_recycling { "on" } else { "off" }
+        ),
+        None => "not published by the server".to_string(),
+    }
+}
+
+/// The arm model of `spec` in words, as [`Provenance::arm`] records it.
+pub fn arm_text(spec: &affordance_proto::v1::Spec) -> String {
+    match &spec.arm {
+        Some(a) => format!(
+            "{}, servos at {} rad/s, press bound {} N (read through {} ms), table contacts at {:e} N/m",
+            a.model,
+            a.servo_frequency_rad_s,
+            a.press_bound_n,
+            a.press_filter_s * 1000.0,
+            a.table_stiffness_n_per_m
         ),
         None => "not published by the server".to_string(),
     }
@@ -645,6 +665,7 @@ mod tests {
             dt: 0.005,
             server_version: "x".into(),
             solver: "s".into(),
+            arm: "a".into(),
             servers: vec![],
             prior: None,
             strategy: "random".into(),

@@ -1178,13 +1178,9 @@ impl World {
         // A finger driven into the table stalls at the force bound, as
         // against anything else.
         let [l, r] = self.table_against_opening;
-        let dx = if dx > 0.0 && l.max(r) >= scene::FINGER_MAX_FORCE {
-            0.0
-        } else if dx < 0.0 && (-l).max(-r) >= scene::FINGER_MAX_FORCE {
-            0.0
-        } else {
-            dx
-        };
+        let stalled = (dx > 0.0 && l.max(r) >= scene::FINGER_MAX_FORCE)
+            || (dx < 0.0 && (-l).max(-r) >= scene::FINGER_MAX_FORCE);
+        let dx = if stalled { 0.0 } else { dx };
         let dx = if dx.abs() < scene::FINGER_STILL {
             0.0
         } else {
