@@ -434,6 +434,57 @@ impl Client {
             None => None,
         };
         d.set_item("solver", solver)?;
+        // The arm model, the behaviors' motions and the hand's geometry
+        // (None from a server that does not publish them).
+        let arm = match &s.arm {
+            Some(a) => {
+                let x = PyDict::new(py);
+                x.set_item("model", &a.model)?;
+                x.set_item("servo_frequency_rad_s", a.servo_frequency_rad_s)?;
+                x.set_item("press_bound_n", a.press_bound_n)?;
+                x.set_item("press_filter_s", a.press_filter_s)?;
+                x.set_item("table_stiffness_n_per_m", a.table_stiffness_n_per_m)?;
+                x.set_item("grip_force_n", a.grip_force_n)?;
+                x.set_item("finger_max_force_n", a.finger_max_force_n)?;
+                x.set_item("finger_speed_m_s", a.finger_speed_m_s)?;
+                x.set_item("settle_steps", a.settle_steps)?;
+                x.set_item("settle_tolerance_rad", a.settle_tolerance_rad)?;
+                x.set_item("back_off_m", a.back_off_m)?;
+                x.set_item("contact_settle_steps", a.contact_settle_steps)?;
+                x.set_item("slow_zone_m", a.slow_zone_m)?;
+                x.set_item("approach_clearance_m", a.approach_clearance_m)?;
+                Some(x)
+            }
+            None => None,
+        };
+        d.set_item("arm", arm)?;
+        let profiles = PyList::empty(py);
+        for m in &s.motion_profiles {
+            let x = PyDict::new(py);
+            x.set_item("name", &m.name)?;
+            x.set_item("summary", &m.summary)?;
+            x.set_item("peak_speed", m.peak_speed)?;
+            x.set_item("unit", &m.unit)?;
+            x.set_item("shape", &m.shape)?;
+            profiles.append(x)?;
+        }
+        d.set_item("motion_profiles", profiles)?;
+        let hand = match &s.hand {
+            Some(h) => {
+                let x = PyDict::new(py);
+                x.set_item("finger_length_m", h.finger_length_m)?;
+                x.set_item("finger_thickness_m", h.finger_thickness_m)?;
+                x.set_item("finger_width_m", h.finger_width_m)?;
+                x.set_item("min_opening_m", h.min_opening_m)?;
+                x.set_item("max_opening_m", h.max_opening_m)?;
+                x.set_item("start_opening_m", h.start_opening_m)?;
+                x.set_item("palm_offset_m", h.palm_offset_m)?;
+                x.set_item("grip_offset_m", h.grip_offset_m)?;
+                Some(x)
+            }
+            None => None,
+        };
+        d.set_item("hand", hand)?;
         Ok(d)
     }
 

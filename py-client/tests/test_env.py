@@ -86,6 +86,11 @@ def test_the_spaces_come_from_the_servers_spec(stick):
     assert spec["solver"]["table_contact_frequency_hz"] == 30.0
     assert spec["solver"]["allowed_error_m"] == 0.0005
     assert spec["solver"]["prediction_distance_m"] == 0.005
+    assert spec["arm"] is not None and spec["arm"]["model"].startswith("stiff")
+    assert spec["arm"]["press_bound_n"] == 40.0
+    assert spec["arm"]["table_stiffness_n_per_m"] == 1e5
+    assert {m["name"] for m in spec["motion_profiles"]} >= {"joint-move", "lift", "contact"}
+    assert spec["hand"] is not None and spec["hand"]["start_opening_m"] == 0.04
 
 
 def test_same_seed_same_observations_and_different_seeds_differ():

@@ -60,7 +60,7 @@ pub const SERVO_FREQUENCY: f32 = 100.0;
 pub const ARM_MODEL: &str = "stiff: kinematic links posed from position servos";
 /// The press bound (N): no contact force on the hand, nor that of a held
 /// object pressed onto the table, may pass it while the arm moves; a move
-/// that would press harder stops where it was a step earlier and ends
+/// that would press harder stops where it last pressed within it and ends
 /// BLOCKED. A grasp's squeeze is bounded by the gripper itself
 /// ([`FINGER_MAX_FORCE`]).
 pub const PRESS_BOUND: f32 = 40.0;

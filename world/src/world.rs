@@ -388,9 +388,13 @@ pub struct World {
     /// from which the links are posed.
     q: ArmPose,
     qd: ArmPose,
-    /// The joint positions a step earlier, where a move that pressed past
-    /// the press bound stops.
+    /// The joint positions a step earlier.
     q_before: ArmPose,
+    /// The joint positions after the last step at which the hand's press
+    /// (unfiltered) was within the press bound: where a move stopped by
+    /// the bound goes back to, so that the arm does not rest pressing past
+    /// it (the filter lags the press by a few steps).
+    q_within: ArmPose,
     /// The largest press on the hand after the last step (N), low-pass
     /// filtered ([`PRESS_FILTER`]), against [`scene::PRESS_BOUND`].
     press: f32,
@@ -446,6 +450,7 @@ impl World {
             q: start,
             qd: [0.0; 5],
             q_before: start,
+            q_within: start,
             press: 0.0,
             peak_press: 0.0,
             table_against_opening: [0.0; 2],
@@ -491,6 +496,7 @@ impl World {
         self.q = start;
         self.qd = [0.0; 5];
         self.q_before = start;
+        self.q_within = start;
         self.press = 0.0;
         self.table_against_opening = [0.0; 2];
         self.grip = Grip::Hold(START_OPENING / 2.0);
@@ -940,7 +946,7 @@ impl World {
 
     /// One physics step of a move: TimedOut past the time limit, Touched
     /// (after backing off) when the guard's trigger fires, Blocked (stopped
-    /// where it was a step earlier) when the hand presses past the press
+    /// where it last pressed within the bound) when the hand presses past the press
     /// bound.
     fn guarded_step(
         &mut self,
@@ -965,10 +971,10 @@ impl World {
         None
     }
 
-    /// Stops the arm where it was before the step that pressed past the
-    /// bound and lets it rest there.
+    /// Stops the arm where it last pressed within the bound and lets it
+    /// rest there.
     fn stop_arm(&mut self, hook: &mut SampleHook<'_>) {
-        self.q = self.q_before;
+        self.q = self.q_within;
         self.qd = [0.0; 5];
         self.cmd = self.q;
         self.pose_links();
@@ -1054,6 +1060,9 @@ impl World {
         self.table_against_opening = against_opening;
         // The press through the force sensing's low-pass filter.
         self.press += (press - self.press) * DT / (PRESS_FILTER + DT);
+        if press <= scene::PRESS_BOUND {
+            self.q_within = self.q;
+        }
     }
 
     /// One physics step of the running behavior; records a sample when

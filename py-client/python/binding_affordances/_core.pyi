@@ -113,6 +113,54 @@ class SpecSolver(TypedDict):
     contact_recycling: bool
 
 @type_check_only
+class SpecArm(TypedDict):
+    """``Spec["arm"]``: the arm model (a stiff, position-servoed arm), SI units."""
+
+    model: str
+    #: The servos' closed-loop response: critically damped at this frequency.
+    servo_frequency_rad_s: float
+    #: No press on anything but a grasp's squeeze passes this (N).
+    press_bound_n: float
+    #: Time constant of the low-pass filter the press bound reads (s).
+    press_filter_s: float
+    #: The hand's contacts with the table: this stiffness times the depth (N/m).
+    table_stiffness_n_per_m: float
+    grip_force_n: float
+    finger_max_force_n: float
+    finger_speed_m_s: float
+    settle_steps: int
+    settle_tolerance_rad: float
+    back_off_m: float
+    contact_settle_steps: int
+    slow_zone_m: float
+    approach_clearance_m: float
+
+@type_check_only
+class SpecMotionProfile(TypedDict):
+    """One of ``Spec["motion_profiles"]``: a motion of the behaviors' motor schemas."""
+
+    name: str
+    summary: str
+    peak_speed: float
+    #: ``"rad/s"`` or ``"m/s"``.
+    unit: str
+    #: ``"smoothstep"`` or ``"constant"``.
+    shape: str
+
+@type_check_only
+class SpecHand(TypedDict):
+    """``Spec["hand"]``: the hand's geometry, m."""
+
+    finger_length_m: float
+    finger_thickness_m: float
+    finger_width_m: float
+    min_opening_m: float
+    max_opening_m: float
+    start_opening_m: float
+    palm_offset_m: float
+    grip_offset_m: float
+
+@type_check_only
 class Spec(TypedDict):
     """What :meth:`Client.spec` returns: the server's ``GetSpec``."""
 
@@ -135,6 +183,11 @@ class Spec(TypedDict):
     default_sample_every: int
     #: The physics solver (None from a server that does not publish it).
     solver: SpecSolver | None
+    #: The arm model (None from a server that does not publish it).
+    arm: SpecArm | None
+    motion_profiles: list[SpecMotionProfile]
+    #: The hand's geometry (None from a server that does not publish it).
+    hand: SpecHand | None
 
 @type_check_only
 class TrueState(TypedDict):
