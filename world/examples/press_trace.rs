@@ -25,7 +25,7 @@ fn main() {
         let r = w
             .step_sampled(b, &mut |w: &World| {
                 k += 1;
-                if verbose && k % 4 == 0 {
+                if verbose && k.is_multiple_of(4) {
                     let t = w.touch();
                     println!(
                         "    {k:>4} sensors {:?} tips {:?} edges {:.1}",

@@ -403,7 +403,7 @@ pub fn check_rests(kind: ObjectKind) -> Result<(), String> {
                 moved * 100.0
             ));
         }
-        if w.touch().total() > 0.0 {
+        if w.touch().total() > 0.0 || w.object_touches_arm() {
             return Err(format!("{at}, it reaches the arm in its start posture"));
         }
     }

@@ -641,6 +641,30 @@ impl World {
         self.touch
     }
 
+    /// Whether the object touches any link of the arm (a contact with
+    /// penetration or force after the last step), the hand included.
+    pub fn object_touches_arm(&self) -> bool {
+        let sets = &self.sets;
+        let object = &sets.bodies[self.object.body];
+        object.colliders().iter().any(|&oc| {
+            sets.narrow_phase.contact_pairs_with(oc).any(|pair| {
+                let other = if pair.collider1 == oc {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                let on_arm = sets.colliders[other]
+                    .parent()
+                    .is_some_and(|b| self.arm.links.contains(&b));
+                on_arm
+                    && pair
+                        .manifolds()
+                        .iter()
+                        .any(|m| m.points.iter().any(|p| p.dist <= 0.0))
+            })
+        })
+    }
+
     /// Whether the object is out of the reachable zone or off the table.
     pub fn object_out_of_reach(&self) -> bool {
         let p = self.bodies()[self.object.body].translation();
