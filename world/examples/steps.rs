@@ -75,16 +75,24 @@ fn norm(v: [f32; 3]) -> f32 {
 
 /// The worst hand-frame spread (cm) of the held object over rotate-arm,
 /// rotate-wrist and pitch-wrist, ±20° each, as the criterion bench measures
-/// it, and whether the object is still between the fingers at the end.
+/// it, and whether the object is still between the fingers at the end: its
+/// centre within 4 cm of where it was, relative to the grip point, after
+/// the grasp (the dumbbell's centre is ~5 cm above the fingertips when held,
+/// the stick's ~2).
 fn grasp_spread(object: ObjectKind) -> (f32, bool) {
     let mut w = holding(object);
+    let grasped = from_grip(&w);
     let shake = "rotate-arm(+20) rotate-wrist(+20) pitch-wrist(-20) rotate-arm(-20) rotate-wrist(-20) pitch-wrist(+20)";
     let worst = parse_sequence(shake)
         .expect("valid")
         .into_iter()
         .map(|b| hand_frame_spread(&w.step(b).expect("runs").trajectory, object))
         .fold(0.0, f32::max);
-    (worst * 100.0, norm(from_grip(&w)) < 0.04)
+    let now = from_grip(&w);
+    (
+        worst * 100.0,
+        norm(std::array::from_fn(|i| now[i] - grasped[i])) < 0.04,
+    )
 }
 
 fn yes(b: bool) -> &'static str {
