@@ -118,18 +118,31 @@ FINGER_ACTUATORS = f"""
               forcerange="{-FINGER_MAX_FORCE} {FINGER_MAX_FORCE}" forcelimited="true"/>"""
 
 
-def mjcf_stiff(solver_opts, stick_pos, stick_quat=(1, 0, 0, 0)):
-    """The stiff arm: every link a mocap body, posed by set_arm()."""
-    arm = dict(friction=1.0, contype=A, conaffinity=T | O)
-    sp = " ".join(f"{v:g}" for v in stick_pos)
-    sq = " ".join(f"{v:g}" for v in stick_quat)
+def scene_head(model, solver_opts):
+    """The MJCF up to the arm: options, the table and the floor (both arms share them)."""
     return f"""
-<mujoco model="binding-affordances-stiff">
+<mujoco model="{model}">
   <compiler angle="radian"/>
   <option timestep="{DT}" gravity="0 0 {-GRAVITY}" integrator="implicitfast" {solver_opts}/>
   <worldbody>
     {box("table", (TABLE_HALF[0], TABLE_HALF[1], 0.025), (TABLE_CENTRE_X, 0, -0.025), 1000, 0.5, T, A | O)}
-    {box("floor", (4, 4, 0.05), (TABLE_CENTRE_X, 0, FLOOR_HEIGHT - 0.05), 1000, 0.5, T, O)}
+    {box("floor", (4, 4, 0.05), (TABLE_CENTRE_X, 0, FLOOR_HEIGHT - 0.05), 1000, 0.5, T, O)}"""
+
+
+def stick_xml(stick_pos, stick_quat):
+    """The stick's free body."""
+    sp = " ".join(f"{v:g}" for v in stick_pos)
+    sq = " ".join(f"{v:g}" for v in stick_quat)
+    return f"""<body name="stick" pos="{sp}" quat="{sq}">
+      <freejoint/>
+      {box("stick", tuple(s / 2 for s in STICK_SIZE), (0, 0, 0), WOOD_DENSITY, WOOD_FRICTION, O, T | A)}
+    </body>"""
+
+
+def mjcf_stiff(solver_opts, stick_pos, stick_quat=(1, 0, 0, 0)):
+    """The stiff arm: every link a mocap body, posed by set_arm()."""
+    arm = dict(friction=1.0, contype=A, conaffinity=T | O)
+    return f"""{scene_head("binding-affordances-stiff", solver_opts)}
     <body name="waist" mocap="true">{box("waist", (0.05, 0.05, 0.11), (0, 0, 0.13), 1000, **arm)}</body>
     <body name="upper_arm" mocap="true">{box("upper_arm", (0.125, 0.03, 0.03), (0.125, 0, 0), 2000, **arm)}</body>
     <body name="forearm" mocap="true">{box("forearm", (0.12, 0.025, 0.025), (0.125, 0, 0), 2000, **arm)}</body>
@@ -139,10 +152,7 @@ def mjcf_stiff(solver_opts, stick_pos, stick_quat=(1, 0, 0, 0)):
       <freejoint name="hand"/>
       {box("palm", (0.025, 0.055, 0.02), (PALM_OFFSET - 0.025, 0, 0), 2000, **arm)}{fingers_xml(arm)}
     </body>
-    <body name="stick" pos="{sp}" quat="{sq}">
-      <freejoint/>
-      {box("stick", tuple(s / 2 for s in STICK_SIZE), (0, 0, 0), WOOD_DENSITY, WOOD_FRICTION, O, T | A)}
-    </body>
+    {stick_xml(stick_pos, stick_quat)}
   </worldbody>
   <equality>
     <weld body1="hand_target" body2="hand" solref="{2 * DT:g} 1"/>
@@ -157,15 +167,7 @@ def mjcf(solver_opts, stick_pos, stick_quat=(1, 0, 0, 0)):
     """The scene as MJCF text. Gains are set after loading (see gains())."""
     arm = dict(friction=1.0, contype=A, conaffinity=T | O)
     lim = [f"{lo:g} {hi:g}" for lo, hi in JOINT_LIMITS]
-    sp = " ".join(f"{v:g}" for v in stick_pos)
-    sq = " ".join(f"{v:g}" for v in stick_quat)
-    return f"""
-<mujoco model="binding-affordances">
-  <compiler angle="radian"/>
-  <option timestep="{DT}" gravity="0 0 {-GRAVITY}" integrator="implicitfast" {solver_opts}/>
-  <worldbody>
-    {box("table", (TABLE_HALF[0], TABLE_HALF[1], 0.025), (TABLE_CENTRE_X, 0, -0.025), 1000, 0.5, T, A | O)}
-    {box("floor", (4, 4, 0.05), (TABLE_CENTRE_X, 0, FLOOR_HEIGHT - 0.05), 1000, 0.5, T, O)}
+    return f"""{scene_head("binding-affordances", solver_opts)}
     <body name="waist">
       <joint name="waist" type="hinge" axis="0 0 1" range="{lim[0]}" limited="true"/>
       {box("waist", (0.05, 0.05, 0.11), (0, 0, 0.13), 1000, **arm)}
@@ -186,10 +188,7 @@ def mjcf(solver_opts, stick_pos, stick_quat=(1, 0, 0, 0)):
         </body>
       </body>
     </body>
-    <body name="stick" pos="{sp}" quat="{sq}">
-      <freejoint/>
-      {box("stick", tuple(s / 2 for s in STICK_SIZE), (0, 0, 0), WOOD_DENSITY, WOOD_FRICTION, O, T | A)}
-    </body>
+    {stick_xml(stick_pos, stick_quat)}
   </worldbody>
   <actuator>
     <position name="waist" joint="waist"/>
