@@ -1621,7 +1621,7 @@ mod tests {
     }
 
     #[test]
-    fn the_servos_follow_their_targets_whatever_the_load_and_pose_the_links() {
+    fn the_servos_follow_their_targets_without_overshoot_and_pose_the_links() {
         // A 0.1 rad step: the critically damped response reaches it without
         // overshoot and rests there; the hand's body is where the closed-form
         // kinematics puts it.
