@@ -546,3 +546,34 @@ fn reset_robot_leaves_the_states_it_once_timed_out_in() {
         assert_let_go(object, (seed, None), sequence, false);
     }
 }
+
+/// A move the press bound stops rests where the hand pressed within the
+/// bound, so the moves after it are not stopped by a press left behind: on
+/// the pi-frame, a pitch-wrist after a touch drives a fingertip into the
+/// table and is stopped; the rotate-arm after it then drags the frame.
+#[test]
+fn a_move_stopped_by_the_press_bound_rests_within_it() {
+    let mut world = World::new(ObjectKind::PiFrame, 1002, 0, None).expect("world");
+    world.step_action(0).expect("h0");
+    let mut results = parse_sequence("touch-object(-10) pitch-wrist(+20)")
+        .expect("sequence")
+        .into_iter()
+        .map(|b| world.step(b).expect("step"));
+    assert_eq!(results.next().map(|r| r.outcome), Some(Outcome::Touched));
+    assert_eq!(results.next().map(|r| r.outcome), Some(Outcome::Blocked));
+    let t = world.touch();
+    let hardest = t
+        .sensors
+        .iter()
+        .chain(&t.tips)
+        .chain([&t.edges])
+        .fold(0.0f32, |a, &b| a.max(b));
+    assert!(
+        hardest <= affordance_world::scene::PRESS_BOUND,
+        "rests pressing {hardest} N"
+    );
+    let turn = world
+        .step(parse_sequence("rotate-arm(+20)").expect("sequence")[0])
+        .expect("step");
+    assert_eq!(turn.outcome, Outcome::Completed);
+}
