@@ -7,14 +7,8 @@
 //!
 //! `cargo run --release -p affordance-world --example squeeze_settle`
 
-use affordance_world::robot::{LEFT_INNER, RIGHT_INNER};
-use affordance_world::world::{GRIP_THRESHOLD, Touch};
+use affordance_world::squeeze::{CLOSING_SPEED_BOUND, SETTLE_STEPS, measure_close};
 use affordance_world::{ObjectKind, World, parse_objects, parse_sequence, scene};
-
-/// The squeeze: the mean of the inner faces' forces (N).
-fn squeeze(t: &Touch) -> f32 {
-    0.5 * (t.sensors[LEFT_INNER] + t.sensors[RIGHT_INNER])
-}
 
 fn main() {
     // (size in cm, density): 0.05 kg at density 100 on a tall bar; 0.05 and
@@ -52,60 +46,35 @@ fn main() {
             w.step_action(0).expect("h0");
             w.step(parse_sequence(&format!("touch-object({offset})")).unwrap()[0])
                 .expect("touch");
-            let close = w
-                .step(parse_sequence("close-gripper").unwrap()[0])
-                .expect("close");
-            let mut forces: Vec<f32> = close
-                .trajectory
-                .iter()
-                .map(|s| squeeze(&s.truth.touch))
-                .collect();
-            let pinch = close
-                .trajectory
-                .iter()
-                .position(|s| {
-                    s.truth.touch.sensors[LEFT_INNER] > GRIP_THRESHOLD
-                        && s.truth.touch.sensors[RIGHT_INNER] > GRIP_THRESHOLD
-                })
+            let m = measure_close(&mut w)
+                .expect("close")
                 .unwrap_or_else(|| panic!("{kind} seed {seed}: never pinched"));
-            let speed = close
-                .trajectory
-                .windows(2)
-                .map(|p| {
-                    let (a, b) = (p[0].truth.object_position, p[1].truth.object_position);
-                    ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2)).sqrt()
-                        / scene::DT
-                })
-                .fold(0.0, f32::max);
-            let speed_ok = speed <= 0.15;
-            // Hold on after the close ends, to 40 steps past the pinch and more.
-            for _ in 0..60 {
-                w.advance(1);
-                forces.push(squeeze(&w.touch()));
-            }
-            let after = &forces[pinch..];
-            let peak = after.iter().copied().fold(0.0, f32::max);
-            let settled_at = after
-                .iter()
-                .enumerate()
-                .rev()
-                .find(|(_, f)| (**f - scene::GRIP_FORCE).abs() > 2.0)
-                .map_or(0, |(i, _)| i + 1);
             println!(
-                "{:<9} seed {seed}: {:.2} kg, peak {peak:.1} N ({}), within 26 ± 2 N from step {settled_at} after the pinch ({}), fastest while closing {speed:.3} m/s ({})",
+                "{:<9} seed {seed}: {:.2} kg, peak {:.1} N ({}), within 26 ± 2 N from step {} after the pinch ({}), fastest while closing {:.3} m/s ({})",
                 kind.name(),
                 kind.boxes()
                     .iter()
                     .map(|b| b.size[0] * b.size[1] * b.size[2])
                     .sum::<f32>()
                     * kind.spec().density,
-                if peak <= scene::FINGER_MAX_FORCE {
+                m.peak,
+                if m.peak <= scene::FINGER_MAX_FORCE {
                     "ok"
                 } else {
                     "over the bound"
                 },
-                if settled_at <= 40 { "ok" } else { "late" },
-                if speed_ok { "ok" } else { "over 0.15 m/s" },
+                m.settled_at,
+                if m.settled_at <= SETTLE_STEPS {
+                    "ok"
+                } else {
+                    "late"
+                },
+                m.fastest,
+                if m.fastest <= CLOSING_SPEED_BOUND {
+                    "ok"
+                } else {
+                    "over 0.15 m/s"
+                },
             );
         }
     }

@@ -20,6 +20,7 @@ pub mod observation;
 pub mod render;
 pub mod robot;
 pub mod scene;
+pub mod squeeze;
 pub mod text;
 pub mod world;
 

@@ -16,6 +16,7 @@ use crate::robot::{
     TACTILE_CAP, WAIST, WRIST_PITCH, WRIST_ROLL,
 };
 use crate::scene::{self, ArmHandles, DT, ObjectHandles, PhysicsSets};
+use crate::squeeze::SqueezeLoop;
 
 /// Default number of physics steps between two trajectory samples.
 pub const DEFAULT_SAMPLE_EVERY: u32 = 10;
@@ -457,6 +458,8 @@ pub struct World {
     /// The squeeze the fingers felt a step earlier (N): closing and opening
     /// act on where the force is heading, not only where it is.
     last_squeeze: [f32; 2],
+    /// The squeeze's loop from the pinch on (its fitted gain).
+    squeeze_loop: SqueezeLoop,
     /// Roll and pitch the wrist behaviors added since the last reset-robot (rad).
     roll_offset: f32,
     pitch_offset: f32,
@@ -518,6 +521,7 @@ impl World {
             grip: Grip::Hold(START_OPENING / 2.0),
             finger: START_OPENING / 2.0,
             last_squeeze: [0.0; 2],
+            squeeze_loop: SqueezeLoop::default(),
             roll_offset: 0.0,
             pitch_offset: 0.0,
             touch: Touch::default(),
@@ -569,6 +573,7 @@ impl World {
         self.grip = Grip::Hold(START_OPENING / 2.0);
         self.finger = START_OPENING / 2.0;
         self.last_squeeze = [0.0; 2];
+        self.squeeze_loop.reset();
         self.roll_offset = 0.0;
         self.pitch_offset = 0.0;
         self.rest = None;
@@ -1359,11 +1364,31 @@ impl World {
         let press = |now: f32, before: f32, target: f32| {
             ((target - now) * scene::GRIP_RESPONSE - (now - before)) / growth
         };
+        // Squeezing, the loop presses towards the squeeze's target (its
+        // sign: which way is into what is squeezed, positive opens).
+        let squeezing = match self.grip {
+            Grip::Close if pinched => Some((inner, last_in, -1.0)),
+            Grip::Open if spread => Some((outer, last_out, 1.0)),
+            _ => None,
+        };
+        if squeezing.is_none() {
+            self.squeeze_loop.reset();
+        }
         // Positive opens.
         let dx = match self.grip {
-            Grip::Close if pinched => -press(inner, last_in, scene::GRIP_FORCE),
+            _ if squeezing.is_some() => {
+                let (now, before, into) = squeezing.unwrap_or_default();
+                let p = self.squeeze_loop.press(
+                    now,
+                    before,
+                    scene::GRIP_FORCE,
+                    scene::GRIP_RESPONSE,
+                    growth,
+                    step,
+                );
+                into * p
+            }
             Grip::Close if pushing_in < scene::FINGER_MAX_FORCE => -step,
-            Grip::Open if spread => press(outer, last_out, scene::GRIP_FORCE),
             Grip::Open if pushing_out < scene::FINGER_MAX_FORCE => step,
             Grip::Close | Grip::Open => 0.0,
             Grip::Hold(at) => {
@@ -1402,6 +1427,9 @@ impl World {
             dx.clamp(-step, step)
         };
         let travel = (self.finger + dx).clamp(0.0, MAX_OPENING / 2.0);
+        if let Some((_, _, into)) = squeezing {
+            self.squeeze_loop.pressed(into * (travel - self.finger));
+        }
         if travel != self.finger {
             self.finger = travel;
             for (i, &fc) in self.arm.finger_colliders.iter().enumerate() {

@@ -202,6 +202,31 @@ fn a_held_stick_stays_in_the_hand_until_reset_robot_drops_it() {
     }
 }
 
+#[test]
+fn the_squeeze_settles_under_the_bound_for_the_lightest_and_heaviest_user_boxes() {
+    // SPEC v4's objects-file extremes: 0.05 kg (density 100, a tall bar) and
+    // 2 kg (density 5000), both inside the start opening, at every start.
+    for (size, density) in [([30.0, 3.5, 4.8], 100.0), ([30.0, 3.5, 3.8], 5000.0)] {
+        let text = format!(
+            "[[object]]\nname = \"box\"\ncolor = [0.5, 0.5, 0.5]\ndensity = {density}\n\
+             [[object.box]]\nsize = [{}, {}, {}]\nat = [0, 0]\n",
+            size[0], size[1], size[2]
+        );
+        let kind = affordance_world::parse_objects(&text, "extremes", &[]).expect("a box")[0];
+        for start in placements() {
+            let mut world = World::new(kind, start.0, 1, start.1).expect("world");
+            world.step_action(0).expect("h0");
+            world
+                .step(parse_sequence("touch-object(0)").unwrap()[0])
+                .expect("touch");
+            let m = affordance_world::squeeze::measure_close(&mut world)
+                .expect("close")
+                .unwrap_or_else(|| panic!("density {density} from {start:?}: never pinched"));
+            assert!(m.holds(), "density {density} from {start:?}: {m:?}");
+        }
+    }
+}
+
 /// Within this of `scene::TOUCH_FORCE` a rest holds (N).
 const REST_TOLERANCE: f32 = 1.5;
 
@@ -422,7 +447,7 @@ fn the_same_seed_and_actions_give_bit_identical_observations() {
     );
 }
 
-const GOLDEN_DIGEST: u64 = 0xe186_435c_0af7_c1cb;
+const GOLDEN_DIGEST: u64 = 0x6ec7_5c92_20e7_ed49;
 
 #[test]
 fn a_parameter_out_of_range_is_refused_and_nothing_runs() {
