@@ -280,13 +280,30 @@ pub struct RunFinding {
 
 /// The findings about one run's table, with when each came true.
 pub fn of_run(t: &TableJson) -> Vec<RunFinding> {
-    let seen = Seen::of(t);
-    rules(&t.object)
+    of_seen(&t.object, &Seen::of(t))
+}
+
+/// The findings about `object` from its reliable entries, each a sequence
+/// (without h0) and the simulated seconds into the budget when it was first
+/// found.
+pub fn of_entries(object: &str, entries: &[(Vec<Behavior>, f64)]) -> Vec<RunFinding> {
+    let seen: Vec<Seen> = entries
+        .iter()
+        .map(|(sequence, found_at)| Seen {
+            sequence: sequence.clone(),
+            found_at: *found_at,
+        })
+        .collect();
+    of_seen(object, &seen)
+}
+
+fn of_seen(object: &str, seen: &[Seen]) -> Vec<RunFinding> {
+    rules(object)
         .into_iter()
         .map(|(finding, claim)| RunFinding {
             finding: finding.to_string(),
-            holds: claim.holds(&seen),
-            found_at_sim_seconds: claim.found_at(&seen),
+            holds: claim.holds(seen),
+            found_at_sim_seconds: claim.found_at(seen),
         })
         .collect()
 }

@@ -638,7 +638,7 @@ fn refs(d: &StepData) -> Vec<&[f32]> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::perception::Layout;
     use affordance_world::{BehaviorKind, parse_sequence};
@@ -658,10 +658,10 @@ mod tests {
     /// A toy world: the object "binds" (moves with a still frame) on
     /// lift-arm when the two behaviors before it since h0 were
     /// touch-object(0) and close-gripper.
-    struct Toy {
+    pub(crate) struct Toy {
         since_h0: Vec<Behavior>,
         time: f64,
-        placements: u32,
+        pub(crate) placements: u32,
         /// Every this many h0s fails (0: none does).
         fail_h0_every: u32,
         h0s: u32,
@@ -670,7 +670,7 @@ mod tests {
     }
 
     impl Toy {
-        fn new(fail_h0_every: u32) -> Self {
+        pub(crate) fn new(fail_h0_every: u32) -> Self {
             Toy {
                 since_h0: Vec::new(),
                 time: 0.0,
@@ -750,7 +750,7 @@ mod tests {
     }
 
     /// Perception of the toy's one frame, `wrist`, on markers 0, 1, 2.
-    fn toy_perception() -> Perception {
+    pub(crate) fn toy_perception() -> Perception {
         Perception::new(Layout {
             markers_offset: 0,
             corners_offset: 77,

@@ -5,6 +5,7 @@
 //! is the learner's environment over a `sim-server` session; `plots` draws
 //! what a run found, `video` writes GIFs of sequences.
 
+pub mod benchmark;
 pub mod budget;
 pub mod client;
 #[cfg(feature = "cli")]

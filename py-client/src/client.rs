@@ -11,7 +11,7 @@ use affordance_proto::connect::ConnectError;
 use affordance_proto::v1;
 use affordance_world::{ACTIONS, Behavior, parse_sequence};
 use babbler::client::{Client as Rpc, GrpcEnv, Target, proto_action};
-use babbler::perception::{DEFAULT_I2_THRESHOLD, Detect, Layout, Perception};
+use babbler::perception::{DEFAULT_I2_THRESHOLD, Detect, Judgement, Layout, Perception};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray3};
 use pyo3::prelude::*;
@@ -21,7 +21,7 @@ use tokio::runtime::Runtime;
 
 use crate::errors::{Cause, Failure};
 
-fn runtime() -> Result<Runtime, Failure> {
+pub(crate) fn runtime() -> Result<Runtime, Failure> {
     // Current-thread: the channel (and an embedded server) run on the thread
     // that waits for the answer, which is several times faster than handing
     // each call to worker threads. Created per client, never before a fork.
@@ -35,7 +35,7 @@ fn runtime() -> Result<Runtime, Failure> {
 /// talks to it, and a notebook may sit idle for hours (the runtime, and so
 /// the client's answers to pings, with it): its sessions never expire and
 /// its connection is never closed for silence.
-fn embedded_server(
+pub(crate) fn embedded_server(
     rt: &Runtime,
     catalogue: affordance_world::Catalogue,
 ) -> Result<(String, Loopback), Failure> {
@@ -57,24 +57,48 @@ fn embedded_server(
 /// Longest wait for one rpc: far beyond the longest behavior (12 simulated
 /// seconds, well under a second of wall time), so only a hung server or
 /// network reaches it.
-const CALL_TIMEOUT: Duration = Duration::from_secs(300);
+pub(crate) const CALL_TIMEOUT: Duration = Duration::from_secs(300);
 
 /// Waits before the retries of a call whose server is down or restarting,
 /// or whose connection was cut (a retry carries the same request id, so
 /// nothing runs twice).
-const RETRY_WAITS: [Duration; 4] = [
+pub(crate) const RETRY_WAITS: [Duration; 4] = [
     Duration::from_millis(200),
     Duration::from_millis(400),
     Duration::from_millis(800),
     Duration::from_millis(1600),
 ];
 
-fn observation_parts(o: Option<v1::Observation>) -> Result<(Vec<f32>, u32, f64), Failure> {
+/// Runs rpc `f` on `rpc`, tried again (the same request) while the server
+/// is down, restarting or cut off, a few times over about 3 s.
+pub(crate) async fn with_retries<T, F, Fut>(
+    rpc: Rpc,
+    f: F,
+) -> Result<tonic::Response<T>, tonic::Status>
+where
+    F: Fn(Rpc) -> Fut,
+    Fut: Future<Output = Result<tonic::Response<T>, tonic::Status>>,
+{
+    let mut waits = RETRY_WAITS.iter();
+    loop {
+        match f(rpc.clone()).await {
+            Err(s) if babbler::client::transient(&s) => match waits.next() {
+                Some(&w) => tokio::time::sleep(w).await,
+                None => return Err(s),
+            },
+            r => return r,
+        }
+    }
+}
+
+pub(crate) fn observation_parts(
+    o: Option<v1::Observation>,
+) -> Result<(Vec<f32>, u32, f64), Failure> {
     let o = o.ok_or_else(|| Failure::new(Cause::Other, "the server sent no observation"))?;
     Ok((o.values, o.corner_count, o.sim_time))
 }
 
-fn placement(p: Option<(f64, f64, f64)>) -> Result<Option<v1::Placement>, Failure> {
+pub(crate) fn placement(p: Option<(f64, f64, f64)>) -> Result<Option<v1::Placement>, Failure> {
     match p {
         None => Ok(None),
         Some((x, y, yaw)) if x.is_finite() && y.is_finite() && yaw.is_finite() => {
@@ -87,7 +111,7 @@ fn placement(p: Option<(f64, f64, f64)>) -> Result<Option<v1::Placement>, Failur
 }
 
 /// The detection rule and the I2 threshold of a client (SPEC §5).
-fn detection(detect: &str, i2_threshold: f64) -> Result<(Detect, f64), Failure> {
+pub(crate) fn detection(detect: &str, i2_threshold: f64) -> Result<(Detect, f64), Failure> {
     let rule = detect.parse::<Detect>().map_err(|_| {
         Failure::invalid(format!(
             "detect={detect:?}: choose \"paper\" (the object moved and I1 < ε in a frame that moved at it) or \"follow\" (also I2 < i2_threshold in that frame)"
@@ -100,7 +124,10 @@ fn detection(detect: &str, i2_threshold: f64) -> Result<(Detect, f64), Failure> 
 
 /// The behavior to run: a discrete action index or a behavior's text
 /// (`"rotate-arm(+12.5)"`, `"b0(+12.5)"`), exactly one of them.
-fn chosen_behavior(action: Option<i64>, behavior: Option<&str>) -> Result<Behavior, Failure> {
+pub(crate) fn chosen_behavior(
+    action: Option<i64>,
+    behavior: Option<&str>,
+) -> Result<Behavior, Failure> {
     match (action, behavior) {
         (Some(i), None) => u32::try_from(i)
             .ok()
@@ -123,6 +150,367 @@ fn chosen_behavior(action: Option<i64>, behavior: Option<&str>) -> Result<Behavi
         _ => Err(Failure::invalid(
             "give exactly one of action= (0..=13) and behavior= (text such as \"rotate-arm(+20)\")",
         )),
+    }
+}
+
+/// A server's specification (`GetSpec`) as plain Python values.
+pub(crate) fn spec_dict<'py>(py: Python<'py>, s: &v1::Spec) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("version", &s.version)?;
+    let actions = PyList::empty(py);
+    for a in &s.actions {
+        let x = PyDict::new(py);
+        x.set_item("index", a.index)?;
+        x.set_item("text", &a.text)?;
+        actions.append(x)?;
+    }
+    d.set_item("actions", actions)?;
+    let behaviors = PyList::empty(py);
+    for b in &s.behaviors {
+        let x = PyDict::new(py);
+        x.set_item("name", &b.name)?;
+        x.set_item("short_id", &b.short_id)?;
+        x.set_item("unit", &b.unit)?;
+        x.set_item("min", b.min)?;
+        x.set_item("max", b.max)?;
+        x.set_item("summary", &b.summary)?;
+        x.set_item("time_limit_steps", b.time_limit_steps)?;
+        behaviors.append(x)?;
+    }
+    d.set_item("behaviors", behaviors)?;
+    let objects = PyList::empty(py);
+    for o in &s.objects {
+        let x = PyDict::new(py);
+        x.set_item("name", &o.name)?;
+        x.set_item("color", o.color.clone())?;
+        x.set_item("corner_count", o.corner_count)?;
+        let boxes = PyList::empty(py);
+        for b in &o.boxes {
+            let bx = PyDict::new(py);
+            bx.set_item("size_cm", b.size_cm.clone())?;
+            bx.set_item("at_cm", b.at_cm.clone())?;
+            boxes.append(bx)?;
+        }
+        x.set_item("boxes", boxes)?;
+        x.set_item("user_defined", o.user_defined)?;
+        x.set_item("density", o.density)?;
+        x.set_item("friction", o.friction)?;
+        x.set_item("material", &o.material)?;
+        objects.append(x)?;
+    }
+    d.set_item("objects", objects)?;
+    let layout = PyList::empty(py);
+    for b in &s.layout {
+        let x = PyDict::new(py);
+        x.set_item("name", &b.name)?;
+        x.set_item("offset", b.offset)?;
+        x.set_item("length", b.length)?;
+        x.set_item("unit", &b.unit)?;
+        layout.append(x)?;
+    }
+    d.set_item("layout", layout)?;
+    d.set_item("low", PyArray1::from_vec(py, s.low.clone()))?;
+    d.set_item("high", PyArray1::from_vec(py, s.high.clone()))?;
+    d.set_item("marker_names", s.marker_names.clone())?;
+    d.set_item("tactile_names", s.tactile_names.clone())?;
+    let frames = PyList::empty(py);
+    for f in &s.frames {
+        let x = PyDict::new(py);
+        x.set_item("name", &f.name)?;
+        x.set_item("markers", f.markers.clone())?;
+        frames.append(x)?;
+    }
+    d.set_item("frames", frames)?;
+    d.set_item("dt", s.dt)?;
+    d.set_item("camera_position", s.camera_position.clone())?;
+    d.set_item("default_sample_every", s.default_sample_every)?;
+    // The solver the server's worlds run (None from a server that does
+    // not publish it).
+    let solver = match &s.solver {
+        Some(v) => {
+            let x = PyDict::new(py);
+            x.set_item("engine", &v.engine)?;
+            x.set_item("iterations", v.iterations)?;
+            x.set_item("stabilization_iterations", v.stabilization_iterations)?;
+            x.set_item("contact_frequency_hz", v.contact_frequency_hz)?;
+            x.set_item("table_contact_frequency_hz", v.table_contact_frequency_hz)?;
+            x.set_item("contact_damping_ratio", v.contact_damping_ratio)?;
+            x.set_item("allowed_error_m", v.allowed_error_m)?;
+            x.set_item("prediction_distance_m", v.prediction_distance_m)?;
+            x.set_item("contact_recycling", v.contact_recycling)?;
+            Some(x)
+        }
+        None => None,
+    };
+    d.set_item("solver", solver)?;
+    // The arm model, the behaviors' motions and the hand's geometry
+    // (None from a server that does not publish them).
+    let arm = match &s.arm {
+        Some(a) => {
+            let x = PyDict::new(py);
+            x.set_item("model", &a.model)?;
+            x.set_item("servo_frequency_rad_s", a.servo_frequency_rad_s)?;
+            x.set_item("press_bound_n", a.press_bound_n)?;
+            x.set_item("press_filter_s", a.press_filter_s)?;
+            x.set_item("table_stiffness_n_per_m", a.table_stiffness_n_per_m)?;
+            x.set_item("grip_force_n", a.grip_force_n)?;
+            x.set_item("finger_max_force_n", a.finger_max_force_n)?;
+            x.set_item("finger_speed_m_s", a.finger_speed_m_s)?;
+            x.set_item("settle_steps", a.settle_steps)?;
+            x.set_item("settle_tolerance_rad", a.settle_tolerance_rad)?;
+            x.set_item("back_off_m", a.back_off_m)?;
+            x.set_item("contact_settle_steps", a.contact_settle_steps)?;
+            x.set_item("slow_zone_m", a.slow_zone_m)?;
+            x.set_item("approach_clearance_m", a.approach_clearance_m)?;
+            x.set_item("touch_force_n", a.touch_force_n)?;
+            x.set_item("lower_hold_n", a.lower_hold_n)?;
+            x.set_item("rest_reach_m", a.rest_reach_m)?;
+            Some(x)
+        }
+        None => None,
+    };
+    d.set_item("arm", arm)?;
+    let profiles = PyList::empty(py);
+    for m in &s.motion_profiles {
+        let x = PyDict::new(py);
+        x.set_item("name", &m.name)?;
+        x.set_item("summary", &m.summary)?;
+        x.set_item("peak_speed", m.peak_speed)?;
+        x.set_item("unit", &m.unit)?;
+        x.set_item("shape", &m.shape)?;
+        profiles.append(x)?;
+    }
+    d.set_item("motion_profiles", profiles)?;
+    let hand = match &s.hand {
+        Some(h) => {
+            let x = PyDict::new(py);
+            x.set_item("finger_length_m", h.finger_length_m)?;
+            x.set_item("finger_thickness_m", h.finger_thickness_m)?;
+            x.set_item("finger_width_m", h.finger_width_m)?;
+            x.set_item("min_opening_m", h.min_opening_m)?;
+            x.set_item("max_opening_m", h.max_opening_m)?;
+            x.set_item("start_opening_m", h.start_opening_m)?;
+            x.set_item("palm_offset_m", h.palm_offset_m)?;
+            x.set_item("grip_offset_m", h.grip_offset_m)?;
+            Some(x)
+        }
+        None => None,
+    };
+    d.set_item("hand", hand)?;
+    let pair = |p: &v1::MaterialPair| -> PyResult<Bound<'py, PyDict>> {
+        let x = PyDict::new(py);
+        x.set_item("material", &p.material)?;
+        x.set_item("surface", &p.surface)?;
+        x.set_item("coefficient", p.coefficient)?;
+        x.set_item("range", (p.range_low, p.range_high))?;
+        x.set_item("source", &p.source)?;
+        Ok(x)
+    };
+    let materials = PyList::empty(py);
+    for p in &s.materials {
+        materials.append(pair(p)?)?;
+    }
+    d.set_item("materials", materials)?;
+    d.set_item("friction_rule", &s.friction_rule)?;
+    d.set_item(
+        "hand_on_table",
+        s.hand_on_table.as_ref().map(pair).transpose()?,
+    )?;
+    Ok(d)
+}
+
+/// A Step's answer judged by perception, held without the GIL until it is
+/// turned into the dict Python sees ([`Judged::into_dict`]).
+pub(crate) struct Judged {
+    values: Vec<f32>,
+    count: u32,
+    time: f64,
+    outcome: &'static str,
+    out_of_reach: bool,
+    steps: u32,
+    behavior: String,
+    judgement: Judgement,
+    true_state: Option<v1::TrueState>,
+    /// Rows and the flat samples, when asked for.
+    trajectory: Option<(usize, Vec<f32>)>,
+}
+
+impl Judged {
+    /// Judges Step response `r` of behavior `b`; `width` is the
+    /// observation's length.
+    pub(crate) fn new(
+        r: v1::StepResponse,
+        b: Behavior,
+        perception: &Perception,
+        width: usize,
+        include_trajectory: bool,
+    ) -> Result<Self, Failure> {
+        let (values, count, time) = observation_parts(r.observation)?;
+        let judgement = {
+            let samples: Vec<&[f32]> = r.trajectory.iter().map(|o| o.values.as_slice()).collect();
+            perception.judge(&samples, count as usize)
+        };
+        let trajectory = if include_trajectory {
+            let rows = r.trajectory.len();
+            let flat: Vec<f32> = r.trajectory.into_iter().flat_map(|o| o.values).collect();
+            if flat.len() != rows * width {
+                return Err(Failure::new(
+                    Cause::Other,
+                    "the server sent a ragged trajectory",
+                ));
+            }
+            Some((rows, flat))
+        } else {
+            None
+        };
+        Ok(Judged {
+            values,
+            count,
+            time,
+            outcome: babbler::client::outcome_of(r.outcome).map_or("unspecified", |o| o.name()),
+            out_of_reach: r.object_out_of_reach,
+            steps: r.steps,
+            behavior: b.to_string(),
+            judgement,
+            true_state: r.true_state,
+            trajectory,
+        })
+    }
+
+    /// The dict `Client.step` returns.
+    pub(crate) fn into_dict<'py>(
+        self,
+        py: Python<'py>,
+        perception: &Perception,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let judgement = &self.judgement;
+        let d = PyDict::new(py);
+        d.set_item("observation", PyArray1::from_vec(py, self.values))?;
+        d.set_item("corner_count", self.count)?;
+        d.set_item("sim_time", self.time)?;
+        d.set_item("outcome", self.outcome)?;
+        d.set_item("object_out_of_reach", self.out_of_reach)?;
+        d.set_item("steps", self.steps)?;
+        d.set_item("behavior", self.behavior)?;
+        let inv = PyDict::new(py);
+        let i2 = PyDict::new(py);
+        let frame_moved = PyDict::new(py);
+        for (j, (name, _)) in perception.layout.frames.iter().enumerate() {
+            inv.set_item(name, judgement.invariants[j] * 100.0)?;
+            i2.set_item(name, judgement.i2[j])?;
+            frame_moved.set_item(name, judgement.frame_moved[j])?;
+        }
+        d.set_item("invariant_cm", inv)?;
+        d.set_item("i2", i2)?;
+        d.set_item("frame_moved", frame_moved)?;
+        d.set_item("moved", judgement.moved)?;
+        d.set_item("bound", judgement.bound())?;
+        if let Some(t) = &self.true_state {
+            let x = PyDict::new(py);
+            x.set_item("object_position", t.object_position.clone())?;
+            x.set_item("object_rotation", t.object_rotation.clone())?;
+            x.set_item("joints", t.joints.clone())?;
+            x.set_item("fingers", t.fingers.clone())?;
+            x.set_item("grip_point", t.grip_point.clone())?;
+            d.set_item("true_state", x)?;
+        }
+        if let Some((rows, flat)) = self.trajectory {
+            let width = flat.len().checked_div(rows).unwrap_or(0);
+            let array = Array2::from_shape_vec((rows, width), flat)
+                .map_err(|e| Failure::new(Cause::Other, format!("a malformed trajectory: {e}")))?;
+            d.set_item("trajectory", array.into_pyarray(py))?;
+        }
+        Ok(d)
+    }
+}
+
+/// A connection to a server (or to one started embedded on `rt`) and its
+/// specification.
+pub(crate) struct Connection {
+    pub url: String,
+    pub server: Option<Loopback>,
+    pub embedded: bool,
+    pub rpc: Rpc,
+    pub spec: v1::Spec,
+}
+
+impl Connection {
+    /// Connects to `address`, or starts a server embedded on `rt` (offering
+    /// the objects files `objects`) when it is None, and reads its spec.
+    pub(crate) fn open(
+        py: Python<'_>,
+        rt: &Runtime,
+        address: Option<String>,
+        token: Option<String>,
+        ca_cert: Option<Vec<u8>>,
+        objects: Vec<std::path::PathBuf>,
+    ) -> Result<Self, Failure> {
+        let (url, stop, embedded) = match address {
+            Some(a) => {
+                affordance_proto::connect::parse_server_url(&a)
+                    .map_err(|e| Failure::invalid(format!("address: {e}")))?;
+                if !objects.is_empty() {
+                    return Err(Failure::invalid(
+                        "objects is for the embedded server: load the file on the server at address (sim-server --objects FILE)",
+                    ));
+                }
+                (a, None, false)
+            }
+            None => {
+                if ca_cert.is_some() || token.is_some() {
+                    return Err(Failure::invalid(
+                        "token and ca_cert are for a remote server: give its address too",
+                    ));
+                }
+                // Each object is placed and settled once: without the GIL.
+                let catalogue = py
+                    .detach(|| affordance_world::load_objects_files(&objects))
+                    .map_err(|e| Failure::invalid(e.to_string()))?;
+                let (url, server) = embedded_server(rt, catalogue)?;
+                (url, Some(server), true)
+            }
+        };
+        let conn = Target {
+            url: url.clone(),
+            token,
+            ca_cert,
+            ca_option: "ca_cert",
+        };
+        let rpc = {
+            let _inside = rt.enter();
+            // A setting that cannot be used (the URL, the token, a CA
+            // certificate that does not parse) is the caller's argument.
+            conn.client("token").map_err(|e| match e {
+                ConnectError::InvalidArgument(m) => Failure::invalid(m),
+                ConnectError::Certificate(m) => Failure::invalid(format!("ca_cert: {m}")),
+            })?
+        };
+        let spec = {
+            let mut c = rpc.clone();
+            py.detach(|| {
+                rt.block_on(async {
+                    tokio::time::timeout(Duration::from_secs(10), c.get_spec(v1::GetSpecRequest {}))
+                        .await
+                })
+            })
+            .map_err(|_| {
+                Failure::new(
+                    Cause::Connection,
+                    format!(
+                        "GetSpec: no answer from {url} within 10 s; is sim-server running there?"
+                    ),
+                )
+            })?
+            .map_err(|s| Failure::from_status("GetSpec", &url, &s))?
+            .into_inner()
+        };
+        Ok(Connection {
+            url,
+            server: stop,
+            embedded,
+            rpc,
+            spec,
+        })
     }
 }
 
@@ -171,19 +559,7 @@ impl Client {
                 ),
             ));
         }
-        let rpc = self.rpc.clone();
-        let attempts = async {
-            let mut waits = RETRY_WAITS.iter();
-            loop {
-                match f(rpc.clone()).await {
-                    Err(s) if babbler::client::transient(&s) => match waits.next() {
-                        Some(&w) => tokio::time::sleep(w).await,
-                        None => return Err(s),
-                    },
-                    r => return r,
-                }
-            }
-        };
+        let attempts = with_retries(self.rpc.clone(), f);
         // The timer is made inside the runtime: it needs its context.
         match py.detach(|| {
             self.rt
@@ -230,70 +606,22 @@ impl Client {
         i2_threshold: f64,
         objects: Option<Vec<std::path::PathBuf>>,
     ) -> PyResult<Self> {
-        let objects = objects.unwrap_or_default();
         let (detect, i2_threshold) = detection(detect, i2_threshold)?;
         let rt = runtime()?;
-        let (url, stop, embedded) = match address {
-            Some(a) => {
-                affordance_proto::connect::parse_server_url(&a)
-                    .map_err(|e| Failure::invalid(format!("address: {e}")))?;
-                if !objects.is_empty() {
-                    return Err(Failure::invalid(
-                        "objects is for the embedded server: load the file on the server at address (sim-server --objects FILE)",
-                    )
-                    .into());
-                }
-                (a, None, false)
-            }
-            None => {
-                if ca_cert.is_some() || token.is_some() {
-                    return Err(Failure::invalid(
-                        "token and ca_cert are for a remote server: give its address too",
-                    )
-                    .into());
-                }
-                // Each object is placed and settled once: without the GIL.
-                let catalogue = py
-                    .detach(|| affordance_world::load_objects_files(&objects))
-                    .map_err(|e| Failure::invalid(e.to_string()))?;
-                let (url, server) = embedded_server(&rt, catalogue)?;
-                (url, Some(server), true)
-            }
-        };
-        let conn = Target {
-            url: url.clone(),
+        let Connection {
+            url,
+            server: stop,
+            embedded,
+            rpc,
+            spec,
+        } = Connection::open(
+            py,
+            &rt,
+            address,
             token,
             ca_cert,
-            ca_option: "ca_cert",
-        };
-        let rpc = {
-            let _inside = rt.enter();
-            // A setting that cannot be used (the URL, the token, a CA
-            // certificate that does not parse) is the caller's argument.
-            conn.client("token").map_err(|e| match e {
-                ConnectError::InvalidArgument(m) => Failure::invalid(m),
-                ConnectError::Certificate(m) => Failure::invalid(format!("ca_cert: {m}")),
-            })?
-        };
-        let spec = {
-            let mut c = rpc.clone();
-            py.detach(|| {
-                rt.block_on(async {
-                    tokio::time::timeout(Duration::from_secs(10), c.get_spec(v1::GetSpecRequest {}))
-                        .await
-                })
-            })
-            .map_err(|_| {
-                Failure::new(
-                    Cause::Connection,
-                    format!(
-                        "GetSpec: no answer from {url} within 10 s; is sim-server running there?"
-                    ),
-                )
-            })?
-            .map_err(|s| Failure::from_status("GetSpec", &url, &s))?
-            .into_inner()
-        };
+            objects.unwrap_or_default(),
+        )?;
         let layout = Layout::from_spec(&spec).map_err(|e| Failure::new(Cause::Other, e))?;
         let perception = Perception {
             detect,
@@ -346,169 +674,7 @@ impl Client {
 
     /// The server's specification (`GetSpec`) as plain Python values.
     fn spec<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let s = &self.spec;
-        let d = PyDict::new(py);
-        d.set_item("version", &s.version)?;
-        let actions = PyList::empty(py);
-        for a in &s.actions {
-            let x = PyDict::new(py);
-            x.set_item("index", a.index)?;
-            x.set_item("text", &a.text)?;
-            actions.append(x)?;
-        }
-        d.set_item("actions", actions)?;
-        let behaviors = PyList::empty(py);
-        for b in &s.behaviors {
-            let x = PyDict::new(py);
-            x.set_item("name", &b.name)?;
-            x.set_item("short_id", &b.short_id)?;
-            x.set_item("unit", &b.unit)?;
-            x.set_item("min", b.min)?;
-            x.set_item("max", b.max)?;
-            x.set_item("summary", &b.summary)?;
-            x.set_item("time_limit_steps", b.time_limit_steps)?;
-            behaviors.append(x)?;
-        }
-        d.set_item("behaviors", behaviors)?;
-        let objects = PyList::empty(py);
-        for o in &s.objects {
-            let x = PyDict::new(py);
-            x.set_item("name", &o.name)?;
-            x.set_item("color", o.color.clone())?;
-            x.set_item("corner_count", o.corner_count)?;
-            let boxes = PyList::empty(py);
-            for b in &o.boxes {
-                let bx = PyDict::new(py);
-                bx.set_item("size_cm", b.size_cm.clone())?;
-                bx.set_item("at_cm", b.at_cm.clone())?;
-                boxes.append(bx)?;
-            }
-            x.set_item("boxes", boxes)?;
-            x.set_item("user_defined", o.user_defined)?;
-            x.set_item("density", o.density)?;
-            x.set_item("friction", o.friction)?;
-            x.set_item("material", &o.material)?;
-            objects.append(x)?;
-        }
-        d.set_item("objects", objects)?;
-        let layout = PyList::empty(py);
-        for b in &s.layout {
-            let x = PyDict::new(py);
-            x.set_item("name", &b.name)?;
-            x.set_item("offset", b.offset)?;
-            x.set_item("length", b.length)?;
-            x.set_item("unit", &b.unit)?;
-            layout.append(x)?;
-        }
-        d.set_item("layout", layout)?;
-        d.set_item("low", PyArray1::from_vec(py, s.low.clone()))?;
-        d.set_item("high", PyArray1::from_vec(py, s.high.clone()))?;
-        d.set_item("marker_names", s.marker_names.clone())?;
-        d.set_item("tactile_names", s.tactile_names.clone())?;
-        let frames = PyList::empty(py);
-        for f in &s.frames {
-            let x = PyDict::new(py);
-            x.set_item("name", &f.name)?;
-            x.set_item("markers", f.markers.clone())?;
-            frames.append(x)?;
-        }
-        d.set_item("frames", frames)?;
-        d.set_item("dt", s.dt)?;
-        d.set_item("camera_position", s.camera_position.clone())?;
-        d.set_item("default_sample_every", s.default_sample_every)?;
-        // The solver the server's worlds run (None from a server that does
-        // not publish it).
-        let solver = match &s.solver {
-            Some(v) => {
-                let x = PyDict::new(py);
-                x.set_item("engine", &v.engine)?;
-                x.set_item("iterations", v.iterations)?;
-                x.set_item("stabilization_iterations", v.stabilization_iterations)?;
-                x.set_item("contact_frequency_hz", v.contact_frequency_hz)?;
-                x.set_item("table_contact_frequency_hz", v.table_contact_frequency_hz)?;
-                x.set_item("contact_damping_ratio", v.contact_damping_ratio)?;
-                x.set_item("allowed_error_m", v.allowed_error_m)?;
-                x.set_item("prediction_distance_m", v.prediction_distance_m)?;
-                x.set_item("contact_recycling", v.contact_recycling)?;
-                Some(x)
-            }
-            None => None,
-        };
-        d.set_item("solver", solver)?;
-        // The arm model, the behaviors' motions and the hand's geometry
-        // (None from a server that does not publish them).
-        let arm = match &s.arm {
-            Some(a) => {
-                let x = PyDict::new(py);
-                x.set_item("model", &a.model)?;
-                x.set_item("servo_frequency_rad_s", a.servo_frequency_rad_s)?;
-                x.set_item("press_bound_n", a.press_bound_n)?;
-                x.set_item("press_filter_s", a.press_filter_s)?;
-                x.set_item("table_stiffness_n_per_m", a.table_stiffness_n_per_m)?;
-                x.set_item("grip_force_n", a.grip_force_n)?;
-                x.set_item("finger_max_force_n", a.finger_max_force_n)?;
-                x.set_item("finger_speed_m_s", a.finger_speed_m_s)?;
-                x.set_item("settle_steps", a.settle_steps)?;
-                x.set_item("settle_tolerance_rad", a.settle_tolerance_rad)?;
-                x.set_item("back_off_m", a.back_off_m)?;
-                x.set_item("contact_settle_steps", a.contact_settle_steps)?;
-                x.set_item("slow_zone_m", a.slow_zone_m)?;
-                x.set_item("approach_clearance_m", a.approach_clearance_m)?;
-                x.set_item("touch_force_n", a.touch_force_n)?;
-                x.set_item("lower_hold_n", a.lower_hold_n)?;
-                x.set_item("rest_reach_m", a.rest_reach_m)?;
-                Some(x)
-            }
-            None => None,
-        };
-        d.set_item("arm", arm)?;
-        let profiles = PyList::empty(py);
-        for m in &s.motion_profiles {
-            let x = PyDict::new(py);
-            x.set_item("name", &m.name)?;
-            x.set_item("summary", &m.summary)?;
-            x.set_item("peak_speed", m.peak_speed)?;
-            x.set_item("unit", &m.unit)?;
-            x.set_item("shape", &m.shape)?;
-            profiles.append(x)?;
-        }
-        d.set_item("motion_profiles", profiles)?;
-        let hand = match &s.hand {
-            Some(h) => {
-                let x = PyDict::new(py);
-                x.set_item("finger_length_m", h.finger_length_m)?;
-                x.set_item("finger_thickness_m", h.finger_thickness_m)?;
-                x.set_item("finger_width_m", h.finger_width_m)?;
-                x.set_item("min_opening_m", h.min_opening_m)?;
-                x.set_item("max_opening_m", h.max_opening_m)?;
-                x.set_item("start_opening_m", h.start_opening_m)?;
-                x.set_item("palm_offset_m", h.palm_offset_m)?;
-                x.set_item("grip_offset_m", h.grip_offset_m)?;
-                Some(x)
-            }
-            None => None,
-        };
-        d.set_item("hand", hand)?;
-        let pair = |p: &v1::MaterialPair| -> PyResult<Bound<'py, PyDict>> {
-            let x = PyDict::new(py);
-            x.set_item("material", &p.material)?;
-            x.set_item("surface", &p.surface)?;
-            x.set_item("coefficient", p.coefficient)?;
-            x.set_item("range", (p.range_low, p.range_high))?;
-            x.set_item("source", &p.source)?;
-            Ok(x)
-        };
-        let materials = PyList::empty(py);
-        for p in &s.materials {
-            materials.append(pair(p)?)?;
-        }
-        d.set_item("materials", materials)?;
-        d.set_item("friction_rule", &s.friction_rule)?;
-        d.set_item(
-            "hand_on_table",
-            s.hand_on_table.as_ref().map(pair).transpose()?,
-        )?;
-        Ok(d)
+        spec_dict(py, &self.spec)
     }
 
     /// Opens a session (a world with `object`); returns
@@ -595,55 +761,14 @@ impl Client {
             let req = req.clone();
             async move { c.step(req).await }
         })?;
-        let (values, count, time) = observation_parts(r.observation)?;
-        let judgement = {
-            let samples: Vec<&[f32]> = r.trajectory.iter().map(|o| o.values.as_slice()).collect();
-            self.perception.judge(&samples, count as usize)
-        };
-        let d = PyDict::new(py);
-        d.set_item("observation", PyArray1::from_vec(py, values))?;
-        d.set_item("corner_count", count)?;
-        d.set_item("sim_time", time)?;
-        let outcome = babbler::client::outcome_of(r.outcome).map_or("unspecified", |o| o.name());
-        d.set_item("outcome", outcome)?;
-        d.set_item("object_out_of_reach", r.object_out_of_reach)?;
-        d.set_item("steps", r.steps)?;
-        d.set_item("behavior", b.to_string())?;
-        let inv = PyDict::new(py);
-        let i2 = PyDict::new(py);
-        let frame_moved = PyDict::new(py);
-        for (j, (name, _)) in self.perception.layout.frames.iter().enumerate() {
-            inv.set_item(name, judgement.invariants[j] * 100.0)?;
-            i2.set_item(name, judgement.i2[j])?;
-            frame_moved.set_item(name, judgement.frame_moved[j])?;
-        }
-        d.set_item("invariant_cm", inv)?;
-        d.set_item("i2", i2)?;
-        d.set_item("frame_moved", frame_moved)?;
-        d.set_item("moved", judgement.moved)?;
-        d.set_item("bound", judgement.bound())?;
-        if let Some(t) = &r.true_state {
-            let x = PyDict::new(py);
-            x.set_item("object_position", t.object_position.clone())?;
-            x.set_item("object_rotation", t.object_rotation.clone())?;
-            x.set_item("joints", t.joints.clone())?;
-            x.set_item("fingers", t.fingers.clone())?;
-            x.set_item("grip_point", t.grip_point.clone())?;
-            d.set_item("true_state", x)?;
-        }
-        if include_trajectory {
-            let width = self.spec.low.len();
-            let rows = r.trajectory.len();
-            let flat: Vec<f32> = r.trajectory.into_iter().flat_map(|o| o.values).collect();
-            let array = Array2::from_shape_vec((rows, width), flat).map_err(|e| {
-                Failure::new(
-                    Cause::Other,
-                    format!("the server sent a ragged trajectory: {e}"),
-                )
-            })?;
-            d.set_item("trajectory", array.into_pyarray(py))?;
-        }
-        Ok(d)
+        let judged = Judged::new(
+            r,
+            b,
+            &self.perception,
+            self.spec.low.len(),
+            include_trajectory,
+        )?;
+        judged.into_dict(py, &self.perception)
     }
 
     /// Draws the session's world now from `camera` (`"overhead"` or
@@ -766,6 +891,192 @@ pub fn bench_rust_steps(
         Ok(times)
     });
     Ok(result?)
+}
+
+/// Runs `f` on a babbler environment: a session of `object` from `seed` on
+/// the server at `address`, or on one embedded in this process (offering
+/// the objects files `objects`), with perception by `detect` and the
+/// layout's frame names. The GIL is released throughout.
+#[allow(clippy::too_many_arguments)]
+fn on_session<T: Send>(
+    py: Python<'_>,
+    address: Option<String>,
+    token: Option<String>,
+    ca_cert: Option<Vec<u8>>,
+    objects: Option<Vec<std::path::PathBuf>>,
+    object: &str,
+    seed: u64,
+    (detect, i2_threshold): (Detect, f64),
+    f: impl FnOnce(&mut GrpcEnv, &Perception, &[String]) -> Result<T, Failure> + Send,
+) -> Result<T, Failure> {
+    if address.is_none() && (token.is_some() || ca_cert.is_some()) {
+        return Err(Failure::invalid(
+            "token and ca_cert are for a remote server: give its address too",
+        ));
+    }
+    py.detach(|| {
+        let server_rt = tokio::runtime::Runtime::new()
+            .map_err(|e| Failure::new(Cause::Other, format!("cannot start a runtime: {e}")))?;
+        let (url, _server) = match address {
+            Some(a) => (a, None),
+            None => {
+                let catalogue = affordance_world::load_objects_files(&objects.unwrap_or_default())
+                    .map_err(|e| Failure::invalid(e.to_string()))?;
+                let (url, server) = embedded_server(&server_rt, catalogue)?;
+                (url, Some(server))
+            }
+        };
+        let conn = Target {
+            url,
+            token,
+            ca_cert,
+            ca_option: "ca_cert",
+        };
+        let spec = babbler::client::fetch_spec(&conn)
+            .map_err(|e| Failure::new(Cause::Connection, e.to_string()))?;
+        let layout = Layout::from_spec(&spec).map_err(|e| Failure::new(Cause::Other, e))?;
+        let frames: Vec<String> = layout.frames.iter().map(|(n, _)| n.clone()).collect();
+        let perception = Perception {
+            detect,
+            i2_threshold,
+            ..Perception::new(layout)
+        };
+        let mut env =
+            GrpcEnv::new(&conn, object, seed, 0, Box::new(|_| {})).map_err(env_failure)?;
+        let out = f(&mut env, &perception, &frames);
+        env.close();
+        out
+    })
+}
+
+fn env_failure(e: babbler::learner::EnvError) -> Failure {
+    use babbler::learner::EnvError;
+    match e {
+        EnvError::InvalidArgument(m) => Failure::invalid(m),
+        EnvError::Unauthenticated(m) => Failure::new(Cause::Authentication, m),
+        EnvError::Certificate(m) => Failure::new(Cause::Certificate, m),
+        EnvError::Unavailable(m) => Failure::new(Cause::Connection, m),
+        e => Failure::new(Cause::Other, e.to_string()),
+    }
+}
+
+/// Scores an agent's recording (JSON, `babbler::benchmark::Recording`) by
+/// the benchmark's protocol with `evaluation_seed`, on the server at
+/// `address` or on one embedded in this process; returns the score as JSON.
+/// The replays are judged by the recording's detection rule (and
+/// `i2_threshold`).
+#[pyfunction]
+#[pyo3(signature = (recording, evaluation_seed, address = None, token = None, ca_cert = None, i2_threshold = DEFAULT_I2_THRESHOLD, objects = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn score_recording(
+    py: Python<'_>,
+    recording: &str,
+    evaluation_seed: u64,
+    address: Option<String>,
+    token: Option<String>,
+    ca_cert: Option<Vec<u8>>,
+    i2_threshold: f64,
+    objects: Option<Vec<std::path::PathBuf>>,
+) -> PyResult<String> {
+    use babbler::benchmark::{Protocol, Recording, ScoreError, score};
+    let rec: Recording = serde_json::from_str(recording)
+        .map_err(|e| Failure::invalid(format!("recording: not a benchmark recording: {e}")))?;
+    let rule = detection(&rec.detect, i2_threshold)?;
+    let object = rec.object.clone();
+    let json = on_session(
+        py,
+        address,
+        token,
+        ca_cert,
+        objects,
+        &object,
+        evaluation_seed,
+        rule,
+        |env, perception, frames| {
+            let s = score(
+                env,
+                perception,
+                frames,
+                &rec,
+                &Protocol::new(evaluation_seed),
+            )
+            .map_err(|e| match e {
+                ScoreError::Invalid(m) => Failure::invalid(format!("recording: {m}")),
+                ScoreError::Env(e) => env_failure(e),
+            })?;
+            serde_json::to_string(&s).map_err(|e| Failure::new(Cause::Other, e.to_string()))
+        },
+    )?;
+    Ok(json)
+}
+
+/// Runs the babbler on `object` with `seed`, `strategy` and a budget of
+/// `budget_sim_seconds`, and returns what it ran as a benchmark recording
+/// (JSON), so that it is scored as any agent is.
+#[pyfunction]
+#[pyo3(signature = (object, seed, budget_sim_seconds = 1800.0, strategy = "random", detect = "paper", i2_threshold = DEFAULT_I2_THRESHOLD, address = None, token = None, ca_cert = None, objects = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn record_babbler(
+    py: Python<'_>,
+    object: String,
+    seed: u64,
+    budget_sim_seconds: f64,
+    strategy: &str,
+    detect: &str,
+    i2_threshold: f64,
+    address: Option<String>,
+    token: Option<String>,
+    ca_cert: Option<Vec<u8>>,
+    objects: Option<Vec<std::path::PathBuf>>,
+) -> PyResult<String> {
+    let strategy: babbler::learner::Strategy = strategy
+        .parse()
+        .map_err(|e: String| Failure::invalid(format!("strategy={e}")))?;
+    if !(budget_sim_seconds.is_finite() && budget_sim_seconds > 0.0) {
+        return Err(Failure::invalid(format!(
+            "budget_sim_seconds={budget_sim_seconds}: give a positive number of simulated seconds"
+        ))
+        .into());
+    }
+    let rule = detection(detect, i2_threshold)?;
+    let config = babbler::learner::LearnerConfig {
+        seed,
+        budget: budget_sim_seconds,
+        max_len: babbler::benchmark::DEFAULT_MAX_LEN,
+        retests: babbler::benchmark::DEFAULT_RETESTS,
+        excursion: babbler::learner::DEFAULT_EXCURSION,
+        strategy,
+        parameters: Default::default(),
+    };
+    let json = on_session(
+        py,
+        address,
+        token,
+        ca_cert,
+        objects,
+        &object,
+        seed,
+        rule,
+        |env, perception, frames| {
+            let r = babbler::benchmark::record_babbler(env, perception, frames, &object, config)
+                .map_err(env_failure)?;
+            serde_json::to_string(&r).map_err(|e| Failure::new(Cause::Other, e.to_string()))
+        },
+    )?;
+    Ok(json)
+}
+
+/// The Wilson 95 % interval of `k` successes in `n` trials (the babbler's
+/// findings use the same), `(0, 1)` for no trials.
+#[pyfunction]
+pub fn wilson_interval(k: usize, n: usize) -> PyResult<(f64, f64)> {
+    if k > n {
+        return Err(
+            Failure::invalid(format!("wilson_interval: {k} successes in {n} trials")).into(),
+        );
+    }
+    let [lo, hi] = babbler::findings::wilson_interval(k, n);
+    Ok((lo, hi))
 }
 
 #[cfg(test)]

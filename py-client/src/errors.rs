@@ -68,6 +68,14 @@ impl Failure {
         Failure::new(Cause::InvalidArgument, message)
     }
 
+    /// The same failure, its message naming the vector env it happened in.
+    pub fn for_env(self, env: usize) -> Self {
+        Failure {
+            cause: self.cause,
+            message: format!("env {env}: {}", self.message),
+        }
+    }
+
     /// The failure of rpc `what` on the server at `url`, by its status code.
     pub fn from_status(what: &str, url: &str, s: &Status) -> Self {
         if let Some(advice) = affordance_proto::connect::tls_failure(s, "ca_cert") {

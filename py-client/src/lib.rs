@@ -7,6 +7,7 @@
 
 mod client;
 mod errors;
+mod vector;
 
 use pyo3::prelude::*;
 
@@ -17,6 +18,14 @@ mod _core {
     use super::client::Client;
     #[pymodule_export]
     use super::client::bench_rust_steps;
+    #[pymodule_export]
+    use super::client::record_babbler;
+    #[pymodule_export]
+    use super::client::score_recording;
+    #[pymodule_export]
+    use super::client::wilson_interval;
+    #[pymodule_export]
+    use super::vector::VectorClient;
 
     use babbler::perception::{DEFAULT_I2_THRESHOLD, Detect};
     use pyo3::prelude::*;
@@ -38,6 +47,10 @@ mod _core {
         m.add("DEFAULT_I2_THRESHOLD", DEFAULT_I2_THRESHOLD)?;
         let sizes = affordance_world::render::SIZE_RANGE;
         m.add("RENDER_SIZE_RANGE", (*sizes.start(), *sizes.end()))?;
+        m.add(
+            "EVALUATION_SEEDS",
+            pyo3::types::PyTuple::new(m.py(), babbler::benchmark::EVALUATION_SEEDS)?,
+        )?;
         Ok(())
     }
 }

@@ -19,6 +19,7 @@ import gymnasium
 
 from ._core import Client
 from .env import ACTION_TEXTS, BindingAffordancesEnv, OBJECTS
+from .vector import VectorEnv
 from .errors import (
     AuthenticationError,
     BindingAffordancesError,
@@ -43,6 +44,7 @@ __all__ = [
     "CertificateError",
     "SessionNotFoundError",
     "SimulationError",
+    "VectorEnv",
 ]
 
 ENV_ID = "BindingAffordances-v0"
@@ -51,5 +53,6 @@ if ENV_ID not in gymnasium.registry:
     gymnasium.register(
         id=ENV_ID,
         entry_point="binding_affordances.env:BindingAffordancesEnv",
+        vector_entry_point="binding_affordances.vector:VectorEnv",
         max_episode_steps=100,
     )

@@ -16,7 +16,12 @@ from typing_extensions import NotRequired
 
 __all__ = [
     "Client",
+    "VectorClient",
     "bench_rust_steps",
+    "record_babbler",
+    "score_recording",
+    "wilson_interval",
+    "EVALUATION_SEEDS",
     "ACTION_TEXTS",
     "OBJECTS",
     "DETECT_RULES",
@@ -345,7 +350,104 @@ class Client:
 
     def __repr__(self) -> str: ...
 
+@final
+class VectorClient:
+    """N sessions on one or more servers, stepped concurrently (the core of ``VectorEnv``)."""
+
+    def __new__(
+        cls,
+        addresses: list[str] | None = None,
+        token: str | None = None,
+        ca_cert: bytes | None = None,
+        detect: str = "paper",
+        i2_threshold: float = ...,
+        objects: list[str] | None = None,
+    ) -> VectorClient:
+        """Connect to the servers at ``addresses`` (envs spread over them in turn), or
+        start one embedded server when it is None."""
+
+    @property
+    def addresses(self) -> list[str]:
+        """The servers' URLs."""
+
+    @property
+    def embedded(self) -> bool:
+        """Whether the server runs inside this process."""
+
+    @property
+    def in_flight(self) -> int:
+        """Steps sent and not yet received."""
+
+    def spec(self) -> Spec:
+        """The (first) server's ``GetSpec``, as ``Client.spec()`` gives it."""
+
+    def reset(
+        self,
+        env_ids: Sequence[int],
+        sessions: Sequence[str | None],
+        seeds: Sequence[int],
+        objects: Sequence[str],
+        placements: Sequence[tuple[float, float, float] | None],
+        sample_every: int = 0,
+    ) -> list[tuple[str, npt.NDArray[np.float32], int, float]]:
+        """Reset the envs concurrently (a new session where there is none, or the
+        server lost it); per env ``(session_id, observation, corner_count, sim_time)``."""
+
+    def send(
+        self,
+        env_ids: Sequence[int],
+        sessions: Sequence[str],
+        actions: Sequence[int] | None = None,
+        behaviors: Sequence[str] | None = None,
+        include_trajectory: bool = False,
+    ) -> None:
+        """Send one Step per env (a discrete action, or a behavior's text); all are
+        checked before any is sent."""
+
+    def recv(self, min_envs: int = 1) -> list[tuple[int, StepResult]]:
+        """Wait for at least ``min_envs`` answers and take all that are ready:
+        ``(env_id, result)`` pairs, each result as ``Client.step`` returns it."""
+
+    def close_sessions(self, env_ids: Sequence[int], sessions: Sequence[str]) -> None:
+        """Close sessions; failures are ignored."""
+
+    def close(self) -> None:
+        """Stop an embedded server; later calls raise InvalidArgumentError."""
+
+    def __repr__(self) -> str: ...
+
 def bench_rust_steps(
     address: str | None, object: str, seed: int, actions: Sequence[int]
 ) -> list[float]:
     """Benchmark aid: the wall seconds of each Step of ``actions`` through the Rust client."""
+
+#: The benchmark's published evaluation seeds.
+EVALUATION_SEEDS: Final[tuple[int, ...]]
+
+def score_recording(
+    recording: str,
+    evaluation_seed: int,
+    address: str | None = None,
+    token: str | None = None,
+    ca_cert: bytes | None = None,
+    i2_threshold: float = ...,
+    objects: list[str] | None = None,
+) -> str:
+    """Score a benchmark recording (JSON) with ``evaluation_seed``; the score as JSON."""
+
+def record_babbler(
+    object: str,
+    seed: int,
+    budget_sim_seconds: float = 1800.0,
+    strategy: str = "random",
+    detect: str = "paper",
+    i2_threshold: float = ...,
+    address: str | None = None,
+    token: str | None = None,
+    ca_cert: bytes | None = None,
+    objects: list[str] | None = None,
+) -> str:
+    """Run the babbler and return the behaviors it ran as a benchmark recording (JSON)."""
+
+def wilson_interval(k: int, n: int) -> tuple[float, float]:
+    """The Wilson 95 % interval of ``k`` successes in ``n`` trials."""

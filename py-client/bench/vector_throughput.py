@@ -1,0 +1,153 @@
+"""Throughput of the vector envs, side by side in one run; prints figures, asserts nothing.
+
+For each configuration: behaviors per wall second and simulated seconds per
+wall second, over ``--seconds`` of wall time after one warm-up behavior per
+env, on the stick with an embedded server. Two workloads:
+
+- ``same``: every env runs the same action from the same seed, so every
+  behavior lasts as long in every env (the lock-step best case);
+- ``random``: independent random actions per env (a lock-step step waits
+  for its slowest behavior; the asynchronous mode does not wait).
+
+Configurations: one ``BindingAffordancesEnv``; the native ``VectorEnv`` at
+N = 1, 2, 4, 8, lock-step and asynchronous (``send``/``recv``, each env given
+its next action as soon as it finishes); Gymnasium's ``AsyncVectorEnv`` at
+N = 2 (one process and embedded server per env). Ratios are against the
+single env of the same workload, measured in the same run.
+
+    python py-client/bench/vector_throughput.py [--seconds 8] [--sizes 1,2,4,8]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+
+import gymnasium
+import numpy as np
+
+import binding_affordances  # noqa: F401  (registers the env)
+from binding_affordances import VectorEnv
+
+#: The workload ``same``: a grasp, a lift, turns, a drop, repeated.
+CYCLE = (8, 13, 10, 1, 2, 3, 4, 0)
+
+
+def actions_for(workload: str, rng: np.random.Generator, k: int, n: int) -> np.ndarray:
+    if workload == "same":
+        return np.full(n, CYCLE[k % len(CYCLE)])
+    return rng.integers(0, 14, size=n)
+
+
+def single(workload: str, seconds: float) -> tuple[float, float]:
+    env = gymnasium.make("BindingAffordances-v0", object="stick", max_episode_steps=None)
+    env.reset(seed=0)
+    rng = np.random.default_rng(1)
+    env.step(0)
+    behaviors, sim, k = 0, 0.0, 0
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        a = int(actions_for(workload, rng, k, 1)[0])
+        before = env.unwrapped.session_sim_time
+        env.step(a)
+        sim += env.unwrapped.session_sim_time - before
+        behaviors += 1
+        k += 1
+    wall = time.perf_counter() - start
+    env.close()
+    return behaviors / wall, sim / wall
+
+
+def _sim_time(info: dict, mask_key: str = "_sim_time") -> np.ndarray:
+    return np.asarray(info["sim_time"], dtype=float)
+
+
+def lock_step(
+    make: Callable[[int], gymnasium.vector.VectorEnv], n: int, workload: str, seconds: float
+) -> tuple[float, float]:
+    envs = make(n)
+    seeds = [0] * n if workload == "same" else list(range(n))
+    envs.reset(seed=seeds)
+    rng = np.random.default_rng(1)
+    envs.step(np.zeros(n, dtype=np.int64))
+    last = np.zeros(n)
+    behaviors, sim, k = 0, 0.0, 0
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        _, _, _, _, info = envs.step(actions_for(workload, rng, k, n).astype(np.int64))
+        now = _sim_time(info)
+        sim += float(np.sum(np.maximum(now - last, 0.0)))
+        last = now
+        behaviors += n
+        k += 1
+    wall = time.perf_counter() - start
+    envs.close()
+    return behaviors / wall, sim / wall
+
+
+def asynchronous(n: int, workload: str, seconds: float) -> tuple[float, float]:
+    envs = VectorEnv(n, object="stick", max_episode_steps=None)
+    seeds = [0] * n if workload == "same" else list(range(n))
+    envs.reset(seed=seeds)
+    rng = np.random.default_rng(1)
+    step_of = np.zeros(n, dtype=np.int64)
+    last = np.zeros(n)
+    envs.send(np.zeros(n, dtype=np.int64))
+    envs.recv(min_envs=n)
+    behaviors, sim = 0, 0.0
+    start = time.perf_counter()
+    envs.send(np.array([actions_for(workload, rng, 0, 1)[0] for _ in range(n)], dtype=np.int64))
+    while time.perf_counter() - start < seconds:
+        _, _, _, _, info = envs.recv(min_envs=1)
+        ids = info["env_id"]
+        now = _sim_time(info)
+        sim += float(np.sum(np.maximum(now - last[ids], 0.0)))
+        last[ids] = now
+        behaviors += len(ids)
+        step_of[ids] += 1
+        acts = [actions_for(workload, rng, int(step_of[i]), 1)[0] for i in ids]
+        envs.send(np.asarray(acts, dtype=np.int64), env_ids=ids)
+    wall = time.perf_counter() - start
+    envs.close()
+    return behaviors / wall, sim / wall
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=8.0, help="wall seconds per configuration")
+    ap.add_argument("--sizes", default="1,2,4,8", help="the native vector env's N, comma-separated")
+    args = ap.parse_args()
+    if args.seconds <= 0:
+        ap.error("--seconds must be positive")
+    try:
+        sizes = [int(s) for s in args.sizes.split(",")]
+    except ValueError:
+        ap.error("--sizes: give integers such as 1,2,4,8")
+    if any(not 1 <= s <= 256 for s in sizes):
+        ap.error("--sizes: each N must be in 1..=256")
+
+    def native(n: int) -> gymnasium.vector.VectorEnv:
+        return VectorEnv(n, object="stick", max_episode_steps=None)
+
+    def gym_async(n: int) -> gymnasium.vector.VectorEnv:
+        return gymnasium.vector.AsyncVectorEnv(
+            [lambda: gymnasium.make("BindingAffordances-v0", object="stick", max_episode_steps=None)] * n
+        )
+
+    print("| workload | configuration | behaviors/s | sim s / wall s | × one env |")
+    print("|---|---|---|---|---|")
+    for workload in ("same", "random"):
+        base, base_sim = single(workload, args.seconds)
+        print(f"| {workload} | one env | {base:.1f} | {base_sim:.1f} | 1.00 |")
+        rows: list[tuple[str, tuple[float, float]]] = []
+        for n in sizes:
+            rows.append((f"VectorEnv N={n}, lock-step", lock_step(native, n, workload, args.seconds)))
+            rows.append((f"VectorEnv N={n}, send/recv", asynchronous(n, workload, args.seconds)))
+        rows.append(("AsyncVectorEnv N=2, lock-step", lock_step(gym_async, 2, workload, args.seconds)))
+        for name, (rate, sim) in rows:
+            print(f"| {workload} | {name} | {rate:.1f} | {sim:.1f} | {rate / base:.2f} |")
+
+
+if __name__ == "__main__":
+    main()

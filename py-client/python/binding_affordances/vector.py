@@ -1,0 +1,587 @@
+"""``VectorEnv``: N worlds stepped concurrently from one process.
+
+``gymnasium.make_vec("BindingAffordances-v0", num_envs=N,
+vectorization_mode="vector_entry_point")`` gives it; so does
+``binding_affordances.VectorEnv(N, ...)``. The N sessions live on one server
+(embedded in this process by default) or are spread over several
+(``address=[...]``); the native core sends their Steps at once and waits for
+all of them with the GIL released, so N behaviors run in parallel on the
+servers' world threads.
+
+Two ways to step:
+
+- lock-step, Gymnasium's ``step(actions)``: every env runs one behavior and
+  the call returns when the slowest has finished;
+- asynchronous, in the manner of EnvPool: ``send(actions, env_ids)`` starts
+  behaviors and ``recv()`` returns the envs that have finished (at least
+  ``min_envs``), with their ids in ``infos["env_id"]``. An agent acting on
+  each env as soon as it is ready never waits for the slowest behavior.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import gymnasium
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+
+from ._core import VectorClient
+from .env import DEFAULT_I2_THRESHOLD, DETECT_RULES, _objects_files, _read_ca_cert
+from .errors import InvalidArgumentError
+
+if TYPE_CHECKING:
+    from ._core import Spec, StepResult
+
+__all__ = ["VectorEnv"]
+
+_MODES = {
+    AutoresetMode.NEXT_STEP: AutoresetMode.NEXT_STEP,
+    AutoresetMode.SAME_STEP: AutoresetMode.SAME_STEP,
+    "next_step": AutoresetMode.NEXT_STEP,
+    "same_step": AutoresetMode.SAME_STEP,
+}
+
+#: The most envs one VectorEnv holds (a server holds 256 sessions by default).
+MAX_ENVS = 256
+
+
+class _Batch:
+    """Gymnasium's info batching for a batch of ``num_envs`` envs (``recv``'s
+    batches are as large as the envs that finished)."""
+
+    def __init__(self, num_envs: int) -> None:
+        self.num_envs = num_envs
+
+    _add_info = gymnasium.vector.VectorEnv._add_info
+
+
+class VectorEnv(gymnasium.vector.VectorEnv):
+    r"""``num_envs`` copies of ``BindingAffordancesEnv``, stepped concurrently.
+
+    Each env is the single env's world, reward, termination and info (see
+    ``BindingAffordancesEnv``); env ``i`` reset with seed ``s`` gives the
+    observations the single env gives with ``reset(seed=s)``, bit for bit.
+
+    ## Arguments
+
+    | argument | default | meaning |
+    |---|---|---|
+    | `num_envs` | `1` | how many worlds (1..=256) |
+    | `object` | `"stick"` | one object for all, `"random"` (drawn per episode), or a list with one (or `"random"`) per env |
+    | `address` | `None` | `None`: a server embedded in this process; a URL; or a list of URLs, env `i` on the `i % len`-th |
+    | `token`, `ca_cert` | `None` | as for the single env |
+    | `sample_every`, `detect`, `i2_threshold`, `objects` | | as for the single env |
+    | `max_episode_steps` | `100` | truncation after this many behaviors in an episode (``None``: never) |
+    | `autoreset_mode` | `NEXT_STEP` | `AutoresetMode.NEXT_STEP` or `SAME_STEP` (or their names) |
+    | `include_trajectory` | `False` | each info's `trajectory` (samples × 149) |
+
+    ## Autoreset
+
+    ``NEXT_STEP`` (the default, declared in ``metadata["autoreset_mode"]``):
+    an env that terminated or truncated is reset by the next ``step`` (or
+    ``send``), which returns its first observation with reward 0 and ignores
+    its action. ``SAME_STEP``: it is reset at once; ``step`` returns the new
+    episode's first observation and puts the last one in
+    ``infos["final_obs"]`` (and its info in ``infos["final_info"]``).
+
+    ## Infos
+
+    Gymnasium's vector convention: each key of the single env's info maps
+    to an array over the envs, with a boolean mask ``"_key"`` saying which
+    envs have it. ``recv`` adds ``env_id``.
+    """
+
+    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        object: str | Sequence[str] = "stick",
+        address: str | Sequence[str] | None = None,
+        token: str | None = None,
+        ca_cert: str | bytes | os.PathLike[str] | None = None,
+        sample_every: int = 0,
+        detect: str = "paper",
+        i2_threshold: float = DEFAULT_I2_THRESHOLD,
+        objects: str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | None = None,
+        max_episode_steps: int | None = 100,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        include_trajectory: bool = False,
+        obs_mode: str = "flat",
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or not (
+            1 <= num_envs <= MAX_ENVS
+        ):
+            raise InvalidArgumentError(f"num_envs={num_envs!r}: give an integer in 1..={MAX_ENVS}")
+        mode = _MODES.get(autoreset_mode) if isinstance(autoreset_mode, (str, AutoresetMode)) else None
+        if mode is None:
+            raise InvalidArgumentError(
+                f"autoreset_mode={autoreset_mode!r}: choose AutoresetMode.NEXT_STEP or AutoresetMode.SAME_STEP"
+            )
+        if obs_mode != "flat":
+            raise InvalidArgumentError(
+                f"obs_mode={obs_mode!r}: the vector env batches the flat observation only; "
+                "use obs_mode='flat' (the single env offers 'dict')"
+            )
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, (int, np.integer))
+            or max_episode_steps < 1
+        ):
+            raise InvalidArgumentError(
+                f"max_episode_steps={max_episode_steps!r}: give an integer ≥ 1, or None"
+            )
+        if not isinstance(sample_every, (int, np.integer)) or not 0 <= sample_every <= 1000:
+            raise InvalidArgumentError(
+                f"sample_every={sample_every!r}: give an integer in 0..=1000 (0: the server's default)"
+            )
+        if not isinstance(detect, str) or detect not in DETECT_RULES:
+            raise InvalidArgumentError(
+                f"detect={detect!r}: choose one of {', '.join(map(repr, DETECT_RULES))}"
+            )
+        if (
+            isinstance(i2_threshold, (bool, np.bool_))
+            or not isinstance(i2_threshold, (int, float, np.integer, np.floating))
+            or not (math.isfinite(i2_threshold) and i2_threshold > 0)
+        ):
+            raise InvalidArgumentError(
+                f"i2_threshold={i2_threshold!r}: give a finite number greater than 0 "
+                f"(default {DEFAULT_I2_THRESHOLD})"
+            )
+        if address is None:
+            addresses = None
+        elif isinstance(address, str):
+            addresses = [address]
+        elif isinstance(address, Sequence) and all(isinstance(a, str) for a in address):
+            addresses = list(address)
+        else:
+            raise InvalidArgumentError(
+                f"address={address!r}: give None (an embedded server), a URL, or a list of URLs"
+            )
+        self.num_envs = int(num_envs)
+        self._client = VectorClient(
+            addresses=addresses,
+            token=token,
+            ca_cert=_read_ca_cert(ca_cert),
+            detect=detect,
+            i2_threshold=float(i2_threshold),
+            objects=_objects_files(objects),
+        )
+        spec: Spec = self._client.spec()
+        self.spec_from_server: Spec = spec
+        self.objects: tuple[str, ...] = tuple(o["name"] for o in spec["objects"])
+        try:
+            self.object_choices = self._object_list(object)
+        except InvalidArgumentError:
+            self._client.close()
+            raise
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
+        self.autoreset_mode = mode
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.sample_every = int(sample_every)
+        self.include_trajectory = bool(include_trajectory)
+        self.detect = detect
+        self.i2_threshold = float(i2_threshold)
+
+        low = np.asarray(spec["low"], dtype=np.float32)
+        high = np.asarray(spec["high"], dtype=np.float32)
+        self._width = int(low.shape[0])
+        self._actions_n = len(spec["actions"])
+        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.single_action_space = spaces.Discrete(self._actions_n)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+        n = self.num_envs
+        self._sessions: list[str | None] = [None] * n
+        self._rngs: list[np.random.Generator | None] = [None] * n
+        self._objects_now: list[str | None] = [None] * n
+        self._episode_start = [0.0] * n
+        self._elapsed = [0] * n
+        self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._reset_done = False
+        #: The server-side seed of each env's current episode.
+        self.world_seeds: list[int | None] = [None] * n
+        # Resets made by send() for envs that were due one (NEXT_STEP),
+        # handed out by the next recv().
+        self._ready: list[tuple[int, np.ndarray, dict[str, Any]]] = []
+
+    # -- gymnasium.vector.VectorEnv ------------------------------------------
+
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
+        self._check_open()
+        if self._client.in_flight:
+            raise InvalidArgumentError(
+                f"reset: {self._client.in_flight} steps sent by send() are in flight; recv() them first"
+            )
+        n = self.num_envs
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(n)]
+        elif isinstance(seed, Sequence) and len(seed) == n:
+            seeds = list(seed)
+        else:
+            raise InvalidArgumentError(
+                f"seed={seed!r}: give None, an integer (env i gets seed + i), or a list of {n} seeds"
+            )
+        options = dict(options or {})
+        unknown = set(options) - {"object", "placement"}
+        if unknown:
+            raise InvalidArgumentError(
+                f"reset options {sorted(unknown)}: the options are 'object' and 'placement'"
+            )
+        choices = self._object_list(options["object"]) if "object" in options else self.object_choices
+        placements = self._placements(options.get("placement"))
+        for i, s in enumerate(seeds):
+            if s is not None and (isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0):
+                raise InvalidArgumentError(f"seed={seed!r}: env {i}'s seed {s!r} is not an integer ≥ 0")
+        for i, s in enumerate(seeds):
+            if s is not None or self._rngs[i] is None:
+                self._rngs[i], _ = seeding.np_random(None if s is None else int(s))
+        resets = self._reset_envs(list(range(n)), choices, placements)
+        self._autoreset[:] = False
+        self._ready.clear()
+        self._reset_done = True
+        obs = np.stack([o for o, _ in resets]).astype(np.float32, copy=False)
+        infos: dict[str, Any] = {}
+        for i, (_, info) in enumerate(resets):
+            infos = self._add_info(infos, info, i)
+        return obs, infos
+
+    def step(
+        self, actions: Any
+    ) -> tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        dict[str, Any],
+    ]:
+        self._check_ready()
+        if self._client.in_flight or self._ready:
+            raise InvalidArgumentError(
+                "step: steps sent by send() are in flight; recv() them before a lock-step step()"
+            )
+        acts = self._actions(actions, self.num_envs, "actions")
+        n = self.num_envs
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            due = [i for i in range(n) if self._autoreset[i]]
+        else:
+            due = []
+        stepping = [i for i in range(n) if i not in due]
+        self._send(stepping, [acts[i] for i in stepping])
+        # The due envs are reset while the others' behaviors run.
+        resets = self._reset_envs(due, self.object_choices) if due else []
+        results = self._recv_all(len(stepping))
+        got = [(i, o, 0.0, False, False, info) for i, (o, info) in zip(due, resets)]
+        got += [(i, *results[i]) for i in stepping]
+        got.sort(key=lambda g: g[0])
+        return self._batch(got, with_ids=False)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        client = getattr(self, "_client", None)
+        if client is None:
+            return
+        open_envs = [i for i, s in enumerate(self._sessions) if s is not None]
+        try:
+            if client.in_flight:
+                client.recv(client.in_flight)
+        except Exception:
+            pass
+        try:
+            client.close_sessions(open_envs, [self._sessions[i] for i in open_envs])
+        except Exception:
+            pass
+        client.close()
+        self._client = None  # type: ignore[assignment]
+        self._sessions = [None] * self.num_envs
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    # -- asynchronous stepping (EnvPool's send/recv) ---------------------------
+
+    def send(self, actions: Any, env_ids: Sequence[int] | npt.NDArray[np.integer] | None = None) -> None:
+        """Starts one behavior in each env of ``env_ids`` (default: all), the
+        action for ``env_ids[k]`` being ``actions[k]``; returns at once. An env
+        due a reset (NEXT_STEP) is reset instead and its action ignored; its
+        first observation comes from the next ``recv``."""
+        self._check_ready()
+        ids = self._env_ids(env_ids)
+        acts = self._actions(actions, len(ids), "actions")
+        pending = {i for i, _, _ in self._ready}
+        clash = [i for i in ids if i in pending]
+        if clash:
+            raise InvalidArgumentError(
+                f"send: env {clash[0]} has an answer waiting; recv() it before sending it another step"
+            )
+        due = [i for i in ids if self._autoreset[i]]
+        stepping = [(i, a) for i, a in zip(ids, acts) if not self._autoreset[i]]
+        self._send([i for i, _ in stepping], [a for _, a in stepping])
+        for i, (o, info) in zip(due, self._reset_envs(due, self.object_choices) if due else []):
+            self._ready.append((i, o, info))
+            self._autoreset[i] = False
+
+    def recv(
+        self, min_envs: int = 1
+    ) -> tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        dict[str, Any],
+    ]:
+        """Waits until at least ``min_envs`` sent envs have finished, and returns
+        every finished env's ``(obs, rewards, terminations, truncations, infos)``,
+        batched over those envs; ``infos["env_id"]`` says which they are. With
+        SAME_STEP an env that ended is reset at once (``final_obs`` and
+        ``final_info`` in its info); with NEXT_STEP its next ``send`` resets it."""
+        self._check_ready()
+        waiting = self._client.in_flight + len(self._ready)
+        if isinstance(min_envs, bool) or not isinstance(min_envs, (int, np.integer)) or not (
+            1 <= min_envs <= max(waiting, 1)
+        ):
+            raise InvalidArgumentError(
+                f"recv(min_envs={min_envs!r}): {waiting} envs have been sent; ask for 1..={max(waiting, 1)}"
+            )
+        if waiting == 0:
+            raise InvalidArgumentError("recv: no env has been sent a step; send() first")
+        got = [(i, o, 0.0, False, False, info) for i, o, info in self._ready]
+        self._ready = []
+        if self._client.in_flight:
+            for i, step in self._recv(max(min_envs - len(got), 0)).items():
+                got.append((i, *step))
+        got.sort(key=lambda g: g[0])
+        return self._batch(got, with_ids=True)
+
+    # -- helpers ---------------------------------------------------------------
+
+    def _check_open(self) -> None:
+        if getattr(self, "_client", None) is None:
+            raise InvalidArgumentError("the vector env is closed; make a new one")
+
+    def _check_ready(self) -> None:
+        self._check_open()
+        if not self._reset_done:
+            raise gymnasium.error.ResetNeeded("call reset() before step(), send() or recv()")
+
+    def _object_list(self, object: Any) -> list[str]:
+        n = self.num_envs
+        if isinstance(object, str):
+            chosen = [object] * n
+        elif isinstance(object, Sequence) and len(object) == n and all(isinstance(o, str) for o in object):
+            chosen = list(object)
+        else:
+            raise InvalidArgumentError(
+                f"object={object!r}: give one object's name, 'random', or a list of {n} of them"
+            )
+        for o in chosen:
+            if o != "random" and o not in self.objects:
+                raise InvalidArgumentError(
+                    f"object={o!r}: choose one of {', '.join(self.objects)}, or 'random'"
+                )
+        return chosen
+
+    def _placements(self, placement: Any) -> list[tuple[float, float, float] | None]:
+        n = self.num_envs
+        if placement is None:
+            return [None] * n
+        if not isinstance(placement, Sequence) or len(placement) != n:
+            raise InvalidArgumentError(
+                f"placement={placement!r}: give a list of {n} placements, each (x, y, yaw) or None"
+            )
+        out: list[tuple[float, float, float] | None] = []
+        for p in placement:
+            if p is None:
+                out.append(None)
+                continue
+            try:
+                t = tuple(float(v) for v in p)
+            except (TypeError, ValueError):
+                t = ()
+            if len(t) != 3:
+                raise InvalidArgumentError(f"placement {p!r}: give (x, y, yaw) in m, m, rad")
+            out.append((t[0], t[1], t[2]))
+        return out
+
+    def _env_ids(self, env_ids: Any) -> list[int]:
+        if env_ids is None:
+            return list(range(self.num_envs))
+        try:
+            ids = [int(i) for i in np.asarray(env_ids).reshape(-1)]
+            ok = np.asarray(env_ids).dtype.kind in "iu"
+        except (TypeError, ValueError):
+            ids, ok = [], False
+        if not ok or not ids or len(set(ids)) != len(ids) or not all(0 <= i < self.num_envs for i in ids):
+            raise InvalidArgumentError(
+                f"env_ids={env_ids!r}: give distinct env indices in 0..={self.num_envs - 1}"
+            )
+        return ids
+
+    def _actions(self, actions: Any, n: int, what: str) -> list[int]:
+        a = np.asarray(actions)
+        limit = self._actions_n
+        if a.shape != (n,) or a.dtype.kind not in "iu" or not np.all((a >= 0) & (a < limit)):
+            raise InvalidArgumentError(
+                f"{what} {actions!r}: give {n} integers in 0..={limit - 1} (one action per env)"
+            )
+        return [int(x) for x in a]
+
+    def _reset_envs(
+        self,
+        ids: list[int],
+        choices: list[str],
+        placements: list[tuple[float, float, float] | None] | None = None,
+    ) -> list[tuple[np.ndarray, dict[str, Any]]]:
+        """Resets envs ``ids`` (concurrently) as the single env would: the
+        object drawn first if ``"random"``, then the world's seed, both from
+        the env's own ``np_random``. Returns each one's first observation and
+        info, in the order of ``ids``."""
+        if placements is None:
+            placements = [None] * self.num_envs
+        objs, world_seeds = [], []
+        for i in ids:
+            rng = self._rngs[i]
+            if rng is None:
+                rng, _ = seeding.np_random(None)
+                self._rngs[i] = rng
+            obj = choices[i]
+            if obj == "random":
+                obj = self.objects[int(rng.integers(len(self.objects)))]
+            objs.append(obj)
+            world_seeds.append(int(rng.integers(0, 2**63 - 1)))
+        results = self._client.reset(
+            ids,
+            [self._sessions[i] for i in ids],
+            world_seeds,
+            objs,
+            [placements[i] for i in ids],
+            self.sample_every,
+        )
+        out = []
+        for k, (i, (sid, values, count, t)) in enumerate(zip(ids, results)):
+            self._sessions[i] = sid
+            self._objects_now[i] = objs[k]
+            self.world_seeds[i] = world_seeds[k]
+            self._episode_start[i] = t
+            self._elapsed[i] = 0
+            info = {
+                "object": objs[k],
+                "corner_count": count,
+                "sim_time": 0.0,
+                "world_seed": world_seeds[k],
+            }
+            out.append((values, info))
+        return out
+
+    def _batch(
+        self,
+        got: list[tuple[int, np.ndarray, float, bool, bool, dict[str, Any]]],
+        with_ids: bool,
+    ) -> tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        dict[str, Any],
+    ]:
+        """Batches envs' step results (by env, sorted), autoresetting those
+        that ended as the mode says; ``infos["env_id"]`` when ``with_ids``."""
+        k = len(got)
+        batch: Any = _Batch(k) if with_ids else self
+        obs = np.zeros((k, self._width), dtype=np.float32)
+        rewards = np.zeros(k, dtype=np.float64)
+        terminations = np.zeros(k, dtype=np.bool_)
+        truncations = np.zeros(k, dtype=np.bool_)
+        infos: dict[str, Any] = {}
+        ended = []
+        for j, (i, o, r, term, trunc, info) in enumerate(got):
+            obs[j], rewards[j], terminations[j], truncations[j] = o, r, term, trunc
+            if with_ids:
+                infos = batch._add_info(infos, {"env_id": i}, j)
+            if self.autoreset_mode == AutoresetMode.SAME_STEP and (term or trunc):
+                ended.append((j, i))
+                infos = batch._add_info(infos, {"final_obs": o, "final_info": info}, j)
+            else:
+                infos = batch._add_info(infos, info, j)
+                self._autoreset[i] = term or trunc
+        if ended:
+            resets = self._reset_envs([i for _, i in ended], self.object_choices)
+            for (j, i), (o, info) in zip(ended, resets):
+                obs[j] = o
+                infos = batch._add_info(infos, info, j)
+                self._autoreset[i] = False
+        return obs, rewards, terminations, truncations, infos
+
+    def _send(self, ids: list[int], actions: list[int]) -> None:
+        if not ids:
+            return
+        self._client.send(
+            ids,
+            [self._sessions[i] for i in ids],  # type: ignore[misc]
+            actions=actions,
+            include_trajectory=self.include_trajectory,
+        )
+
+    def _recv(self, min_envs: int) -> dict[int, tuple[np.ndarray, float, bool, bool, dict[str, Any]]]:
+        """Takes the answers ready (waiting for at least ``min_envs``), as the
+        single env would return them."""
+        return {i: self._as_step(i, r) for i, r in self._client.recv(min_envs)}
+
+    def _recv_all(self, n: int) -> dict[int, tuple[np.ndarray, float, bool, bool, dict[str, Any]]]:
+        out: dict[int, tuple[np.ndarray, float, bool, bool, dict[str, Any]]] = {}
+        try:
+            while len(out) < n:
+                out.update(self._recv(n - len(out)))
+        except Exception:
+            # A failed env leaves the batch incomplete: drain the rest and
+            # ask for a reset.
+            while self._client.in_flight:
+                try:
+                    self._client.recv(self._client.in_flight)
+                except Exception:
+                    continue
+            self._reset_done = False
+            raise
+        return out
+
+    def _as_step(self, i: int, r: StepResult) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        self._elapsed[i] += 1
+        info: dict[str, Any] = {
+            "behavior": r["behavior"],
+            "outcome": r["outcome"],
+            "invariant_cm": r["invariant_cm"],
+            "i2": r["i2"],
+            "frame_moved": r["frame_moved"],
+            "moved": r["moved"],
+            "bound": r["bound"],
+            "sim_time": r["sim_time"] - self._episode_start[i],
+            "corner_count": r["corner_count"],
+            "object": self._objects_now[i],
+            "steps": r["steps"],
+            "true_state": r.get("true_state", {}),
+        }
+        if self.include_trajectory:
+            info["trajectory"] = r["trajectory"]
+        reward = 1.0 if r["bound"] else 0.0
+        terminated = bool(r["object_out_of_reach"])
+        truncated = self.max_episode_steps is not None and self._elapsed[i] >= self.max_episode_steps
+        return r["observation"], reward, terminated, truncated, info
+
