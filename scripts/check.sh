@@ -17,9 +17,16 @@ cargo clippy --workspace --all-targets -- -D warnings
 step "tests (cargo test --workspace)"
 cargo test --workspace
 
-step "python environment (.venv: py-client with its video extra, gymnasium, pytest, mypy)"
+step "python wheel (pip wheel ./py-client: maturin, release)"
 [ -x .venv/bin/python ] || python3 -m venv .venv
-.venv/bin/python -m pip install --quiet --disable-pip-version-check "./py-client[video]" gymnasium pytest mypy
+rm -rf target/wheels
+.venv/bin/python -m pip wheel --quiet --disable-pip-version-check --no-deps ./py-client -w target/wheels
+
+step "python environment (.venv: the wheel with its video extra, installed with no Rust toolchain on PATH; gymnasium, pytest, mypy)"
+# A user without Rust installs the wheel: nothing on this PATH can compile.
+wheel=$(ls target/wheels/binding_affordances-*.whl)
+env PATH=/usr/bin:/bin .venv/bin/python -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps "$wheel"
+env PATH=/usr/bin:/bin .venv/bin/python -m pip install --quiet --disable-pip-version-check "${wheel}[video]" gymnasium pytest mypy
 
 step "type stub against the built extension (mypy.stubtest binding_affordances._core)"
 .venv/bin/python -m mypy.stubtest binding_affordances._core

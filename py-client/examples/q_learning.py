@@ -1,4 +1,4 @@
-"""Tabular Q-learning on one object, then its greedy policy from h0.
+"""Tabular Q-learning on one object, scored by the benchmark, then its greedy policy from h0.
 
     python py-client/examples/q_learning.py --object stick --sim-minutes 10
 """
@@ -7,8 +7,11 @@ from __future__ import annotations
 
 import argparse
 
+import gymnasium
+
 import binding_affordances as ba
-from agents import QLearningAgent, explore, make_env
+from binding_affordances import benchmark
+from binding_affordances.agents import QLearningAgent
 
 
 def main() -> None:
@@ -18,25 +21,28 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args()
 
-    env = make_env(a.object)
-    agent = QLearningAgent(env.action_space.n, a.seed)
-    found = explore(env, agent, a.sim_minutes * 60, a.seed)
+    agent = QLearningAgent(a.seed)
+    recording = benchmark.run_agent(agent, a.object, a.seed, a.sim_minutes)
+    s = benchmark.score(recording)
     print(
-        f"{found.behaviors} behaviors, {found.bindings} bindings, first after {found.first_binding}; "
-        f"{len(found.sequences)} distinct binding sequences"
+        f"{s['behaviors']} behaviors, {s['bindings']} bindings, first after {s['first_binding_behaviors']}; "
+        f"{s['discovered']} discovered affordances"
     )
-    for seq, n in found.sequences.most_common(5):
-        print(f"  {n:4d} x  {' '.join(seq)}")
+    for c in s["candidates"]:
+        if c["reliable"]:
+            print(f"  {c['reproduced']}/{c['replays']}  {c['sequence']}")
 
     agent.epsilon = 0.0
+    env = gymnasium.make("BindingAffordances-v0", object=a.object)
     obs, _ = env.reset(seed=a.seed + 1000)
     obs, *_ = env.step(0)
-    agent.start(obs)
+    agent.reset(obs)
     print("greedy policy from h0:")
     for _ in range(6):
-        act = agent.act()
-        obs, reward, terminated, _, info = env.step(act)
-        agent.learn(act, float(reward), obs, terminated)
+        act = agent.act(obs)
+        nxt, reward, terminated, truncated, info = env.step(act)
+        agent.observe(obs, act, float(reward), nxt, terminated, truncated)
+        obs = nxt
         print(f"  {info['behavior']:<20} reward {reward:.0f}")
         if terminated:
             break

@@ -14,6 +14,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import binding_affordances as ba
+from binding_affordances import InvalidArgumentError
 from binding_affordances import errors
 
 GRASP_AND_LIFT = (0, 8, 13, 10)  # h0, touch-object(0), close-gripper, lift-arm(+20)
@@ -42,6 +43,7 @@ def rollout(env, seed, actions):
         {"object": "dumbbell", "obs_mode": "dict"},
         {"object": "spindle", "render_mode": "rgb_array"},
         {"object": "stick", "detect": "follow", "i2_threshold": 0.3},
+        {"object": "stick", "action_mode": "parameterized"},
     ],
 )
 def test_check_env_passes_without_warnings(kwargs):
@@ -51,6 +53,25 @@ def test_check_env_passes_without_warnings(kwargs):
         check_env(env.unwrapped)
     env.close()
     assert [str(w.message) for w in caught] == []
+
+
+def test_parameterized_actions_scale_onto_the_published_ranges():
+    env = gymnasium.make("BindingAffordances-v0", object="stick", action_mode="parameterized")
+    u = env.unwrapped
+    assert u.behavior_text((1, [1.0])) == "rotate-arm(+90.000000)"
+    assert u.behavior_text((4, np.array([0.0], dtype=np.float32))) == "touch-object(+0.000000)"
+    assert u.behavior_text((5, [-1.0])) == "lift-arm(+0.000000)"
+    assert u.behavior_text((8, [0.3])) == "close-gripper"
+    env.reset(seed=2)
+    # touch-object(0), close-gripper, lift-arm(+20): the grasp, as the discrete actions give it.
+    rewards = [env.step(a)[1] for a in [(4, [0.0]), (8, [0.0]), (5, [1 / 3])]]
+    assert rewards[-1] == 1.0
+    for bad in [(9, [0.0]), (1, [1.5]), (1, [float("nan")]), 3, "b0"]:
+        with pytest.raises(InvalidArgumentError, match="action space"):
+            env.step(bad)
+    env.close()
+    with pytest.raises(InvalidArgumentError, match="action_mode"):
+        gymnasium.make("BindingAffordances-v0", action_mode="continuous")
 
 
 def test_make_works_without_importing_the_package_first():

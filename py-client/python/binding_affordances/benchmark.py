@@ -54,6 +54,7 @@ __all__ = [
     "markdown",
     "record_babbler",
     "run_agent",
+    "run_named",
     "score",
     "summarize",
     "wilson",
@@ -346,7 +347,11 @@ def _sb3_agent(
     return env.recording()
 
 
-def _run(agent: str, object: str, seed: int, budget: float, address: str | None) -> dict[str, Any]:
+def run_named(
+    agent: str, object: str, seed: int, budget: float, address: str | None = None
+) -> dict[str, Any]:
+    """Runs one of ``AGENTS`` by name on ``object`` with ``seed`` and a budget of
+    ``budget`` simulated minutes; its recording."""
     kw: dict[str, Any] = {} if address is None else {"address": address}
     if agent == "random":
         return run_agent(RandomAgent(seed), object, seed, budget, **kw)
@@ -367,15 +372,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         prog="python -m binding_affordances.benchmark",
         description="Score agents' discovered affordances the way the paper would (docs/benchmark.md).",
     )
-    ap.add_argument("--agent", required=True, choices=AGENTS)
+    ap.add_argument("--agent", choices=AGENTS, help="the agent to run and score")
+    ap.add_argument(
+        "--report",
+        type=Path,
+        metavar="DIR",
+        help="instead: write DIR/report.md from every DIR/<agent>/<object>.json",
+    )
     ap.add_argument("--objects", default="all", help="comma-separated object names, or all")
     ap.add_argument("--runs", type=int, default=30, help="runs per object (seeds seed..seed+runs-1)")
     ap.add_argument("--seed", type=int, default=0, help="the first run's agent seed")
     ap.add_argument("--budget-minutes", type=float, default=DEFAULT_BUDGET_MINUTES)
-    ap.add_argument("--out", type=Path, required=True, help="directory for <agent>/<object>.json and report.md")
+    ap.add_argument("--out", type=Path, help="directory for <agent>/<object>.json and report.md")
     ap.add_argument("--address", default=None, help="a sim-server URL (default: an embedded server)")
     ap.add_argument("--curves", action="store_true", help="also keep each run's reward curve (1-minute bins)")
     args = ap.parse_args(argv)
+    if args.report is not None:
+        return write_report(args.report)
+    if args.agent is None or args.out is None:
+        ap.error("give --agent and --out (or --report DIR)")
     objects = list(OBJECTS) if args.objects == "all" else args.objects.split(",")
     bad = [o for o in objects if o not in OBJECTS]
     if bad:
@@ -393,7 +408,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         scores = []
         for r in range(args.runs):
             seed = args.seed + r
-            rec = _run(args.agent, obj, seed, args.budget_minutes, args.address)
+            rec = run_named(args.agent, obj, seed, args.budget_minutes, args.address)
             s = score(rec, EVALUATION_SEEDS[r % len(EVALUATION_SEEDS)], address=args.address)
             if args.curves:
                 s["curve"] = curve(rec)
@@ -417,6 +432,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     (out / "report.md").write_text(markdown(summaries) + "\n")
     print(markdown(summaries))
+    return 0
+
+
+def write_report(root: Path) -> int:
+    """Writes ``root/report.md``: every agent's summary per object, from the
+    ``root/<agent>/<object>.json`` files."""
+    summaries = []
+    for path in sorted(root.glob("*/*.json")):
+        data = json.loads(path.read_text())
+        if "summary" in data:
+            summaries.append(data["summary"])
+    if not summaries:
+        print(f"{root}: no benchmark results", file=sys.stderr)
+        return 1
+    order = {o: i for i, o in enumerate(OBJECTS)}
+    summaries.sort(key=lambda s: (order.get(s["object"], len(order)), s["agent"]))
+    text = markdown(summaries)
+    (root / "report.md").write_text(text + "\n")
+    print(text)
     return 0
 
 

@@ -34,6 +34,7 @@ DETECT_RULES: tuple[str, ...] = _core.DETECT_RULES
 DEFAULT_I2_THRESHOLD: float = _core.DEFAULT_I2_THRESHOLD
 
 _OBS_MODES = ("flat", "dict")
+_ACTION_MODES = ("discrete", "parameterized")
 _CAMERAS = ("overhead", "oblique")
 
 
@@ -79,6 +80,14 @@ class BindingAffordancesEnv(gymnasium.Env):
 
     ``env.unwrapped.step_behavior("rotate-arm(+12.5)")`` runs a behavior
     with any parameter inside its published range.
+
+    ``action_mode="parameterized"``: ``Tuple(Discrete(9), Box(-1, 1, (1,)))``,
+    the behavior (0 reset-robot, 1 rotate-arm, 2 rotate-wrist, 3 pitch-wrist,
+    4 touch-object, 5 lift-arm, 6 lower-arm, 7 open-gripper, 8 close-gripper,
+    in ``GetSpec``'s order) and its parameter scaled onto the behavior's
+    published range (−1 its minimum, +1 its maximum; rotate-arm ±90°,
+    rotate-wrist ±90°, pitch-wrist ±60°, touch-object ±15 cm, lift-arm and
+    lower-arm 0–30 cm); behaviors without a parameter ignore it.
 
     ## Observation Space
 
@@ -162,6 +171,7 @@ class BindingAffordancesEnv(gymnasium.Env):
     | `token`              | `None`     | bearer token of a server started with `--token`                |
     | `ca_cert`            | `None`     | for `https://`: the CA certificate to trust (a path, or PEM bytes) |
     | `obs_mode`           | `"flat"`   | `"flat"` or `"dict"`                                           |
+    | `action_mode`        | `"discrete"` | `"discrete"` (the 14 actions) or `"parameterized"` (a behavior and its parameter) |
     | `include_trajectory` | `False`    | put the behavior's samples in `info["trajectory"]`              |
     | `sample_every`       | `0`        | physics steps between samples (0: the server's default, 10)     |
     | `render_mode`        | `None`     | `"rgb_array"`: `render()` returns the scene as `H × W × 3` uint8 |
@@ -210,7 +220,12 @@ class BindingAffordancesEnv(gymnasium.Env):
         detect: str = "paper",
         i2_threshold: float = DEFAULT_I2_THRESHOLD,
         objects: str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | None = None,
+        action_mode: str = "discrete",
     ) -> None:
+        if action_mode not in _ACTION_MODES:
+            raise InvalidArgumentError(
+                f"action_mode={action_mode!r}: choose one of {', '.join(map(repr, _ACTION_MODES))}"
+            )
         if obs_mode not in _OBS_MODES:
             raise InvalidArgumentError(
                 f"obs_mode={obs_mode!r}: choose one of {', '.join(map(repr, _OBS_MODES))}"
@@ -280,7 +295,18 @@ class BindingAffordancesEnv(gymnasium.Env):
         low = np.asarray(spec["low"], dtype=np.float32)
         high = np.asarray(spec["high"], dtype=np.float32)
         self._corner_slots = self._blocks["corners"][1] // 3
-        self.action_space: spaces.Discrete = spaces.Discrete(len(spec["actions"]))
+        self.action_mode = action_mode
+        self._behaviors = [(b["name"], b["min"], b["max"]) for b in spec["behaviors"]]
+        self.action_space: spaces.Space[Any]
+        if action_mode == "discrete":
+            self.action_space = spaces.Discrete(len(spec["actions"]))
+        else:
+            self.action_space = spaces.Tuple(
+                (
+                    spaces.Discrete(len(self._behaviors)),
+                    spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32),
+                )
+            )
         if obs_mode == "flat":
             self.observation_space = spaces.Box(low, high, dtype=np.float32)
         else:
@@ -357,11 +383,32 @@ class BindingAffordancesEnv(gymnasium.Env):
         return self._observation(values, count), info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        if self.action_mode == "parameterized":
+            return self._step(behavior=self.behavior_text(action))
         if not self.action_space.contains(action):
             raise InvalidArgumentError(
-                f"action {action!r} is not in the action space: give an integer in 0..={self.action_space.n - 1}"
+                f"action {action!r} is not in the action space: give an integer in 0..={len(ACTION_TEXTS) - 1}"
             )
         return self._step(action=int(action))
+
+    def behavior_text(self, action: Any) -> str:
+        """The behavior a parameterized action ``(behavior, [x])`` stands for,
+        as text: ``x`` in −1..1 scaled onto the behavior's published range."""
+        try:
+            kind, x = action
+            kind = int(kind)
+            value = float(np.asarray(x, dtype=np.float64).reshape(-1)[0])
+        except (TypeError, ValueError, IndexError):
+            kind, value = -1, math.nan
+        if not (0 <= kind < len(self._behaviors) and math.isfinite(value) and -1.0 <= value <= 1.0):
+            raise InvalidArgumentError(
+                f"action {action!r} is not in the action space: give (behavior in "
+                f"0..={len(self._behaviors) - 1}, [x]) with x in -1..1"
+            )
+        name, low, high = self._behaviors[kind]
+        if low == high:
+            return str(name)
+        return f"{name}({low + (value + 1.0) / 2.0 * (high - low):+.6f})"
 
     def step_behavior(self, behavior: str) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         """Runs one behavior given as text, e.g. ``"rotate-arm(+12.5)"`` or ``"b3(-4)"``,
