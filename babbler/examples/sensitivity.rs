@@ -11,7 +11,6 @@
 //!
 //! `cargo run --release -p babbler --example sensitivity`
 
-use affordance_world::materials::{Coefficients, HAND_ON_LAMINATE, Material, Surface};
 use affordance_world::world::Constants;
 use affordance_world::{ObjectKind, Placement, StepResult, World, parse_sequence};
 use babbler::findings::PAPER_ROWS;
@@ -60,46 +59,7 @@ fn main() {
     let spec = sim_server::service::spec();
     let p = Perception::new(Layout::from_spec(&spec).expect("the server's layout"));
     let published = Constants::default();
-    let mut settings = vec![("published".to_string(), published)];
-    for f in [10.0, 15.0, 20.0] {
-        settings.push((
-            format!("touch force {f} N"),
-            Constants {
-                touch_force: f,
-                ..published
-            },
-        ));
-    }
-    for (i, s) in Surface::ALL.iter().enumerate() {
-        let [lo, hi] = Material::Wood.against(*s).range;
-        for (end, v) in [("low", lo), ("high", hi)] {
-            let mut friction = published.friction;
-            friction.wood[i] = v;
-            settings.push((
-                format!("wood on {} {v} ({end})", s.name()),
-                Constants {
-                    friction,
-                    ..published
-                },
-            ));
-        }
-    }
-    for (end, v) in [
-        ("low", HAND_ON_LAMINATE.range[0]),
-        ("high", HAND_ON_LAMINATE.range[1]),
-    ] {
-        let friction = Coefficients {
-            hand_on_table: v,
-            ..published.friction
-        };
-        settings.push((
-            format!("hand on table {v} ({end})"),
-            Constants {
-                friction,
-                ..published
-            },
-        ));
-    }
+    let settings = Constants::sweep();
     println!(
         "setting | the nine rows: starts of 8 bound, in the paper's order | beam rows: slide cm / turn ° (max over starts)"
     );

@@ -9,9 +9,10 @@
 //! 2. **Candidates.** For each, the windows since the last reset-robot (or
 //!    the episode's start, where the robot stands as after one) that end in
 //!    it — its last behavior, its last two, … up to [`DEFAULT_MAX_LEN`] —
-//!    are replayed shortest first, each from a fresh placement and h0, as
-//!    SPEC §5's tests are; the first whose last behavior binds again is the
-//!    binding's candidate. A binding whose windows were all tried before
+//!    are replayed shortest first, each from a fresh placement and h0 (the
+//!    babbler's own tests start from h0 where the world was left; the
+//!    benchmark's do not depend on where an agent left the object); the
+//!    first whose last behavior binds again is the binding's candidate. A binding whose windows were all tried before
 //!    (the same last behaviors since reset-robot) takes the first try's
 //!    result: an agent that repeats a binding is not scored more for it.
 //! 3. **Reliability.** Each distinct candidate is replayed
@@ -75,12 +76,19 @@ pub struct Recording {
     /// The detection rule of the agent's env.
     #[serde(default = "paper")]
     pub detect: String,
+    /// Its I2 threshold (the rule `follow`).
+    #[serde(default = "default_i2")]
+    pub i2_threshold: f64,
     /// The episodes, in order.
     pub episodes: Vec<Vec<RecordedBehavior>>,
 }
 
 fn paper() -> String {
     "paper".into()
+}
+
+fn default_i2() -> f64 {
+    crate::perception::DEFAULT_I2_THRESHOLD
 }
 
 /// How a recording is scored.
@@ -165,8 +173,13 @@ pub struct Score {
     pub wrist_at_most_arm: usize,
     /// Simulated seconds of replays (outside the budget).
     pub replay_sim_seconds: f64,
-    /// Replays run: window tests and re-tests.
+    /// Replays run (window tests and re-tests), not counting those drawn
+    /// again after a failed setup.
     pub replays: u64,
+    /// Scoring sessions the server lost (each replay then drawn again from
+    /// a new session, whose placements start over: a score with lost
+    /// sessions is not the undisturbed one).
+    pub sessions_lost: u64,
 }
 
 /// A recording that cannot be scored.
@@ -187,6 +200,28 @@ fn parse(recording: &Recording) -> Result<Vec<Vec<(Behavior, &RecordedBehavior)>
             "budget_sim_seconds {}: give a positive number",
             recording.budget_sim_seconds
         )));
+    }
+    // The clock never runs back, and nothing runs after the behavior that
+    // spent the budget.
+    let mut last = f64::NEG_INFINITY;
+    let mut spent = false;
+    for (e, episode) in recording.episodes.iter().enumerate() {
+        for (i, r) in episode.iter().enumerate() {
+            if spent {
+                return Err(ScoreError::Invalid(format!(
+                    "episode {e}, behavior {i}: the budget of {} s was spent before it",
+                    recording.budget_sim_seconds
+                )));
+            }
+            if r.sim_seconds < last {
+                return Err(ScoreError::Invalid(format!(
+                    "episode {e}, behavior {i}: its clock {} s is before the last behavior's {last} s",
+                    r.sim_seconds
+                )));
+            }
+            last = r.sim_seconds;
+            spent = r.sim_seconds >= recording.budget_sim_seconds;
+        }
     }
     recording
         .episodes
@@ -215,25 +250,37 @@ fn replay(
     env: &mut dyn Env,
     perception: &Perception,
     window: &[Behavior],
+    lost: &mut u64,
 ) -> Result<Option<Judgement>, EnvError> {
     let h0 = Behavior::simple(BehaviorKind::ResetRobot);
-    for _ in 0..=MAX_REDRAWS {
+    // A session the server lost is drawn again, as a failed setup is (the
+    // new session's placements start over, so the score is then not the
+    // one an undisturbed scoring gives; `sessions_lost` says so).
+    let run = |env: &mut dyn Env| -> Result<Option<Option<Judgement>>, EnvError> {
         env.new_placement()?;
         let d = env.step(h0)?;
         let completed = matches!(d.outcome, Some(affordance_world::Outcome::Completed) | None);
-        if d.out_of_reach || d.session_lost || !completed {
-            continue;
+        if d.out_of_reach || !completed {
+            return Ok(None);
         }
         let mut last = None;
         for &b in window {
             let d = env.step(b)?;
-            if d.out_of_reach || d.session_lost {
-                return Ok(None);
+            if d.out_of_reach {
+                return Ok(Some(None));
             }
             let samples: Vec<&[f32]> = d.samples.iter().map(|s| s.as_slice()).collect();
             last = Some(perception.judge(&samples, d.corner_count));
         }
-        return Ok(last);
+        Ok(Some(last))
+    };
+    for _ in 0..=MAX_REDRAWS {
+        match run(env) {
+            Ok(Some(judged)) => return Ok(judged),
+            Ok(None) => {}
+            Err(EnvError::SessionLost(_)) => *lost += 1,
+            Err(e) => return Err(e),
+        }
     }
     Ok(None)
 }
@@ -261,6 +308,7 @@ pub fn score(
     // gave, if any.
     let mut tried: HashMap<String, Option<usize>> = HashMap::new();
     let (mut behaviors, mut bindings, mut not_reproduced, mut replays) = (0u64, 0u64, 0u64, 0u64);
+    let mut lost = 0u64;
     let mut first: Option<(u64, f64)> = None;
     for episode in &episodes {
         let mut since_h0: Vec<Behavior> = Vec::new();
@@ -284,7 +332,7 @@ pub fn score(
                     let mut found = None;
                     for window in test_windows(&context, protocol.max_len) {
                         replays += 1;
-                        if let Some(j) = replay(env, perception, window)?
+                        if let Some(j) = replay(env, perception, window, &mut lost)?
                             && j.bound()
                         {
                             table.record(window, &j, r.sim_seconds);
@@ -315,19 +363,12 @@ pub fn score(
         strategy: Default::default(),
         parameters: Default::default(),
     };
-    let retested: RetestReport =
-        Learner::new(config, perception, Counts::default()).retest(env, &mut table)?;
-    replays += retested.runs + retested.redrawn;
-    let frame = |name: &str| frames.iter().position(|f| f == name);
-    let (arm, wrist) = (frame("arm"), frame("wrist"));
+    let mut learner = Learner::new(config, perception, Counts::default());
+    let retested: RetestReport = learner.retest(env, &mut table)?;
+    replays += retested.runs;
+    lost += learner.counts.sessions_lost;
+    let wrist_at_most_arm = table.count_at_most("wrist", "arm");
     let reliable: Vec<_> = table.reliable().collect();
-    let wrist_at_most_arm = match (arm, wrist) {
-        (Some(a), Some(w)) => reliable
-            .iter()
-            .filter(|e| e.invariants[w] <= e.invariants[a])
-            .count(),
-        _ => 0,
-    };
     let found: Vec<(Vec<Behavior>, f64)> = reliable
         .iter()
         .map(|e| (e.sequence.clone(), e.found_at))
@@ -376,6 +417,7 @@ pub fn score(
         wrist_at_most_arm,
         replay_sim_seconds: env.sim_time() - start,
         replays,
+        sessions_lost: lost,
     })
 }
 
@@ -421,7 +463,7 @@ impl Env for RecordingEnv<'_> {
     fn step(&mut self, behavior: Behavior) -> Result<crate::learner::StepData, EnvError> {
         let d = self.inner.step(behavior)?;
         let samples: Vec<&[f32]> = d.samples.iter().map(|s| s.as_slice()).collect();
-        let bound = !d.session_lost && self.perception.judge(&samples, d.corner_count).bound();
+        let bound = self.perception.judge(&samples, d.corner_count).bound();
         let sim_seconds = self.inner.sim_time() - self.start;
         if let Some(e) = self.recording.episodes.last_mut() {
             e.push(RecordedBehavior {
@@ -462,6 +504,7 @@ pub fn record_babbler(
         seed: Some(config.seed),
         budget_sim_seconds: config.budget,
         detect: perception.detect.name().to_string(),
+        i2_threshold: perception.i2_threshold,
         episodes: Vec::new(),
     };
     let mut recorder = RecordingEnv::new(env, perception, header);
@@ -487,6 +530,7 @@ mod tests {
             seed: Some(1),
             budget_sim_seconds: 100.0,
             detect: "paper".into(),
+            i2_threshold: 0.5,
             episodes: episodes
                 .iter()
                 .map(|e| {

@@ -331,8 +331,8 @@ pub(crate) struct Judged {
     behavior: String,
     judgement: Judgement,
     true_state: Option<v1::TrueState>,
-    /// Rows and the flat samples, when asked for.
-    trajectory: Option<(usize, Vec<f32>)>,
+    /// Rows, their width and the flat samples, when asked for.
+    trajectory: Option<(usize, usize, Vec<f32>)>,
 }
 
 impl Judged {
@@ -359,7 +359,7 @@ impl Judged {
                     "the server sent a ragged trajectory",
                 ));
             }
-            Some((rows, flat))
+            Some((rows, width, flat))
         } else {
             None
         };
@@ -414,8 +414,7 @@ impl Judged {
             x.set_item("grip_point", t.grip_point.clone())?;
             d.set_item("true_state", x)?;
         }
-        if let Some((rows, flat)) = self.trajectory {
-            let width = flat.len().checked_div(rows).unwrap_or(0);
+        if let Some((rows, width, flat)) = self.trajectory {
             let array = Array2::from_shape_vec((rows, width), flat)
                 .map_err(|e| Failure::new(Cause::Other, format!("a malformed trajectory: {e}")))?;
             d.set_item("trajectory", array.into_pyarray(py))?;
@@ -914,6 +913,11 @@ fn on_session<T: Send>(
             "token and ca_cert are for a remote server: give its address too",
         ));
     }
+    if address.is_some() && objects.as_ref().is_some_and(|o| !o.is_empty()) {
+        return Err(Failure::invalid(
+            "objects is for the embedded server: load the file on the server at address (sim-server --objects FILE)",
+        ));
+    }
     py.detach(|| {
         let server_rt = tokio::runtime::Runtime::new()
             .map_err(|e| Failure::new(Cause::Other, format!("cannot start a runtime: {e}")))?;
@@ -963,10 +967,10 @@ fn env_failure(e: babbler::learner::EnvError) -> Failure {
 /// Scores an agent's recording (JSON, `babbler::benchmark::Recording`) by
 /// the benchmark's protocol with `evaluation_seed`, on the server at
 /// `address` or on one embedded in this process; returns the score as JSON.
-/// The replays are judged by the recording's detection rule (and
-/// `i2_threshold`).
+/// The replays are judged by the recording's detection rule and I2
+/// threshold.
 #[pyfunction]
-#[pyo3(signature = (recording, evaluation_seed, address = None, token = None, ca_cert = None, i2_threshold = DEFAULT_I2_THRESHOLD, objects = None))]
+#[pyo3(signature = (recording, evaluation_seed, address = None, token = None, ca_cert = None, objects = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn score_recording(
     py: Python<'_>,
@@ -975,13 +979,13 @@ pub fn score_recording(
     address: Option<String>,
     token: Option<String>,
     ca_cert: Option<Vec<u8>>,
-    i2_threshold: f64,
     objects: Option<Vec<std::path::PathBuf>>,
 ) -> PyResult<String> {
     use babbler::benchmark::{Protocol, Recording, ScoreError, score};
     let rec: Recording = serde_json::from_str(recording)
         .map_err(|e| Failure::invalid(format!("recording: not a benchmark recording: {e}")))?;
-    let rule = detection(&rec.detect, i2_threshold)?;
+    let rule = detection(&rec.detect, rec.i2_threshold)
+        .map_err(|f| Failure::invalid(format!("recording: {}", f.message)))?;
     let object = rec.object.clone();
     let json = on_session(
         py,

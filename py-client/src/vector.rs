@@ -47,8 +47,8 @@ pub struct VectorClient {
     /// Answers of sent Steps, as they finish.
     done_tx: mpsc::Sender<Done>,
     done_rx: Mutex<mpsc::Receiver<Done>>,
-    /// Answers received but not yet handed out (a `recv` that raised for
-    /// one env keeps the others').
+    /// Answers received but not yet handed out (a wait that timed out
+    /// keeps those that came).
     held: Mutex<VecDeque<Done>>,
     /// Steps sent and not yet handed out.
     pending: AtomicUsize,
@@ -229,7 +229,9 @@ impl VectorClient {
     /// `seeds[k]` (and `placements[k]` when given), concurrently. An env
     /// whose `sessions[k]` is None, or whose server lost it, gets a new
     /// session with `sample_every`. Returns per env `(session_id,
-    /// observation, corner_count, sim_time)`.
+    /// observation, corner_count, sim_time)`, or, for an env whose reset
+    /// failed, the exception it raised (naming the env): the others' are
+    /// kept.
     #[pyo3(signature = (env_ids, sessions, seeds, objects, placements, sample_every = 0))]
     #[allow(clippy::too_many_arguments, clippy::type_complexity)]
     fn reset<'py>(
@@ -241,7 +243,7 @@ impl VectorClient {
         objects: Vec<String>,
         placements: Vec<Option<(f64, f64, f64)>>,
         sample_every: u32,
-    ) -> PyResult<Vec<(String, Bound<'py, PyArray1<f32>>, u32, f64)>> {
+    ) -> PyResult<Vec<Bound<'py, PyAny>>> {
         self.check_usable("Reset")?;
         let n = env_ids.len();
         if [sessions.len(), seeds.len(), objects.len(), placements.len()] != [n; 4] {
@@ -305,8 +307,15 @@ impl VectorClient {
         let results: Vec<Result<ResetDone, Failure>> = py.detach(|| self.rt.block_on(all(jobs)));
         let mut out = Vec::with_capacity(n);
         for (k, r) in results.into_iter().enumerate() {
-            let (sid, v, count, t) = r.map_err(|f| f.for_env(env_ids[k]))?;
-            out.push((sid, PyArray1::from_vec(py, v), count, t));
+            out.push(match r {
+                Ok((sid, v, count, t)) => (sid, PyArray1::from_vec(py, v), count, t)
+                    .into_pyobject(py)?
+                    .into_any(),
+                Err(f) => PyErr::from(f.for_env(env_ids[k]))
+                    .into_value(py)
+                    .into_bound(py)
+                    .into_any(),
+            });
         }
         Ok(out)
     }
@@ -394,16 +403,17 @@ impl VectorClient {
     }
 
     /// Waits (without the GIL) until at least `min_envs` sent Steps have
-    /// answered (0: does not wait), then takes every answer ready: a list of `(env_id,
-    /// result)`, each result the dict `Client.step` returns. A failed Step
-    /// raises its error, naming the env; the other answers are kept for the
-    /// next `recv`.
+    /// answered (0: does not wait), then takes every answer ready: a list
+    /// of `(env_id, result)`, each result the dict `Client.step` returns, or,
+    /// for a Step that failed, the exception it raised (naming the env).
+    /// Nothing is lost: a wait that times out keeps every answer for the
+    /// next call.
     #[pyo3(signature = (min_envs = 1))]
     fn recv<'py>(
         &self,
         py: Python<'py>,
         min_envs: usize,
-    ) -> PyResult<Vec<(usize, Bound<'py, PyDict>)>> {
+    ) -> PyResult<Vec<(usize, Bound<'py, PyAny>)>> {
         self.check_usable("Step")?;
         let in_flight = self.pending.load(Ordering::Acquire);
         if min_envs > in_flight {
@@ -412,16 +422,13 @@ impl VectorClient {
             ))
             .into());
         }
-        let mut got: Vec<Done> = {
-            let mut held = self.held.lock().map_err(|_| poisoned())?;
-            held.drain(..).collect()
-        };
-        let waited: Result<Vec<Done>, Failure> = py.detach(|| {
+        let got: Vec<Done> = py.detach(|| -> Result<Vec<Done>, Failure> {
             let rx = self.done_rx.lock().map_err(|_| poisoned())?;
-            let mut more = Vec::new();
-            while got.len() + more.len() < min_envs {
+            let mut held = self.held.lock().map_err(|_| poisoned())?;
+            while held.len() < min_envs {
                 match rx.recv_timeout(CALL_TIMEOUT + Duration::from_secs(10)) {
-                    Ok(d) => more.push(d),
+                    Ok(d) => held.push_back(d),
+                    // What arrived stays held for the next call.
                     Err(_) => {
                         return Err(Failure::new(
                             Cause::Connection,
@@ -430,10 +437,9 @@ impl VectorClient {
                     }
                 }
             }
-            more.extend(rx.try_iter());
-            Ok(more)
-        });
-        got.extend(waited?);
+            held.extend(rx.try_iter());
+            Ok(held.drain(..).collect())
+        })?;
         self.pending.fetch_sub(got.len(), Ordering::AcqRel);
         {
             let mut busy = self.busy.lock().map_err(|_| poisoned())?;
@@ -441,28 +447,18 @@ impl VectorClient {
                 busy[*e] = false;
             }
         }
-        if let Some(pos) = got.iter().position(|(_, r)| r.is_err()) {
-            // The failure is raised; the other answers wait for the next
-            // recv, still counted in flight.
-            let (env, failed) = got.remove(pos);
-            self.pending.fetch_add(got.len(), Ordering::AcqRel);
-            let mut busy = self.busy.lock().map_err(|_| poisoned())?;
-            for (e, _) in &got {
-                busy[*e] = true;
-            }
-            self.held.lock().map_err(|_| poisoned())?.extend(got);
-            return Err(match failed {
-                Err(f) => f.for_env(env).into(),
-                Ok(_) => Failure::new(Cause::Other, "recv: lost track of a failure").into(),
-            });
-        }
-        let mut out = Vec::with_capacity(got.len());
-        for (env, r) in got {
-            if let Ok(j) = r {
-                out.push((env, j.into_dict(py, &self.perception)?));
-            }
-        }
-        Ok(out)
+        got.into_iter()
+            .map(|(env, r)| {
+                let value = match r {
+                    Ok(j) => j.into_dict(py, &self.perception)?.into_any(),
+                    Err(f) => PyErr::from(f.for_env(env))
+                        .into_value(py)
+                        .into_bound(py)
+                        .into_any(),
+                };
+                Ok((env, value))
+            })
+            .collect()
     }
 
     /// How many sent Steps have not been received.

@@ -31,12 +31,13 @@ class Scripted:
 def test_the_recorder_ends_the_budget_and_refuses_more():
     env = benchmark.make_env("stick", budget_minutes=0.5, agent="scripted", seed=1)
     env.reset(seed=1)
-    truncated = False
     steps = 0
-    while not truncated:
-        *_, truncated, _ = env.step(8 if steps % 2 == 0 else 0)
+    while not env.exhausted:
+        _, _, terminated, truncated, _ = env.step(8 if steps % 2 == 0 else 0)
         steps += 1
-    assert env.exhausted and env.clock >= 30.0
+        if (terminated or truncated) and not env.exhausted:
+            env.reset()
+    assert truncated and env.clock >= 30.0
     with pytest.raises(benchmark.BudgetExhausted):
         env.step(0)
     rec = env.recording()
@@ -58,7 +59,8 @@ def test_a_scripted_agent_is_scored_the_same_twice_and_finds_the_grasp():
     reliable = [c["sequence"] for c in a["candidates"] if c["reliable"]]
     assert GRASP in reliable
     grasp = next(c for c in a["candidates"] if c["sequence"] == GRASP)
-    assert grasp["replays"] == 5 and grasp["times_found"] == a["bindings"]
+    lifts = sum(b["bound"] and b["behavior"] == "lift-arm(+20)" for e in rec["episodes"] for b in e)
+    assert grasp["replays"] == 5 and grasp["times_found"] == lifts
     held = {f["finding"]: f["holds"] for f in a["findings"]}
     assert held["a grasp at -10, 0 or +10 ending in rotate-arm or lift-arm"]
     # The replays are the evaluation seed's: another seed, other placements.
@@ -90,17 +92,34 @@ def test_bad_recordings_are_refused():
         benchmark.score(bad)
     with pytest.raises(InvalidArgumentError, match="anvil"):
         benchmark.score({**bad, "object": "anvil", "episodes": []})
+    past = [{"behavior": "b7", "bound": False, "sim_seconds": t} for t in (30.0, 60.0, 61.0)]
+    with pytest.raises(InvalidArgumentError, match="budget"):
+        benchmark.score({**bad, "episodes": [past]})
+    back = [{"behavior": "b7", "bound": False, "sim_seconds": t} for t in (30.0, 20.0)]
+    with pytest.raises(InvalidArgumentError, match="before"):
+        benchmark.score({**bad, "episodes": [back]})
 
 
 def test_the_cheap_agents_learn_and_curves_bin_rewards():
     q = QLearningAgent(seed=0)
-    rec = benchmark.run_agent(q, "stick", seed=0, budget_minutes=1)
-    assert q.q.any()  # it learned something
-    points = benchmark.curve(rec, bin_minutes=0.25)
-    assert points and all(0.0 <= r <= 1.0 for _, r in points)
-    assert [t for t, _ in points] == sorted(t for t, _ in points)
+    obs = np.zeros(149, dtype=np.float32)
+    q.reset(obs)
+    q.observe(obs, 13, 1.0, obs, False, False)
+    assert q.q[(14, 0, 0)][13] == pytest.approx(0.5)  # alpha × the reward
+    rec = benchmark.run_agent(QLearningAgent(seed=0), "stick", seed=0, budget_minutes=0.5)
+    assert rec["agent"] == "q-learning" and rec["episodes"]
     r = benchmark.run_agent(RandomAgent(seed=0), "beam", seed=0, budget_minutes=0.5)
     assert r["object"] == "beam" and r["agent"] == "random"
+    made = {
+        "episodes": [
+            [
+                {"behavior": "b7", "bound": True, "sim_seconds": 10.0},
+                {"behavior": "b7", "bound": False, "sim_seconds": 50.0},
+                {"behavior": "b7", "bound": True, "sim_seconds": 70.0},
+            ]
+        ]
+    }
+    assert benchmark.curve(made) == [(1.0, 0.5), (2.0, 1.0)]
 
 
 def test_summaries_state_findings_with_their_intervals():

@@ -192,10 +192,14 @@ def test_bad_actions_seeds_and_ids_are_refused_and_nothing_runs():
         envs.reset(seed=[1, -2])
     with pytest.raises(InvalidArgumentError, match="options"):
         envs.reset(options={"colour": "red"})
-    # Nothing ran: the worlds are where reset left them.
-    _, rewards, *_ = envs.step(np.array([8, 8]))
-    again, _ = envs.reset(seed=1)
-    assert np.array_equal(again, obs)
+    # Nothing ran: nothing is in flight, and the next step is the one a
+    # fresh env takes from the same seeds.
+    assert envs._client.in_flight == 0
+    after = envs.step(np.array([8, 8]))[0]
+    fresh = VectorEnv(2)
+    fresh.reset(seed=1)
+    assert np.array_equal(fresh.step(np.array([8, 8]))[0], after)
+    fresh.close()
     envs.close()
     with pytest.raises(InvalidArgumentError, match="closed"):
         envs.reset()
@@ -213,6 +217,63 @@ def test_random_objects_are_drawn_per_env_from_its_seed():
     _, info = single.reset(seed=42)
     single.close()
     assert info["object"] == objects[2]
+
+
+def test_next_step_autoreset_through_send_and_recv():
+    envs = VectorEnv(2, max_episode_steps=1)
+    envs.reset(seed=9)
+    envs.send(np.array([8, 8]))
+    got = 0
+    while got < 2:
+        _, _, _, truncated, infos = envs.recv()
+        assert truncated.all()
+        got += len(infos["env_id"])
+    # Both are due a reset: send resets them, recv hands out the first
+    # observations with reward 0 and no behavior.
+    envs.send(np.array([13, 13]))
+    obs, rewards, terminated, truncated, infos = envs.recv(min_envs=2)
+    assert sorted(infos["env_id"].tolist()) == [0, 1]
+    assert rewards.tolist() == [0.0, 0.0] and not truncated.any() and "behavior" not in infos
+    assert infos["sim_time"].tolist() == [0.0, 0.0]
+    envs.close()
+
+
+def test_a_failed_env_raises_naming_it_and_the_others_answers_are_kept():
+    envs = VectorEnv(2)
+    envs.reset(seed=4)
+    # The server loses env 0's session.
+    envs._client.close_sessions([0], [envs._sessions[0]])
+    envs.send(np.array([8, 8]))
+    seen: dict[int, np.ndarray] = {}
+    with pytest.raises(binding_affordances.SessionNotFoundError) as e:
+        while True:
+            _, _, _, _, infos = envs.recv()
+            for i in infos["env_id"]:
+                seen[int(i)] = infos["behavior"]
+    assert e.value.env_id == 0 and "env 0" in str(e.value)
+    if 1 not in seen:
+        _, _, _, _, infos = envs.recv()
+        assert infos["env_id"].tolist() == [1]
+    # Env 0 is reset on its next send, in a new session.
+    envs.send(np.array([8]), env_ids=[0])
+    _, rewards, _, _, infos = envs.recv()
+    assert infos["env_id"].tolist() == [0] and infos["sim_time"].tolist() == [0.0]
+    envs.close()
+
+
+def test_a_failed_lock_step_raises_and_asks_for_a_reset():
+    envs = VectorEnv(2)
+    envs.reset(seed=4)
+    envs._client.close_sessions([1], [envs._sessions[1]])
+    with pytest.raises(binding_affordances.SessionNotFoundError, match="env 1"):
+        envs.step(np.array([8, 8]))
+    assert envs._client.in_flight == 0
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        envs.step(np.array([8, 8]))
+    obs, _ = envs.reset(seed=4)  # env 1 gets a new session
+    expected, _ = single_run(5, ())
+    assert np.array_equal(obs[1], expected[0])
+    envs.close()
 
 
 def test_sessions_spread_over_remote_servers_give_the_embedded_worlds(external_server):

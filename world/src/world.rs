@@ -377,6 +377,58 @@ impl Default for Constants {
     }
 }
 
+impl Constants {
+    /// The sensitivity sweep's settings, each named: the published
+    /// constants; touch forces of 10, 15 and 20 N; and each friction
+    /// coefficient at either end of its published range, the others at
+    /// their published values.
+    pub fn sweep() -> Vec<(String, Constants)> {
+        use crate::materials::{HAND_ON_LAMINATE, Material, Surface};
+        let published = Constants::default();
+        let mut settings = vec![("published".to_string(), published)];
+        for f in [10.0, 15.0, 20.0] {
+            settings.push((
+                format!("touch force {f} N"),
+                Constants {
+                    touch_force: f,
+                    ..published
+                },
+            ));
+        }
+        for (i, s) in Surface::ALL.iter().enumerate() {
+            let [lo, hi] = Material::Wood.against(*s).range;
+            for (end, v) in [("low", lo), ("high", hi)] {
+                let mut friction = published.friction;
+                friction.wood[i] = v;
+                settings.push((
+                    format!("wood on {} {v} ({end})", s.name()),
+                    Constants {
+                        friction,
+                        ..published
+                    },
+                ));
+            }
+        }
+        for (end, v) in [
+            ("low", HAND_ON_LAMINATE.range[0]),
+            ("high", HAND_ON_LAMINATE.range[1]),
+        ] {
+            let friction = Coefficients {
+                hand_on_table: v,
+                ..published.friction
+            };
+            settings.push((
+                format!("hand on table {v} ({end})"),
+                Constants {
+                    friction,
+                    ..published
+                },
+            ));
+        }
+        settings
+    }
+}
+
 /// What stops a guarded move (touch-object's descent, lower-arm).
 #[derive(Clone, Copy, Debug)]
 struct Guard {

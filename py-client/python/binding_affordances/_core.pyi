@@ -389,9 +389,10 @@ class VectorClient:
         objects: Sequence[str],
         placements: Sequence[tuple[float, float, float] | None],
         sample_every: int = 0,
-    ) -> list[tuple[str, npt.NDArray[np.float32], int, float]]:
+    ) -> list[tuple[str, npt.NDArray[np.float32], int, float] | BaseException]:
         """Reset the envs concurrently (a new session where there is none, or the
-        server lost it); per env ``(session_id, observation, corner_count, sim_time)``."""
+        server lost it); per env ``(session_id, observation, corner_count, sim_time)``,
+        or the exception its reset raised."""
 
     def send(
         self,
@@ -404,9 +405,10 @@ class VectorClient:
         """Send one Step per env (a discrete action, or a behavior's text); all are
         checked before any is sent."""
 
-    def recv(self, min_envs: int = 1) -> list[tuple[int, StepResult]]:
-        """Wait for at least ``min_envs`` answers and take all that are ready:
-        ``(env_id, result)`` pairs, each result as ``Client.step`` returns it."""
+    def recv(self, min_envs: int = 1) -> list[tuple[int, StepResult | BaseException]]:
+        """Wait for at least ``min_envs`` answers (0: do not wait) and take all that
+        are ready: ``(env_id, result)`` pairs, each result as ``Client.step`` returns
+        it, or the exception a failed Step raised."""
 
     def close_sessions(self, env_ids: Sequence[int], sessions: Sequence[str]) -> None:
         """Close sessions; failures are ignored."""
@@ -430,7 +432,6 @@ def score_recording(
     address: str | None = None,
     token: str | None = None,
     ca_cert: bytes | None = None,
-    i2_threshold: float = ...,
     objects: list[str] | None = None,
 ) -> str:
     """Score a benchmark recording (JSON) with ``evaluation_seed``; the score as JSON."""

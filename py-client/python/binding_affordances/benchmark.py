@@ -78,6 +78,15 @@ class BudgetExhausted(InvalidArgumentError):
     """A step after the agent's budget was spent."""
 
 
+def _check_budget(budget_minutes: Any) -> None:
+    if isinstance(budget_minutes, bool) or not isinstance(budget_minutes, (int, float)) or not (
+        math.isfinite(budget_minutes) and budget_minutes > 0
+    ):
+        raise InvalidArgumentError(
+            f"budget_minutes={budget_minutes!r}: give a positive number of simulated minutes"
+        )
+
+
 class Recorder(gymnasium.Wrapper[Any, Any, Any, Any]):
     """Records every behavior an agent runs on ``env`` and ends its budget.
 
@@ -95,12 +104,7 @@ class Recorder(gymnasium.Wrapper[Any, Any, Any, Any]):
         agent: str = "",
         seed: int | None = None,
     ) -> None:
-        if isinstance(budget_minutes, bool) or not isinstance(budget_minutes, (int, float)) or not (
-            math.isfinite(budget_minutes) and budget_minutes > 0
-        ):
-            raise InvalidArgumentError(
-                f"budget_minutes={budget_minutes!r}: give a positive number of simulated minutes"
-            )
+        _check_budget(budget_minutes)
         if not isinstance(env.unwrapped, BindingAffordancesEnv):
             raise InvalidArgumentError("Recorder wraps a BindingAffordances-v0 env")
         super().__init__(env)
@@ -128,6 +132,8 @@ class Recorder(gymnasium.Wrapper[Any, Any, Any, Any]):
             self._last_time = float(self.env.unwrapped.session_sim_time)  # type: ignore[attr-defined]
         else:
             self._tick()
+            # A placement may spend what was left: no behavior after it.
+            self.exhausted = self.clock >= self.budget_s
         if not self.episodes or self.episodes[-1]:
             self.episodes.append([])
         return obs, info
@@ -157,6 +163,7 @@ class Recorder(gymnasium.Wrapper[Any, Any, Any, Any]):
             "seed": self.agent_seed,
             "budget_sim_seconds": self.budget_s,
             "detect": u.detect,  # type: ignore[attr-defined]
+            "i2_threshold": u.i2_threshold,  # type: ignore[attr-defined]
             "episodes": [e for e in self.episodes if e],
         }
 
@@ -173,6 +180,7 @@ def make_env(
     of ``episode_steps`` behaviors, in a ``Recorder`` of ``budget_minutes``."""
     if object not in OBJECTS and "objects" not in env_kwargs:
         raise InvalidArgumentError(f"object={object!r}: choose one of {', '.join(OBJECTS)}")
+    _check_budget(budget_minutes)
     env = gymnasium.make(
         "BindingAffordances-v0", object=object, max_episode_steps=episode_steps, **env_kwargs
     )
@@ -403,6 +411,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         ap.error("--budget-minutes must be a positive number")
     out = args.out / args.agent
     out.mkdir(parents=True, exist_ok=True)
+    version = _spec_version(args.address)
     summaries = []
     for obj in objects:
         scores = []
@@ -425,7 +434,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "command": " ".join(["python -m binding_affordances.benchmark", *(argv or sys.argv[1:])]),
             "evaluation_seeds": list(EVALUATION_SEEDS),
             "episode_steps": EPISODE_STEPS,
-            "spec_version": _spec_version(),
+            "spec_version": version,
         }
         (out / f"{obj}.json").write_text(
             json.dumps({"made": made, "summary": summary, "scores": scores}, indent=1) + "\n"
@@ -454,8 +463,8 @@ def write_report(root: Path) -> int:
     return 0
 
 
-def _spec_version() -> str:
-    c = _core.Client()
+def _spec_version(address: str | None) -> str:
+    c = _core.Client(address=address)
     try:
         version: str = c.spec()["version"]
         return version

@@ -210,9 +210,9 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         self._reset_done = False
         #: The server-side seed of each env's current episode.
         self.world_seeds: list[int | None] = [None] * n
-        # Resets made by send() for envs that were due one (NEXT_STEP),
-        # handed out by the next recv().
-        self._ready: list[tuple[int, np.ndarray, dict[str, Any]]] = []
+        # Answers not yet handed out: resets made by send() for envs due
+        # one (NEXT_STEP), and the answers that came with a failure.
+        self._ready: list[tuple[int, np.ndarray, float, bool, bool, dict[str, Any]]] = []
 
     # -- gymnasium.vector.VectorEnv ------------------------------------------
 
@@ -252,6 +252,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         for i, s in enumerate(seeds):
             if s is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(None if s is None else int(s))
+        self._reset_done = False
         resets = self._reset_envs(list(range(n)), choices, placements)
         self._autoreset[:] = False
         self._ready.clear()
@@ -284,13 +285,20 @@ class VectorEnv(gymnasium.vector.VectorEnv):
             due = []
         stepping = [i for i in range(n) if i not in due]
         self._send(stepping, [acts[i] for i in stepping])
-        # The due envs are reset while the others' behaviors run.
-        resets = self._reset_envs(due, self.object_choices) if due else []
-        results = self._recv_all(len(stepping))
-        got = [(i, o, 0.0, False, False, info) for i, (o, info) in zip(due, resets)]
-        got += [(i, *results[i]) for i in stepping]
-        got.sort(key=lambda g: g[0])
-        return self._batch(got, with_ids=False)
+        try:
+            # The due envs are reset while the others' behaviors run.
+            resets = self._reset_envs(due, self.object_choices) if due else []
+            results = self._recv_all(len(stepping))
+            got = [(i, o, 0.0, False, False, info) for i, (o, info) in zip(due, resets)]
+            got += [(i, *results[i]) for i in stepping]
+            got.sort(key=lambda g: g[0])
+            return self._batch(got, with_ids=False)
+        except BaseException:
+            # A failed env leaves the batch incomplete: nothing is left in
+            # flight, and every env must be reset before the next step.
+            self._drain()
+            self._reset_done = False
+            raise
 
     def close_extras(self, **kwargs: Any) -> None:
         client = getattr(self, "_client", None)
@@ -298,8 +306,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
             return
         open_envs = [i for i, s in enumerate(self._sessions) if s is not None]
         try:
-            if client.in_flight:
-                client.recv(client.in_flight)
+            self._drain()
         except Exception:
             pass
         try:
@@ -326,7 +333,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         self._check_ready()
         ids = self._env_ids(env_ids)
         acts = self._actions(actions, len(ids), "actions")
-        pending = {i for i, _, _ in self._ready}
+        pending = {g[0] for g in self._ready}
         clash = [i for i in ids if i in pending]
         if clash:
             raise InvalidArgumentError(
@@ -336,7 +343,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         stepping = [(i, a) for i, a in zip(ids, acts) if not self._autoreset[i]]
         self._send([i for i, _ in stepping], [a for _, a in stepping])
         for i, (o, info) in zip(due, self._reset_envs(due, self.object_choices) if due else []):
-            self._ready.append((i, o, info))
+            self._ready.append((i, o, 0.0, False, False, info))
             self._autoreset[i] = False
 
     def recv(
@@ -363,13 +370,30 @@ class VectorEnv(gymnasium.vector.VectorEnv):
             )
         if waiting == 0:
             raise InvalidArgumentError("recv: no env has been sent a step; send() first")
-        got = [(i, o, 0.0, False, False, info) for i, o, info in self._ready]
+        got = self._ready
         self._ready = []
+        failed: BaseException | None = None
         if self._client.in_flight:
-            for i, step in self._recv(max(min_envs - len(got), 0)).items():
-                got.append((i, *step))
+            for i, step in self._recv_results(max(min_envs - len(got), 0)):
+                if isinstance(step, BaseException):
+                    # The env is reset on its next send (in a new session
+                    # if the server lost it).
+                    self._autoreset[i] = True
+                    failed = failed or step
+                else:
+                    o, r, term, trunc, info = step
+                    got.append((i, o, r, term, trunc, info))
+        if failed is not None:
+            # The others' answers are not lost: the next recv returns them.
+            self._ready = got
+            raise failed
         got.sort(key=lambda g: g[0])
-        return self._batch(got, with_ids=True)
+        try:
+            return self._batch(got, with_ids=True)
+        except BaseException:
+            # An autoreset failed: every env must be reset.
+            self._reset_done = False
+            raise
 
     # -- helpers ---------------------------------------------------------------
 
@@ -457,11 +481,13 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         if placements is None:
             placements = [None] * self.num_envs
         objs, world_seeds = [], []
+        states: dict[int, Any] = {}
         for i in ids:
             rng = self._rngs[i]
             if rng is None:
                 rng, _ = seeding.np_random(None)
                 self._rngs[i] = rng
+            states[i] = rng.bit_generator.state
             obj = choices[i]
             if obj == "random":
                 obj = self.objects[int(rng.integers(len(self.objects)))]
@@ -475,8 +501,16 @@ class VectorEnv(gymnasium.vector.VectorEnv):
             [placements[i] for i in ids],
             self.sample_every,
         )
+        failed = [(i, r) for i, r in zip(ids, results) if isinstance(r, BaseException)]
+        for i, r in failed:
+            # Its draws are put back: a reset tried again draws the same world.
+            self._rngs[i].bit_generator.state = states[i]  # type: ignore[union-attr]
+            r.env_id = i  # type: ignore[attr-defined]
         out = []
-        for k, (i, (sid, values, count, t)) in enumerate(zip(ids, results)):
+        for k, (i, res) in enumerate(zip(ids, results)):
+            if isinstance(res, BaseException):
+                continue
+            sid, values, count, t = res
             self._sessions[i] = sid
             self._objects_now[i] = objs[k]
             self.world_seeds[i] = world_seeds[k]
@@ -489,6 +523,8 @@ class VectorEnv(gymnasium.vector.VectorEnv):
                 "world_seed": world_seeds[k],
             }
             out.append((values, info))
+        if failed:
+            raise failed[0][1]
         return out
 
     def _batch(
@@ -540,27 +576,40 @@ class VectorEnv(gymnasium.vector.VectorEnv):
             include_trajectory=self.include_trajectory,
         )
 
-    def _recv(self, min_envs: int) -> dict[int, tuple[np.ndarray, float, bool, bool, dict[str, Any]]]:
-        """Takes the answers ready (waiting for at least ``min_envs``), as the
-        single env would return them."""
-        return {i: self._as_step(i, r) for i, r in self._client.recv(min_envs)}
+    def _recv_results(self, min_envs: int) -> list[tuple[int, Any]]:
+        """Takes the answers ready (waiting for at least ``min_envs``): each
+        env's step as the single env would return it, or the exception its
+        Step raised (its ``env_id`` attribute set)."""
+        out: list[tuple[int, Any]] = []
+        for i, r in self._client.recv(min_envs):
+            if isinstance(r, BaseException):
+                r.env_id = i  # type: ignore[attr-defined]
+                out.append((i, r))
+            else:
+                out.append((i, self._as_step(i, r)))
+        return out
 
     def _recv_all(self, n: int) -> dict[int, tuple[np.ndarray, float, bool, bool, dict[str, Any]]]:
+        """The answers of ``n`` sent Steps; the first failure raises (after
+        all have answered)."""
         out: dict[int, tuple[np.ndarray, float, bool, bool, dict[str, Any]]] = {}
-        try:
-            while len(out) < n:
-                out.update(self._recv(n - len(out)))
-        except Exception:
-            # A failed env leaves the batch incomplete: drain the rest and
-            # ask for a reset.
-            while self._client.in_flight:
-                try:
-                    self._client.recv(self._client.in_flight)
-                except Exception:
-                    continue
-            self._reset_done = False
-            raise
+        failed: BaseException | None = None
+        while len(out) < n and self._client.in_flight:
+            for i, r in self._recv_results(min(n - len(out), self._client.in_flight)):
+                if isinstance(r, BaseException):
+                    failed = failed or r
+                    n -= 1
+                else:
+                    out[i] = r
+        if failed is not None:
+            raise failed
         return out
+
+    def _drain(self) -> None:
+        """Takes every answer in flight, and drops it."""
+        while self._client.in_flight:
+            self._client.recv(self._client.in_flight)
+        self._ready = []
 
     def _as_step(self, i: int, r: StepResult) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         self._elapsed[i] += 1
