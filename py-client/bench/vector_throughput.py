@@ -28,7 +28,7 @@ import gymnasium
 import numpy as np
 
 import binding_affordances  # noqa: F401  (registers the env)
-from binding_affordances import VectorEnv
+from binding_affordances import BindingAffordancesEnv, VectorEnv
 
 #: The workload ``same``: a grasp, a lift, turns, a drop, repeated.
 CYCLE = (8, 13, 10, 1, 2, 3, 4, 0)
@@ -41,7 +41,9 @@ def actions_for(workload: str, rng: np.random.Generator, k: int, n: int) -> np.n
 
 
 def single(workload: str, seconds: float) -> tuple[float, float]:
-    env = gymnasium.make("BindingAffordances-v0", object="stick", max_episode_steps=None)
+    # No time limit, as the vector envs below; an object out of reach is
+    # placed again (not counted as a behavior), as their autoreset does.
+    env = BindingAffordancesEnv(object="stick")
     env.reset(seed=0)
     rng = np.random.default_rng(1)
     env.step(0)
@@ -49,18 +51,16 @@ def single(workload: str, seconds: float) -> tuple[float, float]:
     start = time.perf_counter()
     while time.perf_counter() - start < seconds:
         a = int(actions_for(workload, rng, k, 1)[0])
-        before = env.unwrapped.session_sim_time
-        env.step(a)
-        sim += env.unwrapped.session_sim_time - before
+        before = env.session_sim_time
+        _, _, terminated, _, _ = env.step(a)
+        sim += env.session_sim_time - before
         behaviors += 1
         k += 1
+        if terminated:
+            env.reset()
     wall = time.perf_counter() - start
     env.close()
     return behaviors / wall, sim / wall
-
-
-def _sim_time(info: dict, mask_key: str = "_sim_time") -> np.ndarray:
-    return np.asarray(info["sim_time"], dtype=float)
 
 
 def lock_step(
@@ -76,10 +76,11 @@ def lock_step(
     start = time.perf_counter()
     while time.perf_counter() - start < seconds:
         _, _, _, _, info = envs.step(actions_for(workload, rng, k, n).astype(np.int64))
-        now = _sim_time(info)
-        sim += float(np.sum(np.maximum(now - last, 0.0)))
-        last = now
-        behaviors += n
+        ran = np.asarray(info.get("_behavior", np.zeros(n, dtype=bool)))
+        now = np.asarray(info["sim_time"], dtype=float)
+        sim += float(np.sum(np.where(ran, now - last, 0.0)))
+        last = np.where(ran, now, 0.0)
+        behaviors += int(ran.sum())
         k += 1
     wall = time.perf_counter() - start
     envs.close()
@@ -101,10 +102,11 @@ def asynchronous(n: int, workload: str, seconds: float) -> tuple[float, float]:
     while time.perf_counter() - start < seconds:
         _, _, _, _, info = envs.recv(min_envs=1)
         ids = info["env_id"]
-        now = _sim_time(info)
-        sim += float(np.sum(np.maximum(now - last[ids], 0.0)))
-        last[ids] = now
-        behaviors += len(ids)
+        ran = np.asarray(info.get("_behavior", np.zeros(len(ids), dtype=bool)))
+        now = np.asarray(info["sim_time"], dtype=float)
+        sim += float(np.sum(np.where(ran, now - last[ids], 0.0)))
+        last[ids] = np.where(ran, now, 0.0)
+        behaviors += int(ran.sum())
         step_of[ids] += 1
         acts = [actions_for(workload, rng, int(step_of[i]), 1)[0] for i in ids]
         envs.send(np.asarray(acts, dtype=np.int64), env_ids=ids)
@@ -131,9 +133,7 @@ def main() -> None:
         return VectorEnv(n, object="stick", max_episode_steps=None)
 
     def gym_async(n: int) -> gymnasium.vector.VectorEnv:
-        return gymnasium.vector.AsyncVectorEnv(
-            [lambda: gymnasium.make("BindingAffordances-v0", object="stick", max_episode_steps=None)] * n
-        )
+        return gymnasium.vector.AsyncVectorEnv([lambda: BindingAffordancesEnv(object="stick")] * n)
 
     print("| workload | configuration | behaviors/s | sim s / wall s | × one env |")
     print("|---|---|---|---|---|")

@@ -53,14 +53,50 @@ _MODES = {
 MAX_ENVS = 256
 
 
-class _Batch:
-    """Gymnasium's info batching for a batch of ``num_envs`` envs (``recv``'s
-    batches are as large as the envs that finished)."""
-
-    def __init__(self, num_envs: int) -> None:
-        self.num_envs = num_envs
-
-    _add_info = gymnasium.vector.VectorEnv._add_info
+def _batch_infos(
+    k: int, entries: list[tuple[int, dict[str, Any]]], ones: np.ndarray | None = None
+) -> dict[str, Any]:
+    """Batches the infos of ``entries`` (position in the batch, info) over a
+    batch of ``k`` envs, as Gymnasium's ``VectorEnv._add_info`` does one env
+    at a time: each key an array over the batch (numbers in an array of
+    their type, arrays stacked, ``final_obs`` and anything else in an object
+    array, dicts batched the same way) with a boolean mask ``"_key"`` of the
+    envs that have it; made one key at a time."""
+    by_key: dict[str, list[tuple[int, Any]]] = {}
+    for j, info in entries:
+        for key, value in info.items():
+            by_key.setdefault(key, []).append((j, value))
+    out: dict[str, Any] = {}
+    if ones is None:
+        ones = np.ones(k, dtype=np.bool_)
+    for key, values in by_key.items():
+        first = values[0][1]
+        full = len(values) == k
+        array: Any
+        if key != "final_obs" and isinstance(first, dict):
+            array = _batch_infos(k, values, ones)
+        elif key != "final_obs" and (type(first) in (int, float, bool) or isinstance(first, np.number)):
+            if full:
+                array = np.array([v for _, v in values], dtype=type(first))
+            else:
+                array = np.zeros(k, dtype=type(first))
+                for j, v in values:
+                    array[j] = v
+        elif key != "final_obs" and isinstance(first, np.ndarray):
+            array = np.zeros((k, *first.shape), dtype=first.dtype)
+            for j, v in values:
+                array[j] = v
+        else:
+            array = np.empty(k, dtype=object)
+            for j, v in values:
+                array[j] = v
+        if full:
+            mask = ones.copy()
+        else:
+            mask = np.zeros(k, dtype=np.bool_)
+            mask[[j for j, _ in values]] = True
+        out[key], out[f"_{key}"] = array, mask
+    return out
 
 
 class VectorEnv(gymnasium.vector.VectorEnv):
@@ -258,10 +294,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         self._ready.clear()
         self._reset_done = True
         obs = np.stack([o for o, _ in resets]).astype(np.float32, copy=False)
-        infos: dict[str, Any] = {}
-        for i, (_, info) in enumerate(resets):
-            infos = self._add_info(infos, info, i)
-        return obs, infos
+        return obs, _batch_infos(n, list(enumerate(info for _, info in resets)))
 
     def step(
         self, actions: Any
@@ -541,30 +574,29 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         """Batches envs' step results (by env, sorted), autoresetting those
         that ended as the mode says; ``infos["env_id"]`` when ``with_ids``."""
         k = len(got)
-        batch: Any = _Batch(k) if with_ids else self
         obs = np.zeros((k, self._width), dtype=np.float32)
         rewards = np.zeros(k, dtype=np.float64)
         terminations = np.zeros(k, dtype=np.bool_)
         truncations = np.zeros(k, dtype=np.bool_)
-        infos: dict[str, Any] = {}
+        entries: list[tuple[int, dict[str, Any]]] = []
         ended = []
         for j, (i, o, r, term, trunc, info) in enumerate(got):
             obs[j], rewards[j], terminations[j], truncations[j] = o, r, term, trunc
-            if with_ids:
-                infos = batch._add_info(infos, {"env_id": i}, j)
+            merged: dict[str, Any] = {"env_id": i} if with_ids else {}
             if self.autoreset_mode == AutoresetMode.SAME_STEP and (term or trunc):
                 ended.append((j, i))
-                infos = batch._add_info(infos, {"final_obs": o, "final_info": info}, j)
+                merged.update({"final_obs": o, "final_info": info})
             else:
-                infos = batch._add_info(infos, info, j)
+                merged.update(info)
                 self._autoreset[i] = term or trunc
+            entries.append((j, merged))
         if ended:
             resets = self._reset_envs([i for _, i in ended], self.object_choices)
             for (j, i), (o, info) in zip(ended, resets):
                 obs[j] = o
-                infos = batch._add_info(infos, info, j)
+                entries[j][1].update(info)
                 self._autoreset[i] = False
-        return obs, rewards, terminations, truncations, infos
+        return obs, rewards, terminations, truncations, _batch_infos(k, entries)
 
     def _send(self, ids: list[int], actions: list[int]) -> None:
         if not ids:
