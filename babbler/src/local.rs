@@ -40,3 +40,29 @@ impl Env for WorldEnv {
         self.world.sim_time()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use affordance_world::{ObjectKind, parse_sequence};
+
+    #[test]
+    fn a_world_in_process_gives_the_learner_what_a_session_does() {
+        let mut env = WorldEnv {
+            world: World::new(ObjectKind::Stick, 3, 0, None).unwrap(),
+        };
+        let start = env.sim_time();
+        let touch = parse_sequence("touch-object(0)").unwrap()[0];
+        let d = env.step(touch).unwrap();
+        assert!(d.samples.len() >= 2 && d.samples.iter().all(|s| s.len() == 149));
+        assert_eq!(d.corner_count, ObjectKind::Stick.corner_count());
+        assert!(d.outcome.is_some() && !d.out_of_reach && !d.session_lost);
+        assert!(env.sim_time() > start);
+        let before = d.samples[0][77..80].to_vec();
+        env.new_placement().unwrap();
+        let h0 = env
+            .step(Behavior::simple(affordance_world::BehaviorKind::ResetRobot))
+            .unwrap();
+        assert_ne!(h0.samples[0][77..80], before[..], "a new placement");
+    }
+}
