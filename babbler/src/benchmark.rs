@@ -450,11 +450,23 @@ impl<'a> RecordingEnv<'a> {
         }
     }
 
-    /// The recording, without a trailing empty episode.
+    /// The recording up to the behavior that spent the budget (a learner
+    /// finishing a test sequence may run past it; an agent's recorder stops
+    /// there), without empty episodes.
     pub fn finish(mut self) -> Recording {
-        if self.recording.episodes.last().is_some_and(Vec::is_empty) {
-            self.recording.episodes.pop();
+        let budget = self.recording.budget_sim_seconds;
+        let mut spent = false;
+        for episode in &mut self.recording.episodes {
+            if spent {
+                episode.clear();
+                continue;
+            }
+            if let Some(i) = episode.iter().position(|r| r.sim_seconds >= budget) {
+                episode.truncate(i + 1);
+                spent = true;
+            }
         }
+        self.recording.episodes.retain(|e| !e.is_empty());
         self.recording
     }
 }
@@ -628,6 +640,10 @@ mod tests {
         let frames = ["wrist".to_string()];
         let r = record_babbler(&mut Toy::new(0), &p, &frames, "stick", config).unwrap();
         assert!(r.episodes.iter().all(|e| !e.is_empty()));
+        // Cut at the behavior that spent the budget.
+        let times: Vec<f64> = r.episodes.iter().flatten().map(|b| b.sim_seconds).collect();
+        assert!(times[..times.len() - 1].iter().all(|&t| t < 20_000.0));
+        assert!(*times.last().unwrap() >= 20_000.0);
         let n: usize = r.episodes.iter().map(Vec::len).sum();
         assert!(n > 100, "{n} behaviors");
         let s = score(&mut Toy::new(0), &p, &frames, &r, &Protocol::new(7)).unwrap();
