@@ -513,6 +513,28 @@ impl Connection {
     }
 }
 
+/// Stops the embedded server in `server`, if there is one and this is the
+/// process that started it, waiting up to 5 s on `rt` (the runtime it runs
+/// on: its tasks run only while a current-thread runtime is driven).
+pub(crate) fn stop_embedded(
+    py: Python<'_>,
+    rt: &Runtime,
+    server: &Mutex<Option<Loopback>>,
+    pid: u32,
+) {
+    let server = server.lock().ok().and_then(|mut s| s.take());
+    if let Some(server) = server
+        && std::process::id() == pid
+    {
+        py.detach(|| {
+            rt.block_on(async {
+                tokio::time::timeout(Duration::from_secs(5), server.shutdown()).await
+            })
+        })
+        .ok();
+    }
+}
+
 /// A blocking client of one simulation server.
 ///
 /// Field order matters for drop: the channel goes before the server it talks
@@ -818,18 +840,7 @@ impl Client {
     /// Stops an embedded server (its sessions end). Calls after this fail.
     fn close(&self, py: Python<'_>) {
         self.closed.store(true, Ordering::Release);
-        let server = self.server.lock().ok().and_then(|mut s| s.take());
-        if let Some(server) = server
-            && std::process::id() == self.pid
-        {
-            // The server's tasks run only while this runtime is driven.
-            py.detach(|| {
-                self.rt.block_on(async {
-                    tokio::time::timeout(Duration::from_secs(5), server.shutdown()).await
-                })
-            })
-            .ok();
-        }
+        stop_embedded(py, &self.rt, &self.server, self.pid);
     }
 
     fn __repr__(&self) -> String {

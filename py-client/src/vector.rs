@@ -22,7 +22,7 @@ use tokio::runtime::Runtime;
 
 use crate::client::{
     CALL_TIMEOUT, Connection, Judged, chosen_behavior, detection, observation_parts, placement,
-    spec_dict, with_retries,
+    spec_dict, stop_embedded, with_retries,
 };
 use crate::errors::{Cause, Failure};
 
@@ -499,17 +499,7 @@ impl VectorClient {
     /// Stops an embedded server (its sessions end). Calls after this fail.
     fn close(&self, py: Python<'_>) {
         self.closed.store(true, Ordering::Release);
-        let server = self.server.lock().ok().and_then(|mut s| s.take());
-        if let Some(server) = server
-            && std::process::id() == self.pid
-        {
-            py.detach(|| {
-                self.rt.block_on(async {
-                    tokio::time::timeout(Duration::from_secs(5), server.shutdown()).await
-                })
-            })
-            .ok();
-        }
+        stop_embedded(py, &self.rt, &self.server, self.pid);
     }
 
     fn __repr__(&self) -> String {

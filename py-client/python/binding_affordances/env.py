@@ -248,23 +248,7 @@ class BindingAffordancesEnv(gymnasium.Env):
                 f"render_size={render_size!r}: give (width, height), "
                 f"each within {smallest}..={largest} pixels"
             )
-        if not isinstance(sample_every, (int, np.integer)) or not 0 <= sample_every <= 1000:
-            raise InvalidArgumentError(
-                f"sample_every={sample_every!r}: give an integer in 0..=1000 (0: the server's default)"
-            )
-        if not isinstance(detect, str) or detect not in DETECT_RULES:
-            raise InvalidArgumentError(
-                f"detect={detect!r}: choose one of {', '.join(map(repr, DETECT_RULES))}"
-            )
-        if (
-            isinstance(i2_threshold, (bool, np.bool_))
-            or not isinstance(i2_threshold, (int, float, np.integer, np.floating))
-            or not (math.isfinite(i2_threshold) and i2_threshold > 0)
-        ):
-            raise InvalidArgumentError(
-                f"i2_threshold={i2_threshold!r}: give a finite number greater than 0 "
-                f"(default {DEFAULT_I2_THRESHOLD})"
-            )
+        _check_session_args(sample_every, detect, i2_threshold)
         self._client = Client(
             address=address,
             token=token,
@@ -499,6 +483,28 @@ class BindingAffordancesEnv(gymnasium.Env):
             out[name] = values[off : off + n].reshape(shape)
         out["corner_mask"] = (np.arange(self._corner_slots) < corner_count).astype(np.int8)
         return out
+
+
+def _check_session_args(sample_every: Any, detect: Any, i2_threshold: Any) -> None:
+    """Checks the settings every session and its judging take (the single
+    env's and the vector env's)."""
+    if not isinstance(sample_every, (int, np.integer)) or not 0 <= sample_every <= 1000:
+        raise InvalidArgumentError(
+            f"sample_every={sample_every!r}: give an integer in 0..=1000 (0: the server's default)"
+        )
+    if not isinstance(detect, str) or detect not in DETECT_RULES:
+        raise InvalidArgumentError(
+            f"detect={detect!r}: choose one of {', '.join(map(repr, DETECT_RULES))}"
+        )
+    if (
+        isinstance(i2_threshold, (bool, np.bool_))
+        or not isinstance(i2_threshold, (int, float, np.integer, np.floating))
+        or not (math.isfinite(i2_threshold) and i2_threshold > 0)
+    ):
+        raise InvalidArgumentError(
+            f"i2_threshold={i2_threshold!r}: give a finite number greater than 0 "
+            f"(default {DEFAULT_I2_THRESHOLD})"
+        )
 
 
 def _objects_files(

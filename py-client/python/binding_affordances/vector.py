@@ -20,7 +20,6 @@ Two ways to step:
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
@@ -34,7 +33,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from ._core import VectorClient
-from .env import DEFAULT_I2_THRESHOLD, DETECT_RULES, _objects_files, _read_ca_cert
+from .env import DEFAULT_I2_THRESHOLD, _check_session_args, _objects_files, _read_ca_cert
 from .errors import InvalidArgumentError
 
 if TYPE_CHECKING:
@@ -48,6 +47,16 @@ _MODES = {
     "next_step": AutoresetMode.NEXT_STEP,
     "same_step": AutoresetMode.SAME_STEP,
 }
+
+#: What ``step`` and ``recv`` return: observations, rewards, terminations,
+#: truncations and the batched infos.
+_Batched = tuple[
+    npt.NDArray[np.float32],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.bool_],
+    npt.NDArray[np.bool_],
+    dict[str, Any],
+]
 
 #: The most envs one VectorEnv holds (a server holds 256 sessions by default).
 MAX_ENVS = 256
@@ -175,23 +184,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
             raise InvalidArgumentError(
                 f"max_episode_steps={max_episode_steps!r}: give an integer ≥ 1, or None"
             )
-        if not isinstance(sample_every, (int, np.integer)) or not 0 <= sample_every <= 1000:
-            raise InvalidArgumentError(
-                f"sample_every={sample_every!r}: give an integer in 0..=1000 (0: the server's default)"
-            )
-        if not isinstance(detect, str) or detect not in DETECT_RULES:
-            raise InvalidArgumentError(
-                f"detect={detect!r}: choose one of {', '.join(map(repr, DETECT_RULES))}"
-            )
-        if (
-            isinstance(i2_threshold, (bool, np.bool_))
-            or not isinstance(i2_threshold, (int, float, np.integer, np.floating))
-            or not (math.isfinite(i2_threshold) and i2_threshold > 0)
-        ):
-            raise InvalidArgumentError(
-                f"i2_threshold={i2_threshold!r}: give a finite number greater than 0 "
-                f"(default {DEFAULT_I2_THRESHOLD})"
-            )
+        _check_session_args(sample_every, detect, i2_threshold)
         if address is None:
             addresses = None
         elif isinstance(address, str):
@@ -298,13 +291,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
 
     def step(
         self, actions: Any
-    ) -> tuple[
-        npt.NDArray[np.float32],
-        npt.NDArray[np.float64],
-        npt.NDArray[np.bool_],
-        npt.NDArray[np.bool_],
-        dict[str, Any],
-    ]:
+    ) -> _Batched:
         self._check_ready()
         if self._client.in_flight or self._ready:
             raise InvalidArgumentError(
@@ -381,13 +368,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
 
     def recv(
         self, min_envs: int = 1
-    ) -> tuple[
-        npt.NDArray[np.float32],
-        npt.NDArray[np.float64],
-        npt.NDArray[np.bool_],
-        npt.NDArray[np.bool_],
-        dict[str, Any],
-    ]:
+    ) -> _Batched:
         """Waits until at least ``min_envs`` sent envs have finished, and returns
         every finished env's ``(obs, rewards, terminations, truncations, infos)``,
         batched over those envs; ``infos["env_id"]`` says which they are. With
@@ -564,13 +545,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         self,
         got: list[tuple[int, np.ndarray, float, bool, bool, dict[str, Any]]],
         with_ids: bool,
-    ) -> tuple[
-        npt.NDArray[np.float32],
-        npt.NDArray[np.float64],
-        npt.NDArray[np.bool_],
-        npt.NDArray[np.bool_],
-        dict[str, Any],
-    ]:
+    ) -> _Batched:
         """Batches envs' step results (by env, sorted), autoresetting those
         that ended as the mode says; ``infos["env_id"]`` when ``with_ids``."""
         k = len(got)
