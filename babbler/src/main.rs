@@ -429,23 +429,30 @@ fn check_object(catalogue: &Catalogue, remote: bool, name: &str) -> anyhow::Resu
 }
 
 /// The objects the servers offer, from their specifications: the seven and
-/// what their objects files define. Every server must offer the same.
+/// what their objects files define. Every server must offer the same, and
+/// publish the same specification otherwise (version, physics, layout,
+/// behaviors): one study, one physics.
 fn remote_catalogue(connections: &[Target]) -> anyhow::Result<Catalogue> {
-    let mut first: Option<(Catalogue, &str)> = None;
+    let mut first: Option<(Catalogue, affordance_proto::v1::Spec, &str)> = None;
     for conn in connections {
-        let spec = babbler::client::fetch_spec(conn)?;
+        let mut spec = babbler::client::fetch_spec(conn)?;
         let catalogue = babbler::experiment::catalogue_from_spec(&spec)
             .map_err(|e| anyhow::anyhow!("{}: {e}", conn.url))?;
+        spec.objects.clear();
         match &first {
-            None => first = Some((catalogue, &conn.url)),
-            Some((c, url)) if *c != catalogue => bail!(Usage(format!(
+            None => first = Some((catalogue, spec, &conn.url)),
+            Some((c, _, url)) if *c != catalogue => bail!(Usage(format!(
                 "{url} and {} offer different objects: give servers loaded with the same objects files",
                 conn.url
+            ))),
+            Some((_, s, url)) if *s != spec => bail!(Usage(format!(
+                "{url} (version {}) and {} (version {}) publish different specifications (their version, physics or behaviors): a run or study uses servers of one version",
+                s.version, conn.url, spec.version
             ))),
             Some(_) => {}
         }
     }
-    Ok(first.map(|(c, _)| c).unwrap_or_default())
+    Ok(first.map(|(c, _, _)| c).unwrap_or_default())
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {

@@ -7,16 +7,26 @@ metadata:
 spec:
   backoffLimit: 3
   template:
+    metadata:
+      labels: {app: babbler}
     spec:
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        # The results volume and the CA file are given this group.
+        fsGroup: 10001
+        seccompProfile: {type: RuntimeDefault}
       restartPolicy: OnFailure
       containers:
         - name: babbler
           image: binding-affordances/babbler:0.1.0
           args:
-            - --server=http://sim-server-0.sim-server:50051
-            - --server=http://sim-server-1.sim-server:50051
-            - --server=http://sim-server-2.sim-server:50051
-            - --server=http://sim-server-3.sim-server:50051
+            - --ca-cert=/tls/ca.crt
+            - --server=https://sim-server-0.sim-server:50051
+            - --server=https://sim-server-1.sim-server:50051
+            - --server=https://sim-server-2.sim-server:50051
+            - --server=https://sim-server-3.sim-server:50051
             - learn
             - --object=all
             - --out=/results
@@ -25,8 +35,22 @@ spec:
             - name: BABBLER_TOKEN
               valueFrom:
                 secretKeyRef: {name: sim-server-token, key: token}
+          resources:
+            requests: {cpu: 500m, memory: 64Mi}
+            limits: {cpu: "1", memory: 512Mi}
+          securityContext:
+            allowPrivilegeEscalation: false
+            readOnlyRootFilesystem: true
+            capabilities: {drop: [ALL]}
           volumeMounts:
             - {name: results, mountPath: /results}
+            - {name: tls, mountPath: /tls, readOnly: true}
       volumes:
         - name: results
           persistentVolumeClaim: {claimName: results}
+        - name: tls
+          secret:
+            secretName: sim-server-tls
+            # Only the CA: the babbler verifies the servers, it serves nothing.
+            items: [{key: ca.crt, path: ca.crt}]
+            defaultMode: 0440

@@ -7,7 +7,16 @@ metadata:
 spec:
   backoffLimit: 2
   template:
+    metadata:
+      labels: {app: babbler}
     spec:
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        # The results volume and the CA file are given this group.
+        fsGroup: 10001
+        seccompProfile: {type: RuntimeDefault}
       restartPolicy: OnFailure
       containers:
         - name: merge
@@ -20,6 +29,13 @@ spec:
             - /results/shard-2
             - /results/shard-3
             - --out=/results/study
+          resources:
+            requests: {cpu: 500m, memory: 64Mi}
+            limits: {cpu: "1", memory: 512Mi}
+          securityContext:
+            allowPrivilegeEscalation: false
+            readOnlyRootFilesystem: true
+            capabilities: {drop: [ALL]}
           volumeMounts:
             - {name: results, mountPath: /results}
       volumes:

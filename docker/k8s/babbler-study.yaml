@@ -31,7 +31,16 @@ spec:
       - action: FailIndex
         onExitCodes: {containerName: babbler, operator: In, values: [2]}
   template:
+    metadata:
+      labels: {app: babbler}
     spec:
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        # The results volume and the CA file are given this group.
+        fsGroup: 10001
+        seccompProfile: {type: RuntimeDefault}
       restartPolicy: Never
       containers:
         - name: babbler
@@ -45,10 +54,11 @@ spec:
               valueFrom:
                 secretKeyRef: {name: sim-server-token, key: token}
           args:
-            - --server=http://sim-server-0.sim-server:50051
-            - --server=http://sim-server-1.sim-server:50051
-            - --server=http://sim-server-2.sim-server:50051
-            - --server=http://sim-server-3.sim-server:50051
+            - --ca-cert=/tls/ca.crt
+            - --server=https://sim-server-0.sim-server:50051
+            - --server=https://sim-server-1.sim-server:50051
+            - --server=https://sim-server-2.sim-server:50051
+            - --server=https://sim-server-3.sim-server:50051
             - study
             - --object=all
             - --strategies=random,prerequisite,progress
@@ -59,9 +69,21 @@ spec:
             - --jobs=16
             - --resume
           resources:
-            requests: {cpu: "1", memory: 256Mi}
+            requests: {cpu: 500m, memory: 64Mi}
+            limits: {cpu: "1", memory: 512Mi}
+          securityContext:
+            allowPrivilegeEscalation: false
+            readOnlyRootFilesystem: true
+            capabilities: {drop: [ALL]}
           volumeMounts:
             - {name: results, mountPath: /results}
+            - {name: tls, mountPath: /tls, readOnly: true}
       volumes:
         - name: results
           persistentVolumeClaim: {claimName: results}
+        - name: tls
+          secret:
+            secretName: sim-server-tls
+            # Only the CA: the babbler verifies the servers, it serves nothing.
+            items: [{key: ca.crt, path: ca.crt}]
+            defaultMode: 0440

@@ -1,6 +1,6 @@
 //! The simulation server of binding-affordances: the world of the
 //! `affordance-world` crate served over gRPC. `sessions` holds many worlds, `service` translates
-//! gRPC to them, `server` serves it, and the `sim-server` binary wires that
+//! gRPC to them, `server` serves it, `metrics` counts what it does, and the `sim-server` binary wires that
 //! to its flags.
 //!
 //! ```
@@ -11,6 +11,7 @@
 //! ```
 
 // The world, from its own crate, under the paths it always had here.
+pub mod metrics;
 pub mod server;
 pub mod service;
 pub mod sessions;

@@ -52,6 +52,12 @@ struct Cli {
     /// 2) before it serves.
     #[arg(long = "objects", value_name = "FILE")]
     objects: Vec<PathBuf>,
+    /// Serve Prometheus text metrics on `GET /metrics` at this address
+    /// (HTTP/1, no TLS, no token: keep it on a network only operators
+    /// reach): sessions open, behaviors and simulated seconds run, errors
+    /// by status code, Step latency, the frame budget in use.
+    #[arg(long, value_name = "ADDR")]
+    metrics: Option<SocketAddr>,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -63,11 +69,14 @@ enum Command {
     /// mistake in the arguments.
     Health {
         /// The server's URL (https:// for a server with TLS; give --ca-cert).
-        #[arg(long, default_value = "http://127.0.0.1:50051", value_parser = affordance_proto::connect::parse_server_url)]
+        /// Also read from SIM_SERVER_HEALTH_URL (a container's health check
+        /// of a server with TLS sets it).
+        #[arg(long, env = "SIM_SERVER_HEALTH_URL", default_value = "http://127.0.0.1:50051", value_parser = affordance_proto::connect::parse_server_url)]
         server: String,
         /// PEM certificate of the CA that signed the server's certificate
         /// (for https://; the server's own certificate when self-signed).
-        #[arg(long)]
+        /// Also read from SIM_SERVER_HEALTH_CA_CERT.
+        #[arg(long, env = "SIM_SERVER_HEALTH_CA_CERT")]
         ca_cert: Option<PathBuf>,
         /// Seconds to wait for an answer.
         #[arg(long, default_value_t = 3)]
@@ -141,6 +150,7 @@ async fn run(cli: Cli, catalogue: affordance_world::Catalogue) -> anyhow::Result
         shutdown_timeout: Duration::from_secs(cli.shutdown_timeout),
         frame_budget_mib: cli.frame_budget_mib as usize,
         catalogue,
+        metrics: cli.metrics,
         ..Default::default()
     };
     let listener = tokio::net::TcpListener::bind(cli.listen)

@@ -24,6 +24,7 @@ use tonic::{Request, Status};
 
 use affordance_world::Catalogue;
 
+use crate::metrics::Metrics;
 use crate::service::{DEFAULT_FRAME_BUDGET_MIB, SimulatorService};
 use crate::sessions::Sessions;
 
@@ -53,6 +54,9 @@ pub struct ServerConfig {
     pub connection_silence: Duration,
     /// The objects sessions may hold: the seven, and user objects.
     pub catalogue: Catalogue,
+    /// Where to serve Prometheus metrics (`GET /metrics`, HTTP/1), if
+    /// anywhere.
+    pub metrics: Option<std::net::SocketAddr>,
 }
 
 impl Default for ServerConfig {
@@ -67,6 +71,7 @@ impl Default for ServerConfig {
             frame_budget_mib: DEFAULT_FRAME_BUDGET_MIB,
             connection_silence: CONNECTION_SILENCE,
             catalogue: Catalogue::paper(),
+            metrics: None,
         }
     }
 }
@@ -97,6 +102,7 @@ pub const ACCEPT_BACKOFF: Duration = Duration::from_millis(200);
 #[derive(Clone)]
 pub struct TokenCheck {
     expected: Option<Arc<str>>,
+    metrics: Arc<Metrics>,
 }
 
 impl tonic::service::Interceptor for TokenCheck {
@@ -112,15 +118,20 @@ impl tonic::service::Interceptor for TokenCheck {
             .and_then(|v| v.trim().split_once(' '))
             .filter(|(scheme, _)| scheme.eq_ignore_ascii_case("bearer"))
             .map(|(_, token)| token.trim_start());
-        match given {
-            Some(token) if same_secret(token.as_bytes(), expected.as_bytes()) => Ok(request),
-            Some(_) => Err(Status::unauthenticated(
+        let refused = match given {
+            Some(token) if same_secret(token.as_bytes(), expected.as_bytes()) => {
+                return Ok(request);
+            }
+            Some(_) => Status::unauthenticated(
                 "the bearer token is wrong: send the server's --token as `authorization: Bearer <token>`",
-            )),
-            None => Err(Status::unauthenticated(
+            ),
+            None => Status::unauthenticated(
                 "this server needs a token: send `authorization: Bearer <token>` metadata",
-            )),
-        }
+            ),
+        };
+        // The interceptor does not see which method was asked for.
+        self.metrics.failed("", &refused);
+        Err(refused)
     }
 }
 
@@ -318,12 +329,28 @@ pub async fn serve(
         }
     });
 
+    let metrics = Arc::new(Metrics::default());
     let service =
         SimulatorService::with_frame_budget(Arc::clone(&sessions), config.frame_budget_mib)
-            .with_catalogue(config.catalogue.clone());
+            .with_catalogue(config.catalogue.clone())
+            .with_metrics(Arc::clone(&metrics));
+    let metrics_task = match config.metrics {
+        Some(addr) => {
+            let listener = crate::metrics::bind(addr).await?;
+            tracing::info!(addr = %listener.local_addr()?, "metrics at /metrics");
+            Some(tokio::spawn(crate::metrics::serve_metrics(
+                listener,
+                Arc::clone(&metrics),
+                Arc::clone(&sessions),
+                service.frame_budget(),
+            )))
+        }
+        None => None,
+    };
     let simulator = SimulatorServer::new(service).max_decoding_message_size(MAX_REQUEST_BYTES);
     let check = TokenCheck {
         expected: config.token.as_deref().map(Arc::from),
+        metrics: Arc::clone(&metrics),
     };
     let (health, health_service) = tonic_health::server::health_reporter();
     health
@@ -390,6 +417,9 @@ pub async fn serve(
     };
     reaper.abort();
     acceptor.abort();
+    if let Some(t) = metrics_task {
+        t.abort();
+    }
     result
 }
 

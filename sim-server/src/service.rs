@@ -16,6 +16,7 @@ use affordance_proto::v1;
 use affordance_proto::v1::simulator_server::Simulator;
 use tonic::{Request, Response, Status};
 
+use crate::metrics::Metrics;
 use crate::sessions::{Memo, SessionError, Sessions};
 use affordance_world::behavior::{ACTIONS, BEHAVIORS, Behavior, BehaviorKind};
 use affordance_world::catalogue::{Catalogue, ObjectKind, UnknownObject};
@@ -141,6 +142,7 @@ pub struct SimulatorService {
     catalogue: Catalogue,
     spec: v1::Spec,
     frames: FrameBudget,
+    metrics: Arc<Metrics>,
 }
 
 /// The most behaviors one StepSequence runs.
@@ -175,7 +177,19 @@ impl SimulatorService {
             catalogue: Catalogue::paper(),
             spec: spec(),
             frames: FrameBudget::new(budget_mib),
+            metrics: Arc::default(),
         }
+    }
+
+    /// The same service counting what it does in `metrics`.
+    pub fn with_metrics(mut self, metrics: Arc<Metrics>) -> Self {
+        self.metrics = metrics;
+        self
+    }
+
+    /// Its frame budget (shared by its clones).
+    pub fn frame_budget(&self) -> FrameBudget {
+        self.frames.clone()
     }
 
     /// The same service offering `catalogue`'s objects (the seven and the
@@ -195,6 +209,12 @@ pub struct FrameBudget {
 }
 
 impl FrameBudget {
+    /// The bytes held now, and the whole budget's.
+    pub fn usage(&self) -> (usize, usize) {
+        let total = self.mib << 20;
+        (total.saturating_sub(self.bytes.available_permits()), total)
+    }
+
     /// A budget of `mib` MiB (at least 1, at most 4095).
     pub fn new(mib: usize) -> Self {
         let mib = mib.clamp(1, 4095);
@@ -430,13 +450,16 @@ fn step_response(r: StepResult, include_trajectory: bool) -> v1::StepResponse {
     }
 }
 
-#[tonic::async_trait]
-impl Simulator for SimulatorService {
-    async fn get_spec(&self, _: Request<v1::GetSpecRequest>) -> Result<Response<v1::Spec>, Status> {
+/// The rpcs' work; the `Simulator` impl below counts what fails.
+impl SimulatorService {
+    async fn get_spec_rpc(
+        &self,
+        _: Request<v1::GetSpecRequest>,
+    ) -> Result<Response<v1::Spec>, Status> {
         Ok(Response::new(self.spec.clone()))
     }
 
-    async fn create_session(
+    async fn create_session_rpc(
         &self,
         request: Request<v1::CreateSessionRequest>,
     ) -> Result<Response<v1::CreateSessionResponse>, Status> {
@@ -483,7 +506,7 @@ impl Simulator for SimulatorService {
         Ok(Response::new(r))
     }
 
-    async fn reset(
+    async fn reset_rpc(
         &self,
         request: Request<v1::ResetRequest>,
     ) -> Result<Response<v1::ResetResponse>, Status> {
@@ -498,10 +521,13 @@ impl Simulator for SimulatorService {
         let request_id = req.request_id;
         let print = fingerprint(&req);
         let memo = session.last_step();
+        let metrics = Arc::clone(&self.metrics);
         let response = session
             .run(&req.session_id, request_id, move |world| {
                 answer_once(&memo, request_id, print, || {
+                    let t0 = world.sim_time();
                     world.reset(req.seed, object, place)?;
+                    metrics.ran(0, world.sim_time() - t0);
                     let response = v1::ResetResponse {
                         observation: Some(observation(&world.observe())),
                     };
@@ -513,7 +539,7 @@ impl Simulator for SimulatorService {
         Ok(Response::new(response))
     }
 
-    async fn step(
+    async fn step_rpc(
         &self,
         request: Request<v1::StepRequest>,
     ) -> Result<Response<v1::StepResponse>, Status> {
@@ -529,6 +555,7 @@ impl Simulator for SimulatorService {
         let request_id = req.request_id;
         let memo = session.last_step();
         let budget = self.frames.clone();
+        let metrics = Arc::clone(&self.metrics);
         let response = session
             .run(&req.session_id, request_id, move |world| {
                 answer_once(&memo, request_id, print, || {
@@ -536,7 +563,9 @@ impl Simulator for SimulatorService {
                         Some(((camera, _), _)) => Some(budget.take(frame_bytes(camera))?),
                         None => None,
                     };
+                    let t0 = world.sim_time();
                     let response = run_step(world, behavior, include, frames)?;
+                    metrics.ran(1, world.sim_time() - t0);
                     let held = response.frames.iter().map(|f| f.data.len()).sum();
                     Ok((response, permit.map(|p| shrink(p, held))))
                 })
@@ -546,7 +575,7 @@ impl Simulator for SimulatorService {
         Ok(Response::new(response))
     }
 
-    async fn step_sequence(
+    async fn step_sequence_rpc(
         &self,
         request: Request<v1::StepSequenceRequest>,
     ) -> Result<Response<v1::StepSequenceResponse>, Status> {
@@ -557,13 +586,17 @@ impl Simulator for SimulatorService {
         let include = req.include_trajectory;
         let request_id = req.request_id;
         let memo = session.last_step();
+        let metrics = Arc::clone(&self.metrics);
         let response = session
             .run(&req.session_id, request_id, move |world| {
                 if include {
                     trajectory_room(&behaviors, world.sample_every())?;
                 }
                 answer_once(&memo, request_id, print, || {
-                    Ok((run_sequence(world, &behaviors, include, World::step)?, None))
+                    let t0 = world.sim_time();
+                    let response = run_sequence(world, &behaviors, include, World::step)?;
+                    metrics.ran(response.steps.len() as u64, world.sim_time() - t0);
+                    Ok((response, None))
                 })
             })
             .await
@@ -571,7 +604,7 @@ impl Simulator for SimulatorService {
         Ok(Response::new(response))
     }
 
-    async fn render(
+    async fn render_rpc(
         &self,
         request: Request<v1::RenderRequest>,
     ) -> Result<Response<v1::RenderResponse>, Status> {
@@ -593,7 +626,7 @@ impl Simulator for SimulatorService {
         Ok(Response::new(v1::RenderResponse { image: Some(image) }))
     }
 
-    async fn close_session(
+    async fn close_session_rpc(
         &self,
         request: Request<v1::CloseSessionRequest>,
     ) -> Result<Response<v1::CloseSessionResponse>, Status> {
@@ -601,6 +634,66 @@ impl Simulator for SimulatorService {
         self.sessions.remove(&id).map_err(Fault::from)?;
         tracing::debug!(session_id = %id, "session closed");
         Ok(Response::new(v1::CloseSessionResponse {}))
+    }
+}
+
+#[tonic::async_trait]
+impl Simulator for SimulatorService {
+    async fn get_spec(
+        &self,
+        request: Request<v1::GetSpecRequest>,
+    ) -> Result<Response<v1::Spec>, Status> {
+        self.metrics
+            .observe("GetSpec", self.get_spec_rpc(request).await)
+    }
+
+    async fn create_session(
+        &self,
+        request: Request<v1::CreateSessionRequest>,
+    ) -> Result<Response<v1::CreateSessionResponse>, Status> {
+        self.metrics
+            .observe("CreateSession", self.create_session_rpc(request).await)
+    }
+
+    async fn reset(
+        &self,
+        request: Request<v1::ResetRequest>,
+    ) -> Result<Response<v1::ResetResponse>, Status> {
+        self.metrics.observe("Reset", self.reset_rpc(request).await)
+    }
+
+    async fn step(
+        &self,
+        request: Request<v1::StepRequest>,
+    ) -> Result<Response<v1::StepResponse>, Status> {
+        let start = std::time::Instant::now();
+        let result = self.metrics.observe("Step", self.step_rpc(request).await);
+        self.metrics.step_took(start.elapsed());
+        result
+    }
+
+    async fn step_sequence(
+        &self,
+        request: Request<v1::StepSequenceRequest>,
+    ) -> Result<Response<v1::StepSequenceResponse>, Status> {
+        self.metrics
+            .observe("StepSequence", self.step_sequence_rpc(request).await)
+    }
+
+    async fn render(
+        &self,
+        request: Request<v1::RenderRequest>,
+    ) -> Result<Response<v1::RenderResponse>, Status> {
+        self.metrics
+            .observe("Render", self.render_rpc(request).await)
+    }
+
+    async fn close_session(
+        &self,
+        request: Request<v1::CloseSessionRequest>,
+    ) -> Result<Response<v1::CloseSessionResponse>, Status> {
+        self.metrics
+            .observe("CloseSession", self.close_session_rpc(request).await)
     }
 }
 
