@@ -208,11 +208,13 @@ wait_healthy() { # container, deadline in s: prints the seconds it took
 }
 
 # --- (a) a server container, and a client on the host -------------------------
-step "(a) the server container: healthy, a wrong token refused, a Step served"
+step "(a) the server container: healthy, a wrong token refused, a Step served, both in its metrics"
 $DOCKER network create "$PROJECT-net" >/dev/null
 port=$(free_port)
+metrics_port=$(free_port)
 $DOCKER run -d --name "$PROJECT-server" --network "$PROJECT-net" -p "127.0.0.1:$port:50051" \
-  -e SIM_SERVER_TOKEN="$TOKEN" binding-affordances/sim-server:$TAG >/dev/null 2>"$W/run.err" \
+  -p "127.0.0.1:$metrics_port:9090" -e SIM_SERVER_TOKEN="$TOKEN" binding-affordances/sim-server:$TAG \
+  --listen 0.0.0.0:50051 --metrics 0.0.0.0:9090 >/dev/null 2>"$W/run.err" \
   || { cat "$W/run.err" >&2; fail "docker run failed"; }
 took=$(wait_healthy "$PROJECT-server" 5)
 echo "healthy $took s after start (deadline 5 s)"
@@ -228,6 +230,15 @@ run = json.load(open(sys.argv[1]))
 steps = [s["behavior"] for s in run["steps"]]
 assert steps == ["touch-object(0)", "close-gripper"], steps
 print("served a Step to the host:", ", ".join(f'{s["behavior"]} (bound {s["bound"]})' for s in run["steps"]))
+EOF
+python3 - "$metrics_port" <<'EOF'
+import sys, urllib.request
+body = urllib.request.urlopen(f"http://127.0.0.1:{sys.argv[1]}/metrics", timeout=5).read().decode()
+value = lambda name: float(next(l.split()[-1] for l in body.splitlines() if l.startswith(name + " ")))
+behaviors = value("sim_server_behaviors_total")
+refused = value('sim_server_rpc_errors_total{method="",code="Unauthenticated"}')
+assert behaviors >= 2 and refused >= 1, (behaviors, refused)
+print(f"metrics: {behaviors:.0f} behaviors, {refused:.0f} refused token counted")
 EOF
 
 # --- (c) SIGTERM ----------------------------------------------------------------

@@ -36,6 +36,11 @@ spec:
   template:
     metadata:
       labels: {app: sim-server}
+      # Prometheus's usual discovery annotations: /metrics on port 9090.
+      annotations:
+        prometheus.io/scrape: "true"
+        prometheus.io/port: "9090"
+        prometheus.io/path: /metrics
     spec:
       # The server's own shutdown deadline is 10 s (--shutdown-timeout).
       terminationGracePeriodSeconds: 15
@@ -53,8 +58,12 @@ spec:
             - --listen=0.0.0.0:50051
             - --tls-cert=/tls/tls.crt
             - --tls-key=/tls/tls.key
+            # Sessions open, behaviors and simulated seconds run, errors by
+            # status code, Step latency, the frame budget in use.
+            - --metrics=0.0.0.0:9090
           ports:
             - {name: grpc, containerPort: 50051}
+            - {name: metrics, containerPort: 9090}
           env:
             - name: SIM_SERVER_TOKEN
               valueFrom:
@@ -90,7 +99,9 @@ spec:
             secretName: sim-server-tls
             defaultMode: 0440
 ---
-# Only the babbler's pods (label app: babbler) reach the servers' port.
+# Only the babbler's pods (label app: babbler) reach the servers' gRPC
+# port, and only the namespace `monitoring` (where Prometheus runs; change
+# the name to yours) their metrics.
 apiVersion: networking.k8s.io/v1
 kind: NetworkPolicy
 metadata:
@@ -105,3 +116,8 @@ spec:
             matchLabels: {app: babbler}
       ports:
         - {protocol: TCP, port: 50051}
+    - from:
+        - namespaceSelector:
+            matchLabels: {kubernetes.io/metadata.name: monitoring}
+      ports:
+        - {protocol: TCP, port: 9090}
