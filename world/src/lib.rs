@@ -30,5 +30,6 @@ pub use objects_file::{ObjectsFileError, load_objects_files, parse_objects};
 pub use observation::{FLAT_LEN, Observation};
 pub use render::{Camera, CameraView, Image, RenderError};
 pub use world::{
-    Outcome, Placement, Sample, StepResult, TrueState, World, WorldError, hand_frame_spread,
+    MAX_STATE_BEHAVIORS, MAX_STATE_BYTES, Outcome, Placement, STATE_FORMAT, Sample, StateError,
+    StepResult, TrueState, World, WorldError, hand_frame_spread,
 };

@@ -18,6 +18,10 @@ use crate::robot::{
 use crate::scene::{self, ArmHandles, DT, ObjectHandles, PhysicsSets};
 use crate::squeeze::SqueezeLoop;
 
+mod snapshot;
+use snapshot::ReplayLog;
+pub use snapshot::{MAX_STATE_BEHAVIORS, MAX_STATE_BYTES, STATE_FORMAT, StateError};
+
 /// Default number of physics steps between two trajectory samples.
 pub const DEFAULT_SAMPLE_EVERY: u32 = 10;
 /// Largest accepted sampling interval (steps).
@@ -532,6 +536,8 @@ pub struct World {
     touch_force: f32,
     steps: u64,
     diverged: bool,
+    /// The last reset and the behaviors since: what a state replays.
+    log: ReplayLog,
     // Recording of the running behavior.
     recording: Vec<Sample>,
     since_sample: u32,
@@ -585,6 +591,7 @@ impl World {
             touch_force: scene::TOUCH_FORCE,
             steps: 0,
             diverged: false,
+            log: ReplayLog::default(),
             recording: Vec::new(),
             since_sample: 0,
             step_deadline: 0,
@@ -612,6 +619,11 @@ impl World {
         }
         let kind = object.unwrap_or(self.object.kind);
         let placement = placement.unwrap_or_else(|| self.random_placement());
+        self.log = ReplayLog {
+            steps_at_reset: self.steps,
+            placement: Some(placement),
+            behaviors: Vec::new(),
+        };
         let start = robot::start_pose();
         self.sets = self.template.clone();
         self.object = scene::add_object(&mut self.sets, kind, rest_pose(kind, placement));
@@ -848,6 +860,7 @@ impl World {
         if self.diverged {
             return Err(WorldError::Diverged);
         }
+        self.log.behaviors.push(behavior);
         self.recording.clear();
         self.push_sample(hook);
         self.since_sample = 0;
