@@ -15,7 +15,7 @@ use babbler::perception::{DEFAULT_I2_THRESHOLD, Detect, Judgement, Layout, Perce
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray3};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBytes, PyDict, PyList};
 use sim_server::server::Loopback;
 use tokio::runtime::Runtime;
 
@@ -748,6 +748,37 @@ impl Client {
         let r = self.call(py, "Reset", |mut c| {
             let req = req.clone();
             async move { c.reset(req).await }
+        })?;
+        let (values, count, time) = observation_parts(r.observation)?;
+        Ok((PyArray1::from_vec(py, values), count, time))
+    }
+
+    /// The session's whole world as bytes (SPEC v4 §6's Snapshot): give it
+    /// to `restore` on a session of the same object to go on from here.
+    fn snapshot<'py>(&self, py: Python<'py>, session_id: String) -> PyResult<Bound<'py, PyBytes>> {
+        let req = v1::SnapshotRequest { session_id };
+        let r = self.call(py, "Snapshot", |mut c| {
+            let req = req.clone();
+            async move { c.snapshot(req).await }
+        })?;
+        Ok(PyBytes::new(py, &r.state))
+    }
+
+    /// Makes the session's world the one `state` was taken of (Restore);
+    /// returns its observation, corner count and sim time, as `reset` does.
+    fn restore<'py>(
+        &self,
+        py: Python<'py>,
+        session_id: String,
+        state: &[u8],
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, u32, f64)> {
+        let req = v1::RestoreRequest {
+            session_id,
+            state: state.to_vec(),
+        };
+        let r = self.call(py, "Restore", |mut c| {
+            let req = req.clone();
+            async move { c.restore(req).await }
         })?;
         let (values, count, time) = observation_parts(r.observation)?;
         Ok((PyArray1::from_vec(py, values), count, time))

@@ -14,6 +14,7 @@ use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
 use affordance_proto::v1;
 use affordance_proto::v1::simulator_server::Simulator;
+use affordance_world::StateError;
 use tonic::{Request, Response, Status};
 
 use crate::metrics::Metrics;
@@ -37,6 +38,9 @@ pub enum Fault {
     /// The world refused the request.
     #[error(transparent)]
     World(#[from] WorldError),
+    /// A world state that cannot be taken or restored.
+    #[error(transparent)]
+    State(#[from] StateError),
     /// The session registry refused it.
     #[error(transparent)]
     Session(#[from] SessionError),
@@ -114,6 +118,10 @@ impl From<Fault> for Status {
         let message = f.to_string();
         match f {
             Fault::World(WorldError::Diverged) => Status::failed_precondition(message),
+            Fault::State(StateError::Invalid(_)) => Status::invalid_argument(message),
+            Fault::State(StateError::OtherObject { .. } | StateError::Unavailable(_)) => {
+                Status::failed_precondition(message)
+            }
             Fault::World(_)
             | Fault::Object(_)
             | Fault::NoAction
@@ -626,6 +634,47 @@ impl SimulatorService {
         Ok(Response::new(v1::RenderResponse { image: Some(image) }))
     }
 
+    async fn snapshot_rpc(
+        &self,
+        request: Request<v1::SnapshotRequest>,
+    ) -> Result<Response<v1::SnapshotResponse>, Status> {
+        let req = request.into_inner();
+        let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
+        let state = session
+            .run(&req.session_id, 0, |world| {
+                world.snapshot().map_err(Fault::from)
+            })
+            .await
+            .map_err(Fault::from)??;
+        Ok(Response::new(v1::SnapshotResponse {
+            state,
+            format: affordance_world::STATE_FORMAT.to_string(),
+        }))
+    }
+
+    async fn restore_rpc(
+        &self,
+        request: Request<v1::RestoreRequest>,
+    ) -> Result<Response<v1::RestoreResponse>, Status> {
+        let req = request.into_inner();
+        let session = self.sessions.get(&req.session_id).map_err(Fault::from)?;
+        let memo = session.last_step();
+        let state = req.state;
+        let observation = session
+            .run(&req.session_id, 0, move |world| -> Result<_, Fault> {
+                world.restore(&state)?;
+                // A retry of a request made before the Restore is not
+                // answered from before it.
+                *memo.lock().unwrap_or_else(|p| p.into_inner()) = None;
+                Ok(observation(&world.observe()))
+            })
+            .await
+            .map_err(Fault::from)??;
+        Ok(Response::new(v1::RestoreResponse {
+            observation: Some(observation),
+        }))
+    }
+
     async fn close_session_rpc(
         &self,
         request: Request<v1::CloseSessionRequest>,
@@ -686,6 +735,22 @@ impl Simulator for SimulatorService {
     ) -> Result<Response<v1::RenderResponse>, Status> {
         self.metrics
             .observe("Render", self.render_rpc(request).await)
+    }
+
+    async fn snapshot(
+        &self,
+        request: Request<v1::SnapshotRequest>,
+    ) -> Result<Response<v1::SnapshotResponse>, Status> {
+        self.metrics
+            .observe("Snapshot", self.snapshot_rpc(request).await)
+    }
+
+    async fn restore(
+        &self,
+        request: Request<v1::RestoreRequest>,
+    ) -> Result<Response<v1::RestoreResponse>, Status> {
+        self.metrics
+            .observe("Restore", self.restore_rpc(request).await)
     }
 
     async fn close_session(
@@ -949,6 +1014,8 @@ pub fn spec_with(catalogue: &Catalogue) -> v1::Spec {
             "table",
             &affordance_world::materials::HAND_ON_LAMINATE,
         )),
+        max_snapshot_bytes: affordance_world::MAX_STATE_BYTES as u64,
+        snapshot_format: affordance_world::STATE_FORMAT.to_string(),
     }
 }
 

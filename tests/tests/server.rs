@@ -937,3 +937,131 @@ async fn a_step_retried_with_its_request_id_runs_once() {
     assert!(sim_time(&plain_again) > sim_time(&plain));
     server.shutdown().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_restored_session_goes_on_as_the_snapshotted_one_and_bad_states_change_nothing() {
+    let server = TestServer::start(ServerConfig::default()).await;
+    let mut c = server.client().await;
+    let spec = c
+        .get_spec(v1::GetSpecRequest {})
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(spec.snapshot_format, affordance_world::STATE_FORMAT);
+    assert!(spec.max_snapshot_bytes > 0 && spec.max_snapshot_bytes < 64 * 1024);
+
+    let a = create(&mut c, "stick", 3).await.session_id;
+    for index in [8, 13] {
+        c.step(discrete(&a, index, false)).await.unwrap();
+    }
+    let snap = c
+        .snapshot(v1::SnapshotRequest {
+            session_id: a.clone(),
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(snap.format, affordance_world::STATE_FORMAT);
+    let mut expected = Vec::new();
+    for index in [5, 1, 0, 8] {
+        expected.push(
+            c.step(discrete(&a, index, true))
+                .await
+                .unwrap()
+                .into_inner(),
+        );
+    }
+
+    // Another session, with a past of its own and a kept retry response.
+    let b = create(&mut c, "stick", 9).await.session_id;
+    let kept = c
+        .step(v1::StepRequest {
+            request_id: 41,
+            ..discrete(&b, 10, true)
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    let b_before = c
+        .snapshot(v1::SnapshotRequest {
+            session_id: b.clone(),
+        })
+        .await
+        .unwrap()
+        .into_inner()
+        .state;
+    let mut corrupt = snap.state.clone();
+    let mid = corrupt.len() / 2;
+    corrupt[mid] ^= 0x20;
+    for (name, state) in [
+        ("corrupt", corrupt),
+        ("truncated", snap.state[..snap.state.len() - 3].to_vec()),
+        ("empty", Vec::new()),
+    ] {
+        let e = c
+            .restore(v1::RestoreRequest {
+                session_id: b.clone(),
+                state,
+            })
+            .await
+            .unwrap_err();
+        assert_eq!(e.code(), Code::InvalidArgument, "{name}: {}", e.message());
+        let now = c
+            .snapshot(v1::SnapshotRequest {
+                session_id: b.clone(),
+            })
+            .await
+            .unwrap()
+            .into_inner()
+            .state;
+        assert_eq!(now, b_before, "{name} changed the session");
+    }
+    let mallet = create(&mut c, "mallet", 1).await.session_id;
+    let e = c
+        .restore(v1::RestoreRequest {
+            session_id: mallet,
+            state: snap.state.clone(),
+        })
+        .await
+        .unwrap_err();
+    assert_eq!(e.code(), Code::FailedPrecondition, "{}", e.message());
+    let e = c
+        .snapshot(v1::SnapshotRequest {
+            session_id: "no-such-session".into(),
+        })
+        .await
+        .unwrap_err();
+    assert_eq!(e.code(), Code::NotFound);
+
+    let restored = c
+        .restore(v1::RestoreRequest {
+            session_id: b.clone(),
+            state: snap.state.clone(),
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    assert!(restored.observation.is_some());
+    // The kept response was forgotten: the same request id runs anew, from
+    // the restored world.
+    let mut got = vec![
+        c.step(v1::StepRequest {
+            request_id: 41,
+            ..discrete(&b, 5, true)
+        })
+        .await
+        .unwrap()
+        .into_inner(),
+    ];
+    assert_ne!(got[0], kept);
+    for index in [1, 0, 8] {
+        got.push(
+            c.step(discrete(&b, index, true))
+                .await
+                .unwrap()
+                .into_inner(),
+        );
+    }
+    assert_eq!(got, expected);
+    server.shutdown().await;
+}
