@@ -148,7 +148,11 @@ build_args=(--network host -f docker/Dockerfile --build-arg RUNTIME_IMAGE="$RUNT
 if [ $from_source = 1 ]; then
   step "images, built from source (docker/Dockerfile's builder stage)"
   RUST_IMAGE=${RUST_IMAGE:-rust:1.95-bookworm}
-  if ! $DOCKER image inspect "$RUST_IMAGE" >/dev/null 2>&1 && ! $DOCKER pull -q "$RUST_IMAGE" >/dev/null 2>&1; then
+  local_rust=local/rust:$(rustc --version | cut -d' ' -f2)-bookworm
+  if ! $DOCKER image inspect "$RUST_IMAGE" >/dev/null 2>&1 && $DOCKER image inspect "$local_rust" >/dev/null 2>&1; then
+    RUST_IMAGE=$local_rust
+    echo "using $RUST_IMAGE"
+  elif ! $DOCKER image inspect "$RUST_IMAGE" >/dev/null 2>&1 && ! $DOCKER pull -q "$RUST_IMAGE" >/dev/null 2>&1; then
     # The toolchain already on this machine, in a builder image.
     t=$(now_ms)
     toolchain=$(rustc --print sysroot)
@@ -158,7 +162,7 @@ if [ $from_source = 1 ]; then
       rm -rf /var/lib/apt/lists/*
       mkdir -p /usr/local/rust /usr/local/cargo && cp -a /toolchain/. /usr/local/rust/' >"$W/rust-image.log" 2>&1 \
       || { tail -20 "$W/rust-image.log" >&2; $DOCKER rm -f "$PROJECT-rust" >/dev/null; fail "making the builder image failed"; }
-    RUST_IMAGE=local/rust:$(rustc --version | cut -d' ' -f2)-bookworm
+    RUST_IMAGE=$local_rust
     $DOCKER commit -c 'ENV PATH=/usr/local/rust/bin:/usr/local/cargo/bin:/usr/sbin:/usr/bin:/sbin:/bin' \
       -c 'ENV CARGO_HOME=/usr/local/cargo' "$PROJECT-rust" "$RUST_IMAGE" >/dev/null
     $DOCKER rm "$PROJECT-rust" >/dev/null

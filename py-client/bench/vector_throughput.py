@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Callable
+from statistics import median
 
 import gymnasium
 import numpy as np
@@ -117,11 +118,14 @@ def asynchronous(n: int, workload: str, seconds: float) -> tuple[float, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seconds", type=float, default=8.0, help="wall seconds per configuration")
+    ap.add_argument("--seconds", type=float, default=5.0, help="wall seconds per configuration")
+    ap.add_argument("--rounds", type=int, default=3, help="rounds of every configuration")
     ap.add_argument("--sizes", default="1,2,4,8", help="the native vector env's N, comma-separated")
     args = ap.parse_args()
     if args.seconds <= 0:
         ap.error("--seconds must be positive")
+    if args.rounds < 1:
+        ap.error("--rounds must be at least 1")
     try:
         sizes = [int(s) for s in args.sizes.split(",")]
     except ValueError:
@@ -135,19 +139,36 @@ def main() -> None:
     def gym_async(n: int) -> gymnasium.vector.VectorEnv:
         return gymnasium.vector.AsyncVectorEnv([lambda: BindingAffordancesEnv(object="stick")] * n)
 
-    print("| workload | configuration | behaviors/s | sim s / wall s | × one env |")
-    print("|---|---|---|---|---|")
-    for workload in ("same", "random"):
-        base, base_sim = single(workload, args.seconds)
-        print(f"| {workload} | one env | {base:.1f} | {base_sim:.1f} | 1.00 |")
-        rows: list[tuple[str, tuple[float, float]]] = []
-        for n in sizes:
-            rows.append((f"VectorEnv N={n}, lock-step", lock_step(native, n, workload, args.seconds)))
-            rows.append((f"VectorEnv N={n}, send/recv", asynchronous(n, workload, args.seconds)))
-        rows.append(("AsyncVectorEnv N=2, lock-step", lock_step(gym_async, 2, workload, args.seconds)))
-        for name, (rate, sim) in rows:
-            print(f"| {workload} | {name} | {rate:.1f} | {sim:.1f} | {rate / base:.2f} |")
+    configs: list[tuple[str, Callable[[str], tuple[float, float]]]] = [
+        ("one env", lambda w: single(w, args.seconds))
+    ]
+    for n in sizes:
+        configs.append(
+            (f"VectorEnv N={n}, lock-step", lambda w, n=n: lock_step(native, n, w, args.seconds))
+        )
+        configs.append((f"VectorEnv N={n}, send/recv", lambda w, n=n: asynchronous(n, w, args.seconds)))
+    configs.append(("AsyncVectorEnv N=2, lock-step", lambda w: lock_step(gym_async, 2, w, args.seconds)))
 
+    print(f"{args.rounds} rounds of {args.seconds:g} s per configuration; medians over the rounds")
+    print()
+    print("| workload | configuration | behaviors/s | sim s / wall s | × one env (range) | sim × one env (range) |")
+    print("|---|---|---|---|---|---|")
+    for workload in ("same", "random"):
+        runs: dict[str, list[tuple[float, float]]] = {name: [] for name, _ in configs}
+        for _ in range(args.rounds):
+            for name, run in configs:
+                runs[name].append(run(workload))
+        base = runs["one env"]
+        for name, _ in configs:
+            got = runs[name]
+            ratio = [g[0] / b[0] for g, b in zip(got, base)]
+            sim_ratio = [g[1] / b[1] for g, b in zip(got, base)]
+            print(
+                f"| {workload} | {name} | {median([g[0] for g in got]):.1f} | "
+                f"{median([g[1] for g in got]):.1f} | {median(ratio):.2f} ({min(ratio):.2f}–{max(ratio):.2f}) | "
+                f"{median(sim_ratio):.2f} ({min(sim_ratio):.2f}–{max(sim_ratio):.2f}) |",
+                flush=True,
+            )
 
 if __name__ == "__main__":
     main()

@@ -312,6 +312,8 @@ pub(crate) fn spec_dict<'py>(py: Python<'py>, s: &v1::Spec) -> PyResult<Bound<'p
     }
     d.set_item("materials", materials)?;
     d.set_item("friction_rule", &s.friction_rule)?;
+    d.set_item("max_snapshot_bytes", s.max_snapshot_bytes)?;
+    d.set_item("snapshot_format", &s.snapshot_format)?;
     d.set_item(
         "hand_on_table",
         s.hand_on_table.as_ref().map(pair).transpose()?,

@@ -16,7 +16,7 @@ use babbler::client::{Client as Rpc, proto_action};
 use babbler::perception::{DEFAULT_I2_THRESHOLD, Layout, Perception};
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict};
 use sim_server::server::Loopback;
 use tokio::runtime::Runtime;
 
@@ -465,6 +465,100 @@ impl VectorClient {
     #[getter]
     fn in_flight(&self) -> usize {
         self.pending.load(Ordering::Acquire)
+    }
+
+    /// Each env's world state (Snapshot), taken concurrently: per env the
+    /// bytes, or the exception its Snapshot raised (naming the env).
+    fn snapshot<'py>(
+        &self,
+        py: Python<'py>,
+        env_ids: Vec<usize>,
+        sessions: Vec<String>,
+    ) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        self.check_usable("Snapshot")?;
+        if sessions.len() != env_ids.len() {
+            return Err(Failure::invalid("snapshot: give one session per env id").into());
+        }
+        self.check_idle(&env_ids, "snapshot")?;
+        let jobs: Vec<_> = env_ids
+            .iter()
+            .zip(sessions)
+            .map(|(&env, session_id)| {
+                let (rpc, url) = self.rpc(env);
+                let url = url.to_string();
+                async move {
+                    let req = v1::SnapshotRequest { session_id };
+                    call(rpc, "Snapshot", &url, |mut c| {
+                        let req = req.clone();
+                        async move { c.snapshot(req).await }
+                    })
+                    .await
+                    .map(|r| r.state)
+                }
+            })
+            .collect();
+        let results = py.detach(|| self.rt.block_on(all(jobs)));
+        results
+            .into_iter()
+            .zip(&env_ids)
+            .map(|(r, &env)| match r {
+                Ok(state) => Ok(PyBytes::new(py, &state).into_any()),
+                Err(f) => Ok(PyErr::from(f.for_env(env))
+                    .into_value(py)
+                    .into_bound(py)
+                    .into_any()),
+            })
+            .collect()
+    }
+
+    /// Restores env `env_ids[k]`'s world from `states[k]` (Restore),
+    /// concurrently: per env `(observation, corner_count, sim_time)`, or the
+    /// exception its Restore raised (naming the env).
+    fn restore<'py>(
+        &self,
+        py: Python<'py>,
+        env_ids: Vec<usize>,
+        sessions: Vec<String>,
+        states: Vec<Vec<u8>>,
+    ) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        self.check_usable("Restore")?;
+        if sessions.len() != env_ids.len() || states.len() != env_ids.len() {
+            return Err(
+                Failure::invalid("restore: give one session and one state per env id").into(),
+            );
+        }
+        self.check_idle(&env_ids, "restore")?;
+        let jobs: Vec<_> = env_ids
+            .iter()
+            .zip(sessions.into_iter().zip(states))
+            .map(|(&env, (session_id, state))| {
+                let (rpc, url) = self.rpc(env);
+                let url = url.to_string();
+                async move {
+                    let req = v1::RestoreRequest { session_id, state };
+                    let r = call(rpc, "Restore", &url, |mut c| {
+                        let req = req.clone();
+                        async move { c.restore(req).await }
+                    })
+                    .await?;
+                    observation_parts(r.observation)
+                }
+            })
+            .collect();
+        let results = py.detach(|| self.rt.block_on(all(jobs)));
+        let mut out = Vec::with_capacity(results.len());
+        for (r, &env) in results.into_iter().zip(&env_ids) {
+            out.push(match r {
+                Ok((v, count, t)) => (PyArray1::from_vec(py, v), count, t)
+                    .into_pyobject(py)?
+                    .into_any(),
+                Err(f) => PyErr::from(f.for_env(env))
+                    .into_value(py)
+                    .into_bound(py)
+                    .into_any(),
+            });
+        }
+        Ok(out)
     }
 
     /// Closes sessions (their worlds are freed); failures are ignored.

@@ -351,3 +351,53 @@ def test_the_client_refuses_calls_after_close():
     client.close()
     with pytest.raises(errors.InvalidArgumentError, match="closed"):
         client.create_session("stick", 1)
+
+
+def _infos_equal(a: dict, b: dict) -> bool:
+    return all(
+        (np.array_equal(a[k], b[k]) if isinstance(a[k], np.ndarray) else a[k] == b[k]) for k in a
+    ) and a.keys() == b.keys()
+
+
+def test_set_state_goes_on_bit_for_bit_in_another_env():
+    taken = ba.BindingAffordancesEnv(object="stick")
+    other = ba.BindingAffordancesEnv(object="stick")
+    try:
+        taken.reset(seed=21)
+        for a in (8, 13):
+            taken.step(a)
+        state = taken.get_state()
+        assert state.startswith(b"binding-affordances env state 1\n")
+        assert taken.spec_from_server["snapshot_format"].encode() in state
+        expected = [taken.step(a) for a in (10, 1, 0, 8)]
+        expected_reset = taken.reset()
+
+        # Another env, of another object, with a past of its own.
+        other.reset(seed=5, options={"object": "mallet"})
+        other.step(8)
+        obs = other.set_state(state)
+        assert obs.dtype == np.float32
+        got = [other.step(a) for a in (10, 1, 0, 8)]
+        for (o1, r1, t1, u1, i1), (o2, r2, t2, u2, i2) in zip(expected, got):
+            assert np.array_equal(o1, o2) and (r1, t1, u1) == (r2, t2, u2)
+            assert _infos_equal(i1, i2), (i1, i2)
+        # np_random came along: the next placement is the same too.
+        again = other.reset()
+        assert np.array_equal(again[0], expected_reset[0]) and again[1] == expected_reset[1]
+    finally:
+        taken.close()
+        other.close()
+
+
+def test_a_state_that_cannot_be_read_is_refused_and_changes_nothing(stick):
+    stick.reset(seed=2)
+    stick.step(8)
+    env = stick.unwrapped
+    good = env.get_state()
+    before = env.get_state()
+    corrupt = bytearray(good)
+    corrupt[-40] ^= 0x01
+    for bad in (b"", b"not a state", bytes(corrupt), good[: len(good) // 2], "a string"):
+        with pytest.raises(InvalidArgumentError):
+            env.set_state(bad)
+        assert env.get_state() == before

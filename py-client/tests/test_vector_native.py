@@ -288,3 +288,32 @@ def test_sessions_spread_over_remote_servers_give_the_embedded_worlds(external_s
     remote.close()
     local.close()
     assert all(data_equivalence(x, y, exact=True) for x, y in zip(r, e))
+
+
+def test_vector_states_go_on_bit_for_bit_in_another_vector_env():
+    a = VectorEnv(2, object=["stick", "mallet"])
+    b = VectorEnv(2, object="dumbbell")
+    try:
+        a.reset(seed=[3, 4])
+        a.step(np.array([8, 13]))
+        states = a.get_state()
+        assert len(states) == 2 and all(s.startswith(b"binding-affordances env state 1\n") for s in states)
+        expected = [a.step(np.array(acts)) for acts in ([13, 8], [1, 0], [8, 8])]
+        b.reset(seed=9)
+        b.step(np.array([0, 0]))
+        obs = b.set_state(states)
+        assert obs.shape == (2, 149)
+        got = [b.step(np.array(acts)) for acts in ([13, 8], [1, 0], [8, 8])]
+        for (o1, r1, t1, u1, i1), (o2, r2, t2, u2, i2) in zip(expected, got):
+            assert np.array_equal(o1, o2) and np.array_equal(r1, r2)
+            assert np.array_equal(t1, t2) and np.array_equal(u1, u2)
+            assert i1["behavior"].tolist() == i2["behavior"].tolist()
+            assert np.array_equal(i1["sim_time"], i2["sim_time"])
+            assert list(i1["object"]) == list(i2["object"]) == ["stick", "mallet"]
+        with pytest.raises(InvalidArgumentError):
+            b.set_state(states[:1])
+        with pytest.raises(InvalidArgumentError):
+            b.set_state([b"nonsense", states[1]])
+    finally:
+        a.close()
+        b.close()

@@ -219,6 +219,10 @@ class Spec(TypedDict):
     materials: list[SpecMaterialPair]
     #: How an object's own ``friction`` combines with a surface.
     friction_rule: str
+    #: The largest world state Snapshot gives and Restore takes (bytes).
+    max_snapshot_bytes: int
+    #: The format of those states (their first line).
+    snapshot_format: str
     #: The hand against the table, read geometrically (None from a server that does not publish it).
     hand_on_table: SpecMaterialPair | None
 
@@ -342,6 +346,15 @@ class Client:
     ) -> npt.NDArray[np.uint8]:
         """The session's world now, ``height × width × 3`` uint8, from ``"overhead"`` or ``"oblique"``."""
 
+    def snapshot(self, session_id: str) -> bytes:
+        """The session's whole world as bytes (Snapshot)."""
+
+    def restore(
+        self, session_id: str, state: bytes
+    ) -> tuple[npt.NDArray[np.float32], int, float]:
+        """Make the session's world the one ``state`` was taken of (Restore);
+        returns ``(observation, corner_count, sim_time)``."""
+
     def close_session(self, session_id: str) -> None:
         """Close a session and free its world."""
 
@@ -409,6 +422,18 @@ class VectorClient:
         """Wait for at least ``min_envs`` answers (0: do not wait) and take all that
         are ready: ``(env_id, result)`` pairs, each result as ``Client.step`` returns
         it, or the exception a failed Step raised."""
+
+    def snapshot(
+        self, env_ids: Sequence[int], sessions: Sequence[str]
+    ) -> list[bytes | BaseException]:
+        """Each env's world state (Snapshot), concurrently; per env the bytes, or
+        the exception its Snapshot raised."""
+
+    def restore(
+        self, env_ids: Sequence[int], sessions: Sequence[str], states: Sequence[bytes]
+    ) -> list[tuple[npt.NDArray[np.float32], int, float] | BaseException]:
+        """Restore each env's world from its state, concurrently; per env
+        ``(observation, corner_count, sim_time)``, or the exception its Restore raised."""
 
     def close_sessions(self, env_ids: Sequence[int], sessions: Sequence[str]) -> None:
         """Close sessions; failures are ignored."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections.abc import Sequence
@@ -10,6 +11,7 @@ from typing import TYPE_CHECKING, Any, SupportsFloat
 import gymnasium
 import numpy as np
 from gymnasium import spaces
+from gymnasium.utils import seeding
 
 from . import _core
 from ._core import Client
@@ -399,6 +401,58 @@ class BindingAffordancesEnv(gymnasium.Env):
         with any parameter inside its published range; returns what ``step`` returns."""
         return self._step(behavior=str(behavior))
 
+    def get_state(self) -> bytes:
+        """The env's whole state as bytes: the server's world state (SPEC v4
+        §6's Snapshot, in the format ``spec_from_server["snapshot_format"]``
+        names) after one line of the env's own (its episode's clock, object
+        and world seed, and ``np_random``'s state). ``set_state`` on any
+        env of the same server version goes on from it bit for bit:
+        observations, infos and the resets after."""
+        if self._session is None:
+            raise gymnasium.error.ResetNeeded("call reset() before get_state()")
+        world = self._client.snapshot(self._session)
+        own = {
+            "object": self._object,
+            "world_seed": self.world_seed,
+            "episode_start": self._episode_start,
+            "np_random": self.np_random.bit_generator.state,
+        }
+        return f"{ENV_STATE_FORMAT}\n{json.dumps(own, sort_keys=True)}\n".encode() + world
+
+    def set_state(self, state: bytes) -> Any:
+        """Makes this env the one ``state`` (from ``get_state``) was taken of,
+        and returns its observation. The env must have been reset once; a
+        state of another object is fine (a session of that object takes
+        it). A state this env cannot read raises ``InvalidArgumentError``
+        (the server's refusals their own errors) and changes nothing."""
+        if self._session is None:
+            raise gymnasium.error.ResetNeeded("call reset() before set_state()")
+        own, world = _parse_env_state(state, self.objects)
+        rng, _ = seeding.np_random(0)
+        try:
+            rng.bit_generator.state = own["np_random"]
+        except (TypeError, ValueError, KeyError) as e:
+            raise InvalidArgumentError(f"set_state: the state's np_random is not one this env can take: {e}") from None
+        if own["object"] == self._object:
+            values, count, t = self._client.restore(self._session, world)
+        else:
+            # Restore needs a session of the state's object: a new one,
+            # which replaces this env's only once it holds the state.
+            sid, *_ = self._client.create_session(own["object"], 0, self.sample_every, None)
+            try:
+                values, count, t = self._client.restore(sid, world)
+            except BaseException:
+                self._client.close_session(sid)
+                raise
+            self._client.close_session(self._session)
+            self._session = sid
+        self._object = own["object"]
+        self.world_seed = own["world_seed"]
+        self._episode_start = float(own["episode_start"])
+        self.session_sim_time = t
+        self._np_random = rng
+        return self._observation(values, count)
+
     def render(self) -> np.ndarray | None:
         """With ``render_mode="rgb_array"``: the scene now from ``render_camera``,
         ``height × width × 3`` uint8 (drawn by the server's CPU renderer)."""
@@ -534,3 +588,33 @@ def _read_ca_cert(ca_cert: str | bytes | os.PathLike[str] | None) -> bytes | Non
             return f.read()
     except OSError as e:
         raise InvalidArgumentError(f"ca_cert={ca_cert!r}: cannot read the certificate: {e}") from e
+
+
+#: The first line of ``get_state``'s bytes.
+ENV_STATE_FORMAT = "binding-affordances env state 1"
+
+
+def _parse_env_state(state: Any, objects: Sequence[str]) -> tuple[dict[str, Any], bytes]:
+    """The env's own part of a ``get_state`` state, checked, and the world's."""
+    if not isinstance(state, (bytes, bytearray, memoryview)):
+        raise InvalidArgumentError(f"set_state: give the bytes get_state() returned, not {type(state).__name__}")
+    data = bytes(state)
+    parts = data.split(b"\n", 2)
+    if len(parts) != 3 or parts[0] != ENV_STATE_FORMAT.encode():
+        raise InvalidArgumentError(
+            f"set_state: not a state of this env (its first line is not {ENV_STATE_FORMAT!r})"
+        )
+    try:
+        own = json.loads(parts[1])
+    except ValueError:
+        own = None
+    ok = (
+        isinstance(own, dict)
+        and own.get("object") in objects
+        and isinstance(own.get("world_seed"), int)
+        and isinstance(own.get("episode_start"), (int, float))
+        and isinstance(own.get("np_random"), dict)
+    )
+    if not ok:
+        raise InvalidArgumentError("set_state: the env's part of the state is malformed")
+    return own, parts[2]

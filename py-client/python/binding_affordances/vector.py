@@ -20,6 +20,7 @@ Two ways to step:
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
@@ -33,7 +34,14 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from ._core import VectorClient
-from .env import DEFAULT_I2_THRESHOLD, _check_session_args, _objects_files, _read_ca_cert
+from .env import (
+    DEFAULT_I2_THRESHOLD,
+    ENV_STATE_FORMAT,
+    _check_session_args,
+    _objects_files,
+    _parse_env_state,
+    _read_ca_cert,
+)
 from .errors import InvalidArgumentError
 
 if TYPE_CHECKING:
@@ -342,6 +350,88 @@ class VectorEnv(gymnasium.vector.VectorEnv):
             self.close()
         except Exception:
             pass
+
+    # -- states (SPEC v4 §6) ---------------------------------------------------
+
+    def get_state(self) -> list[bytes]:
+        """Each env's whole state, as ``BindingAffordancesEnv.get_state``
+        gives it (the server's world state after a line of the env's own:
+        its episode clock, step count, whether it is due an autoreset, its
+        object, world seed and ``np_random``)."""
+        self._check_ready()
+        if self._client.in_flight or self._ready:
+            raise InvalidArgumentError("get_state: steps sent by send() are in flight; recv() them first")
+        ids = list(range(self.num_envs))
+        worlds = self._client.snapshot(ids, [self._sessions[i] for i in ids])  # type: ignore[misc]
+        failed = [w for w in worlds if isinstance(w, BaseException)]
+        if failed:
+            raise failed[0]
+        out = []
+        for i, world in enumerate(worlds):
+            own = {
+                "object": self._objects_now[i],
+                "world_seed": self.world_seeds[i],
+                "episode_start": self._episode_start[i],
+                "elapsed": self._elapsed[i],
+                "autoreset": bool(self._autoreset[i]),
+                "np_random": self._rngs[i].bit_generator.state,  # type: ignore[union-attr]
+            }
+            out.append(f"{ENV_STATE_FORMAT}\n{json.dumps(own, sort_keys=True)}\n".encode() + world)  # type: ignore[operator]
+        return out
+
+    def set_state(self, states: Sequence[bytes]) -> npt.NDArray[np.float32]:
+        """Makes each env the one its state (from ``get_state``, of this or
+        any vector env, or ``BindingAffordancesEnv.get_state``) was taken of;
+        returns the batched observations. States this env cannot read raise
+        ``InvalidArgumentError`` before anything changes; a state the server
+        refuses leaves the vector env needing ``reset()``."""
+        self._check_ready()
+        if self._client.in_flight or self._ready:
+            raise InvalidArgumentError("set_state: steps sent by send() are in flight; recv() them first")
+        if isinstance(states, (bytes, str)) or not isinstance(states, Sequence) or len(states) != self.num_envs:
+            raise InvalidArgumentError(f"set_state: give a list of {self.num_envs} states, one per env")
+        parsed = [_parse_env_state(st, self.objects) for st in states]
+        rngs = []
+        for own, _ in parsed:
+            rng, _ = seeding.np_random(0)
+            try:
+                rng.bit_generator.state = own["np_random"]
+            except (TypeError, ValueError, KeyError) as e:
+                raise InvalidArgumentError(f"set_state: a state's np_random is not one this env can take: {e}") from None
+            rngs.append(rng)
+        ids = list(range(self.num_envs))
+        self._reset_done = False
+        # Restore needs a session of each state's object.
+        switch = [i for i in ids if parsed[i][0]["object"] != self._objects_now[i]]
+        if switch:
+            results = self._client.reset(
+                switch,
+                [self._sessions[i] for i in switch],
+                [0] * len(switch),
+                [parsed[i][0]["object"] for i in switch],
+                [None] * len(switch),
+                self.sample_every,
+            )
+            for i, r in zip(switch, results):
+                if isinstance(r, BaseException):
+                    raise r
+                self._sessions[i] = r[0]
+        restored = self._client.restore(ids, [self._sessions[i] for i in ids], [w for _, w in parsed])  # type: ignore[misc]
+        failed = [r for r in restored if isinstance(r, BaseException)]
+        if failed:
+            raise failed[0]
+        obs = np.zeros((self.num_envs, self._width), dtype=np.float32)
+        for i, ((own, _), r) in enumerate(zip(parsed, restored)):
+            values, _count, _t = r
+            obs[i] = values
+            self._objects_now[i] = own["object"]
+            self.world_seeds[i] = own["world_seed"]
+            self._episode_start[i] = float(own["episode_start"])
+            self._elapsed[i] = int(own.get("elapsed", 0))
+            self._autoreset[i] = bool(own.get("autoreset", False))
+            self._rngs[i] = rngs[i]
+        self._reset_done = True
+        return obs
 
     # -- asynchronous stepping (EnvPool's send/recv) ---------------------------
 
