@@ -1,7 +1,8 @@
 //! Property tests of the server and the sequence parser, with proptest.
 //!
 //! - Arbitrary traffic: sequences of rpcs (GetSpec, CreateSession, Reset,
-//!   Step, StepSequence, Render, CloseSession, and raw bodies that are not
+//!   Step, StepSequence, Render, CloseSession, Snapshot, Restore of
+//!   arbitrary, own, altered and cut states, and raw bodies that are not
 //!   valid protobuf) with arbitrary field values, across a few sessions of an
 //!   in-process server. Every answer is OK or a status whose code is one of
 //!   INVALID_ARGUMENT, NOT_FOUND, RESOURCE_EXHAUSTED, FAILED_PRECONDITION,
@@ -237,7 +238,7 @@ fn target() -> impl Strategy<Value = Target> {
 }
 
 /// The rpcs a raw body goes to.
-const METHODS: [&str; 7] = [
+const METHODS: [&str; 9] = [
     "GetSpec",
     "CreateSession",
     "Reset",
@@ -245,6 +246,8 @@ const METHODS: [&str; 7] = [
     "StepSequence",
     "Render",
     "CloseSession",
+    "Snapshot",
+    "Restore",
 ];
 
 /// One request of the arbitrary traffic.
@@ -257,8 +260,30 @@ enum Op {
     Sequence(Target, v1::StepSequenceRequest),
     Render(Target, v1::RenderRequest),
     Close(Target),
+    Snapshot(Target),
+    /// A Restore of a state: arbitrary bytes, or the session's own state
+    /// taken just before, as it is or with one byte changed or cut short.
+    Restore(Target, StateBytes),
     /// A body that need not be protobuf, to one of [`METHODS`].
     Raw(usize, Vec<u8>),
+}
+
+/// What a fuzzed Restore sends.
+#[derive(Clone, Debug)]
+enum StateBytes {
+    Arbitrary(Vec<u8>),
+    Own,
+    Flipped(usize, u8),
+    Cut(usize),
+}
+
+fn state_bytes() -> impl Strategy<Value = StateBytes> {
+    prop_oneof![
+        prop::collection::vec(any::<u8>(), 0..128).prop_map(StateBytes::Arbitrary),
+        Just(StateBytes::Own),
+        (any::<usize>(), 1..=255u8).prop_map(|(i, x)| StateBytes::Flipped(i, x)),
+        any::<usize>().prop_map(StateBytes::Cut),
+    ]
 }
 
 /// An object name: mostly one of the catalogue's, else any text.
@@ -375,6 +400,8 @@ fn op() -> impl Strategy<Value = Op> {
         1 => (target(), settings(true))
             .prop_map(|(t, settings)| Op::Render(t, v1::RenderRequest { settings, ..Default::default() })),
         1 => target().prop_map(Op::Close),
+        1 => target().prop_map(Op::Snapshot),
+        1 => (target(), state_bytes()).prop_map(|(t, b)| Op::Restore(t, b)),
         1 => (0..METHODS.len(), raw_body()).prop_map(|(m, body)| Op::Raw(m, body)),
     ]
 }
@@ -675,6 +702,52 @@ async fn arbitrary_traffic(
                     session_id: session_id.clone(),
                 };
                 judge(&op, &session_id, c.close_session(patient(r)).await, u);
+            }
+            Op::Snapshot(t) => {
+                let session_id = id(t);
+                let r = v1::SnapshotRequest {
+                    session_id: session_id.clone(),
+                };
+                if let Some(r) = judge(&op, &session_id, c.snapshot(patient(r)).await, u) {
+                    assert!(!r.state.is_empty() && !r.format.is_empty(), "{op:?}");
+                }
+            }
+            Op::Restore(t, bytes) => {
+                let session_id = id(t);
+                let own = || async {
+                    let r = v1::SnapshotRequest {
+                        session_id: session_id.clone(),
+                    };
+                    c.clone()
+                        .snapshot(patient(r))
+                        .await
+                        .map(|r| r.into_inner().state)
+                        .unwrap_or_default()
+                };
+                let state = match bytes {
+                    StateBytes::Arbitrary(b) => b.clone(),
+                    StateBytes::Own => own().await,
+                    StateBytes::Flipped(i, x) => {
+                        let mut s = own().await;
+                        if !s.is_empty() {
+                            let n = s.len();
+                            s[i % n] ^= x;
+                        }
+                        s
+                    }
+                    StateBytes::Cut(i) => {
+                        let mut s = own().await;
+                        s.truncate(i % (s.len() + 1));
+                        s
+                    }
+                };
+                let r = v1::RestoreRequest {
+                    session_id: session_id.clone(),
+                    state,
+                };
+                if let Some(r) = judge(&op, &session_id, c.restore(patient(r)).await, u) {
+                    check_observation(&op, r.observation);
+                }
             }
             Op::Raw(method, body) => {
                 judge(
