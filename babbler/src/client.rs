@@ -146,6 +146,20 @@ pub struct GrpcEnv {
     requests: u64,
     /// The first observation of the first session, and its corner count.
     first: (Vec<f32>, usize),
+    /// The world's state after the last placement (Snapshot), and the
+    /// behaviors run since: what rebuilds the world, bit for bit, in a new
+    /// session when the server loses this one. None from a server that
+    /// cannot snapshot (then a lost session starts over from h0).
+    checkpoint: Option<Vec<u8>>,
+    since: Vec<Behavior>,
+    /// Sessions lost and rebuilt from the checkpoint.
+    pub recovered: u64,
+}
+
+/// A lost session rebuilt: the operation that found it lost runs again.
+enum Lost {
+    Rebuilt,
+    Not(EnvError),
 }
 
 /// A current-thread runtime and a client of `conn` whose channel's
@@ -198,8 +212,12 @@ impl GrpcEnv {
             notify,
             requests: 0,
             first: (Vec::new(), 0),
+            checkpoint: None,
+            since: Vec::new(),
+            recovered: 0,
         };
         env.open()?;
+        env.take_checkpoint();
         Ok(env)
     }
 
@@ -270,46 +288,137 @@ impl GrpcEnv {
         b: Behavior,
         frames: Option<v1::FrameRequest>,
     ) -> Result<v1::StepResponse, EnvError> {
-        // Numbered, so that a retry after a lost response (a deadline, a
-        // cut connection) returns that response instead of running the
-        // behavior again.
-        self.requests += 1;
-        let req = v1::StepRequest {
+        loop {
+            // Numbered, so that a retry after a lost response (a deadline, a
+            // cut connection) returns that response instead of running the
+            // behavior again.
+            self.requests += 1;
+            let req = v1::StepRequest {
+                session_id: self.session.clone(),
+                action: Some(proto_action(b)),
+                include_trajectory: true,
+                frames: frames.clone(),
+                request_id: self.requests,
+            };
+            let client = self.client.clone();
+            let result = self
+                .rt
+                .block_on(with_retry("Step", &self.url, &*self.notify, || {
+                    let mut c = client.clone();
+                    let req = req.clone();
+                    async move { c.step(req).await }
+                }));
+            match result {
+                Ok(r) => {
+                    let r = r.into_inner();
+                    if let Some(o) = &r.observation {
+                        self.last = o.sim_time;
+                    }
+                    self.since.push(b);
+                    return Ok(r);
+                }
+                Err(s) => match self.lost_or(env_error("Step", &self.url, s))? {
+                    Lost::Rebuilt => continue,
+                    Lost::Not(e) => return Err(e),
+                },
+            }
+        }
+    }
+
+    /// Takes the world's state as the checkpoint a lost session is rebuilt
+    /// from (none when the server cannot give it).
+    fn take_checkpoint(&mut self) {
+        let req = v1::SnapshotRequest {
             session_id: self.session.clone(),
-            action: Some(proto_action(b)),
-            include_trajectory: true,
-            frames,
-            request_id: self.requests,
         };
         let client = self.client.clone();
-        let result = self
+        let got = self
             .rt
-            .block_on(with_retry("Step", &self.url, &*self.notify, || {
+            .block_on(with_retry("Snapshot", &self.url, &*self.notify, || {
                 let mut c = client.clone();
                 let req = req.clone();
-                async move { c.step(req).await }
+                async move { c.snapshot(req).await }
             }));
-        match result {
-            Ok(r) => {
-                let r = r.into_inner();
-                if let Some(o) = &r.observation {
-                    self.last = o.sim_time;
-                }
-                Ok(r)
+        self.checkpoint = got.ok().map(|r| r.into_inner().state);
+        self.since.clear();
+    }
+
+    /// Rebuilds the lost world in a new session: the checkpoint restored,
+    /// then the behaviors since replayed. The clock goes on from the lost
+    /// session's.
+    fn rebuild(&mut self) -> Result<bool, EnvError> {
+        let Some(state) = self.checkpoint.clone() else {
+            return Ok(false);
+        };
+        let (offset, last) = (self.offset, self.last);
+        self.open()?;
+        self.offset = offset;
+        let req = v1::RestoreRequest {
+            session_id: self.session.clone(),
+            state,
+        };
+        let client = self.client.clone();
+        let restored = self
+            .rt
+            .block_on(with_retry("Restore", &self.url, &*self.notify, || {
+                let mut c = client.clone();
+                let req = req.clone();
+                async move { c.restore(req).await }
+            }))
+            .map_err(|s| env_error("Restore", &self.url, s))?
+            .into_inner();
+        self.last = restored.observation.map(|o| o.sim_time).unwrap_or(last);
+        for chunk in self.since.clone().chunks(64) {
+            let req = v1::StepSequenceRequest {
+                session_id: self.session.clone(),
+                actions: chunk
+                    .iter()
+                    .map(|&b| v1::SequenceAction {
+                        action: Some(v1::sequence_action::Action::Behavior(v1::Behavior {
+                            kind: b.kind.proto_number(),
+                            parameter: b.parameter,
+                        })),
+                    })
+                    .collect(),
+                include_trajectory: false,
+                request_id: 0,
+            };
+            let client = self.client.clone();
+            let r = self
+                .rt
+                .block_on(with_retry("StepSequence", &self.url, &*self.notify, || {
+                    let mut c = client.clone();
+                    let req = req.clone();
+                    async move { c.step_sequence(req).await }
+                }))
+                .map_err(|s| env_error("StepSequence", &self.url, s))?
+                .into_inner();
+            if let Some(o) = r.steps.last().and_then(|s| s.observation.as_ref()) {
+                self.last = o.sim_time;
             }
-            Err(s) => Err(self.lost_or(env_error("Step", &self.url, s))?),
         }
+        self.recovered += 1;
+        Ok(true)
     }
 
     /// `e`, after opening a new session when `e` is a lost one: the server
     /// came back without ours (restarted, or the session expired). The
     /// world is new, so the caller starts over from h0.
-    fn lost_or(&mut self, e: EnvError) -> Result<EnvError, EnvError> {
+    fn lost_or(&mut self, e: EnvError) -> Result<Lost, EnvError> {
         if let EnvError::SessionLost(why) = &e {
+            if self.checkpoint.is_some() {
+                (self.notify)(&format!(
+                    "{why}; rebuilding the world in a new session from its checkpoint"
+                ));
+                if self.rebuild()? {
+                    return Ok(Lost::Rebuilt);
+                }
+            }
             (self.notify)(&format!("{why}; opening a new session"));
             self.open()?;
+            self.take_checkpoint();
         }
-        Ok(e)
+        Ok(Lost::Not(e))
     }
 
     /// Draws the session's world as it is now.
@@ -360,30 +469,36 @@ impl Env for GrpcEnv {
     }
 
     fn new_placement(&mut self) -> Result<(), EnvError> {
-        self.requests += 1;
-        let req = v1::ResetRequest {
-            session_id: self.session.clone(),
-            seed: None,
-            object: String::new(),
-            placement: None,
-            request_id: self.requests,
-        };
-        let client = self.client.clone();
-        let result = self
-            .rt
-            .block_on(with_retry("Reset", &self.url, &*self.notify, || {
-                let mut c = client.clone();
-                let req = req.clone();
-                async move { c.reset(req).await }
-            }));
-        match result {
-            Ok(r) => {
-                if let Some(o) = r.into_inner().observation {
-                    self.last = o.sim_time;
+        loop {
+            self.requests += 1;
+            let req = v1::ResetRequest {
+                session_id: self.session.clone(),
+                seed: None,
+                object: String::new(),
+                placement: None,
+                request_id: self.requests,
+            };
+            let client = self.client.clone();
+            let result = self
+                .rt
+                .block_on(with_retry("Reset", &self.url, &*self.notify, || {
+                    let mut c = client.clone();
+                    let req = req.clone();
+                    async move { c.reset(req).await }
+                }));
+            match result {
+                Ok(r) => {
+                    if let Some(o) = r.into_inner().observation {
+                        self.last = o.sim_time;
+                    }
+                    self.take_checkpoint();
+                    return Ok(());
                 }
-                Ok(())
+                Err(s) => match self.lost_or(env_error("Reset", &self.url, s))? {
+                    Lost::Rebuilt => continue,
+                    Lost::Not(e) => return Err(e),
+                },
             }
-            Err(s) => Err(self.lost_or(env_error("Reset", &self.url, s))?),
         }
     }
 

@@ -415,6 +415,8 @@ pub fn learn_object(
     }
     progress.status(format!("re-testing {} candidates", table.len()));
     let retesting = learner.retest(&mut env, &mut table)?;
+    // Sessions the server lost and the env rebuilt bit for bit.
+    learner.counts.sessions_lost += env.recovered;
     let mut json = TableJson::new(name, &table, &learner.counts, &retesting, true, provenance);
     json.shape = shape;
     write_atomic(&json_path, &serde_json::to_string_pretty(&json)?)?;

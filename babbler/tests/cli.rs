@@ -369,7 +369,9 @@ fn verify_reports_which_sequences_still_bind() {
 
 /// Not a test on its own: with `BABBLER_TEST_SERVE=<port>` in its
 /// environment, this test binary becomes a server on that port until it is
-/// killed (so that a test can kill a server process with SIGKILL).
+/// killed (so that a test can kill a server process), or, with
+/// `BABBLER_TEST_EXIT_AFTER=<n>`, until it has run n behaviors, when it
+/// exits at once (a crash).
 #[test]
 fn serve_when_asked() {
     use sim_server::server::{ServerConfig, serve};
@@ -377,26 +379,35 @@ fn serve_when_asked() {
         return;
     };
     let port: u16 = port.parse().unwrap();
+    let config = ServerConfig {
+        exit_after_behaviors: std::env::var("BABBLER_TEST_EXIT_AFTER")
+            .ok()
+            .map(|n| n.parse().unwrap()),
+        ..Default::default()
+    };
     let rt = tokio::runtime::Runtime::new().unwrap();
     rt.block_on(async {
         let listener = tokio::net::TcpListener::bind(("127.0.0.1", port))
             .await
             .unwrap();
-        serve(listener, ServerConfig::default(), std::future::pending())
+        serve(listener, config, std::future::pending())
             .await
             .unwrap();
     });
 }
 
-/// A server process on `port` (see [`serve_when_asked`]), once it accepts.
-fn server_process(port: u16) -> std::process::Child {
-    let child = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "serve_when_asked", "--nocapture"])
+/// A server process on `port` (see [`serve_when_asked`]), once it accepts;
+/// with `exit_after`, one that crashes after that many behaviors.
+fn server_process(port: u16, exit_after: Option<u64>) -> std::process::Child {
+    let mut c = Command::new(std::env::current_exe().unwrap());
+    c.args(["--exact", "serve_when_asked", "--nocapture"])
         .env("BABBLER_TEST_SERVE", port.to_string())
         .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+        .stderr(Stdio::null());
+    if let Some(n) = exit_after {
+        c.env("BABBLER_TEST_EXIT_AFTER", n.to_string());
+    }
+    let child = c.spawn().unwrap();
     let started = Instant::now();
     while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
         assert!(started.elapsed() < Duration::from_secs(20), "no server");
@@ -406,41 +417,78 @@ fn server_process(port: u16) -> std::process::Child {
 }
 
 #[test]
-fn a_server_killed_mid_run_and_restarted_costs_the_run_no_entry() {
+fn a_run_whose_server_crashes_three_times_writes_the_undisturbed_runs_table() {
+    let learn_on = |port: u16, out: &Path| {
+        learn("stick", "6", "4", out, &[])
+            .args(["--server", &format!("http://127.0.0.1:{port}")])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    // Undisturbed.
     let port = free_port();
-    let mut server = server_process(port);
-    let out = temp_dir("sigkill");
-    let json = out.join("stick.json");
-    let mut child = learn("stick", "10", "4", &out, &[])
-        .args(["--server", &format!("http://127.0.0.1:{port}")])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Kill the server once a checkpoint holds a candidate.
-    let before = first_candidate(&json, &mut child, Duration::from_secs(120));
-    server.kill().unwrap(); // SIGKILL
-    server.wait().unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    let mut again = server_process(port);
+    let mut server = server_process(port, None);
+    let calm = temp_dir("calm");
+    let output = learn_on(port, &calm).wait_with_output().unwrap();
+    let _ = server.kill();
+    let _ = server.wait();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+
+    // The same run while its server crashes after each quarter of the
+    // run's behaviors (a server counts the ones it replays too, so all
+    // three crashes come before the run ends: while babbling, testing or
+    // re-testing, as they fall), started again each time on the same port.
+    let quarter = read_json(&calm.join("stick.json"))["behaviors_run"]
+        .as_u64()
+        .unwrap()
+        / 4;
+    let port = free_port();
+    let first = server_process(port, Some(quarter));
+    let crashed = temp_dir("crashed");
+    let child = learn_on(port, &crashed);
+    // Each crashed server is started again; the last stays up.
+    let supervisor = std::thread::spawn(move || {
+        let mut server = first;
+        let mut crashes = 0;
+        while crashes < 3 {
+            let status = server.wait().unwrap();
+            if status.code() != Some(86) {
+                break;
+            }
+            crashes += 1;
+            server = server_process(port, (crashes < 3).then_some(quarter));
+        }
+        (crashes, server)
+    });
     let output = child.wait_with_output().unwrap();
-    let _ = again.kill();
-    let _ = again.wait();
+    let (crashes, mut last) = supervisor.join().unwrap();
+    let _ = last.kill();
+    let _ = last.wait();
     let err = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "{err}");
-    assert!(
-        err.contains("unavailable") && err.contains("retry"),
-        "{err}"
+    assert_eq!(crashes, 3, "{err}");
+    assert!(err.contains("rebuilding the world"), "{err}");
+    let (a, b) = (
+        read_json(&calm.join("stick.json")),
+        read_json(&crashed.join("stick.json")),
     );
-    assert!(err.contains("opening a new session"), "{err}");
-    let table = read_json(&json);
-    assert_eq!(table["complete"], true);
-    assert!(table["sessions_lost"].as_u64().unwrap() >= 1, "{table}");
-    assert!(table["sim_seconds"].as_f64().unwrap() >= 600.0);
-    let after = all_sequences(&table);
-    for s in all_sequences(&before) {
-        assert!(after.contains(&s), "the restart lost {s:?}");
+    for key in [
+        "entries",
+        "candidates",
+        "behaviors_run",
+        "tests_run",
+        "sim_seconds",
+        "behavior_counts",
+    ] {
+        assert_eq!(a[key], b[key], "{key} differs from the undisturbed run's");
     }
+    assert_eq!(a["sessions_lost"], 0);
+    assert_eq!(b["sessions_lost"], 3);
 }
 
 #[test]
@@ -948,7 +996,7 @@ fn a_study_in_shards_over_two_servers_merges_into_the_unsharded_study() {
     let study = |out: &str, extra: &[&str]| study_seeded("4", out, extra);
     succeeds(&mut study("whole", &[]));
     let (p1, p2) = (free_port(), free_port());
-    let mut servers = [server_process(p1), server_process(p2)];
+    let mut servers = [server_process(p1, None), server_process(p2, None)];
     let (u1, u2) = (
         format!("http://127.0.0.1:{p1}"),
         format!("http://127.0.0.1:{p2}"),

@@ -151,6 +151,10 @@ async fn run(cli: Cli, catalogue: affordance_world::Catalogue) -> anyhow::Result
         frame_budget_mib: cli.frame_budget_mib as usize,
         catalogue,
         metrics: cli.metrics,
+        // Hidden, for crash tests of clients.
+        exit_after_behaviors: std::env::var("SIM_SERVER_EXIT_AFTER_BEHAVIORS")
+            .ok()
+            .and_then(|v| v.parse().ok()),
         ..Default::default()
     };
     let listener = tokio::net::TcpListener::bind(cli.listen)

@@ -123,6 +123,11 @@ impl Metrics {
         }
     }
 
+    /// Behaviors run so far.
+    pub fn behaviors_run(&self) -> u64 {
+        self.behaviors.get()
+    }
+
     /// Counts `result` under `method` when it failed; passes it on.
     pub fn observe<T>(&self, method: &str, result: Result<T, Status>) -> Result<T, Status> {
         if let Err(status) = &result {

@@ -57,6 +57,9 @@ pub struct ServerConfig {
     /// Where to serve Prometheus metrics (`GET /metrics`, HTTP/1), if
     /// anywhere.
     pub metrics: Option<std::net::SocketAddr>,
+    /// For tests of clients that survive a server crash: the process exits
+    /// at once (code 86, no shutdown) after this many behaviors.
+    pub exit_after_behaviors: Option<u64>,
 }
 
 impl Default for ServerConfig {
@@ -72,6 +75,7 @@ impl Default for ServerConfig {
             connection_silence: CONNECTION_SILENCE,
             catalogue: Catalogue::paper(),
             metrics: None,
+            exit_after_behaviors: None,
         }
     }
 }
@@ -333,7 +337,8 @@ pub async fn serve(
     let service =
         SimulatorService::with_frame_budget(Arc::clone(&sessions), config.frame_budget_mib)
             .with_catalogue(config.catalogue.clone())
-            .with_metrics(Arc::clone(&metrics));
+            .with_metrics(Arc::clone(&metrics))
+            .with_exit_after(config.exit_after_behaviors);
     let metrics_task = match config.metrics {
         Some(addr) => {
             let listener = crate::metrics::bind(addr).await?;

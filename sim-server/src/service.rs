@@ -151,6 +151,7 @@ pub struct SimulatorService {
     spec: v1::Spec,
     frames: FrameBudget,
     metrics: Arc<Metrics>,
+    exit_after: Option<u64>,
 }
 
 /// The most behaviors one StepSequence runs.
@@ -186,7 +187,15 @@ impl SimulatorService {
             spec: spec(),
             frames: FrameBudget::new(budget_mib),
             metrics: Arc::default(),
+            exit_after: None,
         }
+    }
+
+    /// The same service ending the process abruptly after `n` behaviors
+    /// (`ServerConfig::exit_after_behaviors`, for crash tests).
+    pub fn with_exit_after(mut self, n: Option<u64>) -> Self {
+        self.exit_after = n;
+        self
     }
 
     /// The same service counting what it does in `metrics`.
@@ -564,6 +573,7 @@ impl SimulatorService {
         let memo = session.last_step();
         let budget = self.frames.clone();
         let metrics = Arc::clone(&self.metrics);
+        let exit_after = self.exit_after;
         let response = session
             .run(&req.session_id, request_id, move |world| {
                 answer_once(&memo, request_id, print, || {
@@ -574,6 +584,10 @@ impl SimulatorService {
                     let t0 = world.sim_time();
                     let response = run_step(world, behavior, include, frames)?;
                     metrics.ran(1, world.sim_time() - t0);
+                    if exit_after.is_some_and(|n| metrics.behaviors_run() >= n) {
+                        // A crash, as a test asked: the answer is never sent.
+                        std::process::exit(86);
+                    }
                     let held = response.frames.iter().map(|f| f.data.len()).sum();
                     Ok((response, permit.map(|p| shrink(p, held))))
                 })
