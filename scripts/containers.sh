@@ -81,6 +81,7 @@ step "docker daemon"
 need_packages=()
 [ -n "$DOCKER" ] || need_packages+=(docker.io)
 command -v docker-compose >/dev/null || need_packages+=(docker-compose)
+command -v openssl >/dev/null || need_packages+=(openssl)
 if [ -n "$DOCKER" ] && $DOCKER info >/dev/null 2>&1; then
   echo "using the daemon at ${DOCKER_HOST:-the default socket}"
 elif [ "${CI:-}" = true ] && [ "$(id -u)" = 0 ]; then
