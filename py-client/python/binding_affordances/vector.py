@@ -412,18 +412,18 @@ class VectorEnv(gymnasium.vector.VectorEnv):
                 [None] * len(switch),
                 self.sample_every,
             )
-            for i, r in zip(switch, results):
-                if isinstance(r, BaseException):
-                    raise r
-                self._sessions[i] = r[0]
+            for i, made in zip(switch, results):
+                if isinstance(made, BaseException):
+                    raise made
+                self._sessions[i] = made[0]
         restored = self._client.restore(ids, [self._sessions[i] for i in ids], [w for _, w in parsed])  # type: ignore[misc]
         failed = [r for r in restored if isinstance(r, BaseException)]
         if failed:
             raise failed[0]
         obs = np.zeros((self.num_envs, self._width), dtype=np.float32)
-        for i, ((own, _), r) in enumerate(zip(parsed, restored)):
-            values, _count, _t = r
-            obs[i] = values
+        for i, ((own, _), got) in enumerate(zip(parsed, restored)):
+            assert not isinstance(got, BaseException)
+            obs[i] = got[0]
             self._objects_now[i] = own["object"]
             self.world_seeds[i] = own["world_seed"]
             self._episode_start[i] = float(own["episode_start"])
