@@ -410,7 +410,7 @@ fn shutdown_ends_by_its_deadline_despite_a_silent_connection() {
 }
 
 #[test]
-fn a_lost_session_is_told_apart_from_an_object_out_of_reach() {
+fn a_lost_session_is_rebuilt_bit_for_bit_and_told_apart_from_an_object_out_of_reach() {
     let rt = runtime();
     let server = rt.block_on(TestServer::start(ServerConfig {
         idle_timeout: Duration::from_millis(300),
@@ -423,13 +423,26 @@ fn a_lost_session_is_told_apart_from_an_object_out_of_reach() {
         ca_option: "--ca-cert",
     };
     let mut env = GrpcEnv::new(&conn, "stick", 3, 0, Box::new(|_| {})).unwrap();
-    env.step_raw(ACTIONS[0]).unwrap();
+    env.step_raw(ACTIONS[8]).unwrap();
     std::thread::sleep(Duration::from_millis(1200));
-    // The session expired: the client says so, and has opened a new one.
-    let e = env.step_raw(ACTIONS[8]).unwrap_err();
-    assert!(matches!(e, EnvError::SessionLost(_)), "{e:?}");
-    let r = env.step_raw(ACTIONS[0]).unwrap();
+    // The session expired: the env rebuilds its world in a new session
+    // (its checkpoint restored, the touch replayed) and runs the behavior.
+    let r = env.step_raw(ACTIONS[13]).unwrap();
+    assert_eq!(env.recovered, 1);
     assert!(!r.object_out_of_reach);
+    // What an undisturbed session of the same seed gives, bit for bit.
+    let mut twin = GrpcEnv::new(&conn, "stick", 3, 0, Box::new(|_| {})).unwrap();
+    twin.step_raw(ACTIONS[8]).unwrap();
+    let expected = twin.step_raw(ACTIONS[13]).unwrap();
+    let bits = |o: &Option<affordance_proto::v1::Observation>| {
+        o.as_ref()
+            .map(|o| o.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+    };
+    assert_eq!(bits(&r.observation), bits(&expected.observation));
+    assert_eq!(
+        r.observation.as_ref().map(|o| o.sim_time.to_bits()),
+        expected.observation.as_ref().map(|o| o.sim_time.to_bits())
+    );
 }
 
 #[test]
