@@ -55,6 +55,9 @@ async fn metrics_count_behaviors_errors_sessions_and_step_latency() {
     })
     .await;
     let mut c = server.client().await;
+    // An answer proves the server has passed binding its metrics listener
+    // (it binds it before it serves).
+    c.get_spec(authorized(v1::GetSpecRequest {})).await.unwrap();
     let (_, before) = get(port, "/metrics").await;
     assert_eq!(sample(&before, "sim_server_behaviors_total"), 0.0);
     assert_eq!(sample(&before, "sim_server_sessions_open"), 0.0);
