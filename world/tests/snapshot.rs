@@ -108,7 +108,7 @@ fn bad_states_are_refused_and_change_nothing() {
     let mut other_format = state.clone();
     other_format[0] = b'B';
     let text = String::from_utf8(state.clone()).unwrap();
-    let extra = text.replacen("now ", "behavior 1 4034000000000000\nnow ", 1);
+    let extra = text.replacen("now ", "b 1 20.0\nnow ", 1);
     let cases: Vec<(&str, Vec<u8>)> = vec![
         ("empty", Vec::new()),
         ("truncated", state[..state.len() - 5].to_vec()),

@@ -15,8 +15,9 @@
 //! first place: no client round trips); both are bounded by
 //! [`MAX_STATE_BEHAVIORS`].
 //!
-//! The format is text, one field per line, floats as their bit patterns (so
-//! nothing is rounded), ending with a CRC-32 of everything before it:
+//! The format is text, one field per line, floats in their shortest form
+//! that reads back to the same bits (so nothing is rounded), ending with a
+//! CRC-32 of everything before it:
 //!
 //! ```text
 //! binding-affordances world state 1
@@ -24,8 +25,8 @@
 //! object stick <definition fingerprint>
 //! sample_every 10
 //! rng <seed> <word position>
-//! reset <steps before it> <x bits> <y bits> <yaw bits>
-//! behavior <kind number> <parameter bits>     (one per behavior since)
+//! reset <steps before it> <x> <y> <yaw>
+//! b <kind number> <parameter>                 (one per behavior since)
 //! now <steps> <observation checksum>
 //! crc32 <checksum of the lines above>
 //! ```
@@ -43,10 +44,12 @@ pub const STATE_FORMAT: &str = "binding-affordances world state 1";
 /// The most behaviors since the last reset a state may carry: a longer
 /// episode is reset before it can be snapshotted. Its restore replays at
 /// most this many behaviors.
-pub const MAX_STATE_BEHAVIORS: usize = 10_000;
-/// The largest state in bytes (a state of [`MAX_STATE_BEHAVIORS`] behaviors
-/// is about 0.3 MiB).
-pub const MAX_STATE_BYTES: usize = 1 << 20;
+pub const MAX_STATE_BEHAVIORS: usize = 4_000;
+/// The largest state in bytes, under a server's 64 KiB request limit with
+/// room for the rest of a Restore request. Behaviors of the discrete
+/// actions take 7–9 bytes each, so [`MAX_STATE_BEHAVIORS`] of them fit;
+/// continuous parameters take up to 26.
+pub const MAX_STATE_BYTES: usize = 56 * 1024;
 
 /// What a state needs of the world's past: the last reset and the
 /// behaviors since.
@@ -141,18 +144,11 @@ impl World {
         text.push_str(&format!("sample_every {}\n", self.sample_every));
         text.push_str(&format!("rng {} {}\n", self.seed, self.rng.get_word_pos()));
         text.push_str(&format!(
-            "reset {} {:016x} {:016x} {:016x}\n",
-            log.steps_at_reset,
-            placement.x.to_bits(),
-            placement.y.to_bits(),
-            placement.yaw.to_bits()
+            "reset {} {:?} {:?} {:?}\n",
+            log.steps_at_reset, placement.x, placement.y, placement.yaw
         ));
         for b in &log.behaviors {
-            text.push_str(&format!(
-                "behavior {} {:016x}\n",
-                b.kind as usize,
-                b.parameter.to_bits()
-            ));
+            text.push_str(&format!("b {} {:?}\n", b.kind as usize, b.parameter));
         }
         text.push_str(&format!(
             "now {} {:08x}\n",
@@ -161,6 +157,13 @@ impl World {
         ));
         let sum = crc(text.as_bytes());
         text.push_str(&format!("crc32 {sum:08x}\n"));
+        if text.len() > MAX_STATE_BYTES {
+            return Err(StateError::Unavailable(format!(
+                "the state of the {} behaviors since the last reset would take {} bytes, over the {MAX_STATE_BYTES} a state may have: reset first",
+                log.behaviors.len(),
+                text.len()
+            )));
+        }
         Ok(text.into_bytes())
     }
 
@@ -273,9 +276,9 @@ fn parse(state: &[u8]) -> Result<Parsed, StateError> {
             .map_err(|_| StateError::Invalid(format!("{what} is not a number")))
     };
     let bits = |s: &str, what: &str| -> Result<f64, StateError> {
-        let v = u64::from_str_radix(s, 16)
-            .map(f64::from_bits)
-            .map_err(|_| StateError::Invalid(format!("{what} is not a float's bits")))?;
+        let v: f64 = s
+            .parse()
+            .map_err(|_| StateError::Invalid(format!("{what} is not a number")))?;
         if v.is_finite() {
             Ok(v)
         } else {
@@ -318,7 +321,7 @@ fn parse(state: &[u8]) -> Result<Parsed, StateError> {
     for line in lines {
         let parts: Vec<&str> = line.split(' ').collect();
         match parts[..] {
-            ["behavior", kind, parameter] if now.is_none() => {
+            ["b", kind, parameter] if now.is_none() => {
                 if behaviors.len() == MAX_STATE_BEHAVIORS {
                     return Err(StateError::Invalid(format!(
                         "it holds more than {MAX_STATE_BEHAVIORS} behaviors"
