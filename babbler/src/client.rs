@@ -280,9 +280,10 @@ impl GrpcEnv {
     }
 
     /// Runs one behavior, with frames drawn during it when `frames` asks,
-    /// and returns the whole response. [`EnvError::SessionLost`]: the server
-    /// no longer had the session, and a new one is open (the caller starts
-    /// over from h0).
+    /// and returns the whole response. A session the server lost is rebuilt
+    /// from the checkpoint and the behavior run there; only without a
+    /// checkpoint is it [`EnvError::SessionLost`], with a new session open
+    /// (the caller starts over from h0).
     pub fn step_with_frames(
         &mut self,
         b: Behavior,
@@ -401,9 +402,11 @@ impl GrpcEnv {
         Ok(true)
     }
 
-    /// `e`, after opening a new session when `e` is a lost one: the server
-    /// came back without ours (restarted, or the session expired). The
-    /// world is new, so the caller starts over from h0.
+    /// What to do about `e`. A lost session (the server came back without
+    /// ours: restarted, or it expired) is rebuilt from the checkpoint when
+    /// there is one ([`Lost::Rebuilt`]: run the operation again); else a
+    /// new session is opened and `e` returned, the world new, so the caller
+    /// starts over from h0.
     fn lost_or(&mut self, e: EnvError) -> Result<Lost, EnvError> {
         if let EnvError::SessionLost(why) = &e {
             if self.checkpoint.is_some() {

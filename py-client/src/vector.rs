@@ -311,10 +311,7 @@ impl VectorClient {
                 Ok((sid, v, count, t)) => (sid, PyArray1::from_vec(py, v), count, t)
                     .into_pyobject(py)?
                     .into_any(),
-                Err(f) => PyErr::from(f.for_env(env_ids[k]))
-                    .into_value(py)
-                    .into_bound(py)
-                    .into_any(),
+                Err(f) => env_exception(py, f, env_ids[k]),
             });
         }
         Ok(out)
@@ -451,10 +448,7 @@ impl VectorClient {
             .map(|(env, r)| {
                 let value = match r {
                     Ok(j) => j.into_dict(py, &self.perception)?.into_any(),
-                    Err(f) => PyErr::from(f.for_env(env))
-                        .into_value(py)
-                        .into_bound(py)
-                        .into_any(),
+                    Err(f) => env_exception(py, f, env),
                 };
                 Ok((env, value))
             })
@@ -503,10 +497,7 @@ impl VectorClient {
             .zip(&env_ids)
             .map(|(r, &env)| match r {
                 Ok(state) => Ok(PyBytes::new(py, &state).into_any()),
-                Err(f) => Ok(PyErr::from(f.for_env(env))
-                    .into_value(py)
-                    .into_bound(py)
-                    .into_any()),
+                Err(f) => Ok(env_exception(py, f, env)),
             })
             .collect()
     }
@@ -552,10 +543,7 @@ impl VectorClient {
                 Ok((v, count, t)) => (PyArray1::from_vec(py, v), count, t)
                     .into_pyobject(py)?
                     .into_any(),
-                Err(f) => PyErr::from(f.for_env(env))
-                    .into_value(py)
-                    .into_bound(py)
-                    .into_any(),
+                Err(f) => env_exception(py, f, env),
             });
         }
         Ok(out)
@@ -638,6 +626,14 @@ where
         }
     }
     out
+}
+
+/// The exception env `env`'s failure raises, as a value in a per-env list.
+fn env_exception(py: Python<'_>, f: Failure, env: usize) -> Bound<'_, PyAny> {
+    PyErr::from(f.for_env(env))
+        .into_value(py)
+        .into_bound(py)
+        .into_any()
 }
 
 fn poisoned() -> Failure {

@@ -58,7 +58,8 @@ pub struct ServerConfig {
     /// anywhere.
     pub metrics: Option<std::net::SocketAddr>,
     /// For tests of clients that survive a server crash: the process exits
-    /// at once (code 86, no shutdown) after this many behaviors.
+    /// at once (code 86, no shutdown) after the Step that brings the
+    /// behaviors run (StepSequence's included) to this many.
     pub exit_after_behaviors: Option<u64>,
 }
 

@@ -410,7 +410,7 @@ fn shutdown_ends_by_its_deadline_despite_a_silent_connection() {
 }
 
 #[test]
-fn a_lost_session_is_rebuilt_bit_for_bit_and_told_apart_from_an_object_out_of_reach() {
+fn a_lost_session_is_rebuilt_bit_for_bit() {
     let rt = runtime();
     let server = rt.block_on(TestServer::start(ServerConfig {
         idle_timeout: Duration::from_millis(300),

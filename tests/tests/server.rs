@@ -938,6 +938,17 @@ async fn a_step_retried_with_its_request_id_runs_once() {
     server.shutdown().await;
 }
 
+/// The session's state, by Snapshot.
+async fn state_of(c: &mut SimulatorClient<Channel>, session_id: &str) -> Vec<u8> {
+    c.snapshot(v1::SnapshotRequest {
+        session_id: session_id.into(),
+    })
+    .await
+    .unwrap()
+    .into_inner()
+    .state
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_restored_session_goes_on_as_the_snapshotted_one_and_bad_states_change_nothing() {
     let server = TestServer::start(ServerConfig::default()).await;
@@ -982,14 +993,7 @@ async fn a_restored_session_goes_on_as_the_snapshotted_one_and_bad_states_change
         .await
         .unwrap()
         .into_inner();
-    let b_before = c
-        .snapshot(v1::SnapshotRequest {
-            session_id: b.clone(),
-        })
-        .await
-        .unwrap()
-        .into_inner()
-        .state;
+    let b_before = state_of(&mut c, &b).await;
     let mut corrupt = snap.state.clone();
     let mid = corrupt.len() / 2;
     corrupt[mid] ^= 0x20;
@@ -1006,14 +1010,7 @@ async fn a_restored_session_goes_on_as_the_snapshotted_one_and_bad_states_change
             .await
             .unwrap_err();
         assert_eq!(e.code(), Code::InvalidArgument, "{name}: {}", e.message());
-        let now = c
-            .snapshot(v1::SnapshotRequest {
-                session_id: b.clone(),
-            })
-            .await
-            .unwrap()
-            .into_inner()
-            .state;
+        let now = state_of(&mut c, &b).await;
         assert_eq!(now, b_before, "{name} changed the session");
     }
     let mallet = create(&mut c, "mallet", 1).await.session_id;

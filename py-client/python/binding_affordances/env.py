@@ -417,7 +417,7 @@ class BindingAffordancesEnv(gymnasium.Env):
             "episode_start": self._episode_start,
             "np_random": self.np_random.bit_generator.state,
         }
-        return f"{ENV_STATE_FORMAT}\n{json.dumps(own, sort_keys=True)}\n".encode() + world
+        return _env_state(own, world)
 
     def set_state(self, state: bytes) -> Any:
         """Makes this env the one ``state`` (from ``get_state``) was taken of,
@@ -592,6 +592,11 @@ def _read_ca_cert(ca_cert: str | bytes | os.PathLike[str] | None) -> bytes | Non
 
 #: The first line of ``get_state``'s bytes.
 ENV_STATE_FORMAT = "binding-affordances env state 1"
+
+
+def _env_state(own: dict[str, Any], world: bytes) -> bytes:
+    """A ``get_state`` state: the env's own line, then the world's state."""
+    return f"{ENV_STATE_FORMAT}\n{json.dumps(own, sort_keys=True)}\n".encode() + world
 
 
 def _parse_env_state(state: Any, objects: Sequence[str]) -> tuple[dict[str, Any], bytes]:

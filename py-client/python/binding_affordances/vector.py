@@ -20,7 +20,6 @@ Two ways to step:
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
@@ -36,8 +35,8 @@ from gymnasium.vector.utils import batch_space
 from ._core import VectorClient
 from .env import (
     DEFAULT_I2_THRESHOLD,
-    ENV_STATE_FORMAT,
     _check_session_args,
+    _env_state,
     _objects_files,
     _parse_env_state,
     _read_ca_cert,
@@ -376,7 +375,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
                 "autoreset": bool(self._autoreset[i]),
                 "np_random": self._rngs[i].bit_generator.state,  # type: ignore[union-attr]
             }
-            out.append(f"{ENV_STATE_FORMAT}\n{json.dumps(own, sort_keys=True)}\n".encode() + world)  # type: ignore[operator]
+            out.append(_env_state(own, world))  # type: ignore[arg-type]
         return out
 
     def set_state(self, states: Sequence[bytes]) -> npt.NDArray[np.float32]:
