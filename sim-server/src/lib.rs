@@ -11,6 +11,7 @@
 //! ```
 
 // The world, from its own crate, under the paths it always had here.
+pub mod connections;
 pub mod metrics;
 pub mod server;
 pub mod service;

@@ -36,9 +36,25 @@ struct Cli {
     /// PEM private key for TLS (with --tls-cert).
     #[arg(long, requires = "tls_cert")]
     tls_key: Option<PathBuf>,
-    /// Most client connections open at once (more wait to be accepted).
+    /// Most client connections open at once. At the cap a newcomer takes
+    /// the place of the oldest connection that has made no (authenticated)
+    /// simulator call; if every one has, it is answered from a small
+    /// reserve: health, and UNAVAILABLE for simulator calls.
     #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=100_000))]
     max_connections: u32,
+    /// Most client connections open at once from one IP address, under the
+    /// same rules [default: --max-sessions].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    max_connections_per_peer: Option<u32>,
+    /// With --token: seconds a connection may stay open without a simulator
+    /// call that passed the token check (then it is closed). Also how long
+    /// a connection answered from the reserve lives.
+    #[arg(long, default_value_t = 5.0, value_parser = seconds)]
+    auth_grace: f64,
+    /// Seconds after which a connection from which no byte has come is
+    /// closed (live clients answer the server's pings every 30 s).
+    #[arg(long, default_value_t = 75.0, value_parser = seconds)]
+    connection_silence: f64,
     /// Seconds that shutdown (SIGINT, SIGTERM) waits for open requests and
     /// connections before closing them.
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(0..=3600))]
@@ -147,6 +163,9 @@ async fn run(cli: Cli, catalogue: affordance_world::Catalogue) -> anyhow::Result
         token: cli.token,
         tls,
         max_connections: cli.max_connections as usize,
+        max_connections_per_peer: cli.max_connections_per_peer.unwrap_or(cli.max_sessions) as usize,
+        auth_grace: Duration::from_secs_f64(cli.auth_grace),
+        connection_silence: Duration::from_secs_f64(cli.connection_silence),
         shutdown_timeout: Duration::from_secs(cli.shutdown_timeout),
         frame_budget_mib: cli.frame_budget_mib as usize,
         catalogue,
@@ -157,6 +176,7 @@ async fn run(cli: Cli, catalogue: affordance_world::Catalogue) -> anyhow::Result
             .and_then(|v| v.parse().ok()),
         ..Default::default()
     };
+    descriptors_for(&config);
     let listener = tokio::net::TcpListener::bind(cli.listen)
         .await
         .with_context(|| format!("listening on {}", cli.listen))?;
@@ -171,6 +191,42 @@ async fn run(cli: Cli, catalogue: affordance_world::Catalogue) -> anyhow::Result
     serve(listener, config, shutdown_signal()).await?;
     tracing::info!("sim-server stopped");
     Ok(())
+}
+
+/// A number of seconds in 0.1..=86400.
+fn seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    if (0.1..=86_400.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{s} s is outside 0.1..=86400"))
+    }
+}
+
+/// Raises the soft limit on open files to the hard one, and warns when the
+/// connection caps cannot fit under it (each connection is a descriptor;
+/// the server itself needs a few dozen).
+fn descriptors_for(config: &ServerConfig) {
+    let limit = match rlimit::increase_nofile_limit(u64::MAX) {
+        Ok(limit) => limit,
+        Err(e) => {
+            tracing::warn!(error = %e, "could not raise the limit on open files");
+            return;
+        }
+    };
+    let need = (config.max_connections + sim_server::connections::HEALTH_RESERVE + 64) as u64;
+    if limit < need {
+        tracing::warn!(
+            open_files = limit,
+            need,
+            max_connections = config.max_connections,
+            "the limit on open files is below what --max-connections needs: lower --max-connections, or raise the hard limit (ulimit -Hn)"
+        );
+    } else {
+        tracing::debug!(open_files = limit, "limit on open files");
+    }
 }
 
 /// A `--token` as [`affordance_proto::connect::check_token`] accepts it.

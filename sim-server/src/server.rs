@@ -1,29 +1,26 @@
 //! Serving the simulator over gRPC: the service with its token check and
 //! request bound, health and reflection (open without a token), optional
 //! TLS, idle-session expiry, and bounds on everything a client can hold:
-//! connections (a cap, TCP and HTTP/2 keepalive, a silence timeout),
+//! connections (caps, TCP and HTTP/2 keepalive, timeouts: see
+//! [`crate::connections`]),
 //! streams per connection, frame bytes, and a deadline on graceful
 //! shutdown. The binary, the tests and embedding clients all serve through
 //! [`serve`].
 
 use std::future::Future;
 use std::io;
-use std::pin::Pin;
 use std::sync::Arc;
-use std::task::{Context, Poll};
 use std::time::Duration;
 
 use affordance_proto::v1::simulator_server::SimulatorServer;
-use tokio::io::{AsyncRead, AsyncWrite, ReadBuf};
-use tokio::net::{TcpListener, TcpStream};
-use tokio::sync::{OwnedSemaphorePermit, Semaphore};
+use tokio::net::TcpListener;
 use tonic::service::interceptor::InterceptedService;
-use tonic::transport::server::{Connected, TcpConnectInfo};
 use tonic::transport::{Identity, Server, ServerTlsConfig};
 use tonic::{Request, Status};
 
 use affordance_world::Catalogue;
 
+use crate::connections::{Admitted, Conn, Limits, Registry};
 use crate::metrics::Metrics;
 use crate::service::{DEFAULT_FRAME_BUDGET_MIB, SimulatorService};
 use crate::sessions::Sessions;
@@ -43,8 +40,17 @@ pub struct ServerConfig {
     pub token: Option<String>,
     /// PEM certificate chain and private key, for TLS.
     pub tls: Option<(Vec<u8>, Vec<u8>)>,
-    /// Most client connections open at once; more wait to be accepted.
+    /// Most client connections open at once (beyond it, see
+    /// [`crate::connections`]).
     pub max_connections: usize,
+    /// Most client connections open at once from one IP address.
+    pub max_connections_per_peer: usize,
+    /// With a token, a connection on which no simulator rpc has passed the
+    /// token check this long after it opened is closed.
+    pub auth_grace: Duration,
+    /// A connection that has not begun HTTP/2 (or TLS) this long after it
+    /// opened is closed.
+    pub handshake_timeout: Duration,
     /// How long graceful shutdown waits for open requests and connections
     /// before it closes them.
     pub shutdown_timeout: Duration,
@@ -71,6 +77,9 @@ impl Default for ServerConfig {
             token: None,
             tls: None,
             max_connections: DEFAULT_MAX_CONNECTIONS,
+            max_connections_per_peer: 64,
+            auth_grace: AUTH_GRACE,
+            handshake_timeout: HANDSHAKE_TIMEOUT,
             shutdown_timeout: Duration::from_secs(10),
             frame_budget_mib: DEFAULT_FRAME_BUDGET_MIB,
             connection_silence: CONNECTION_SILENCE,
@@ -99,44 +108,75 @@ pub const KEEPALIVE_TIMEOUT: Duration = Duration::from_secs(20);
 /// only one that never spoke HTTP/2, or went silent, reaches it.
 pub const CONNECTION_SILENCE: Duration = Duration::from_secs(75);
 
+/// By default, how long a connection may stay without an authenticated
+/// call on a server with a token.
+pub const AUTH_GRACE: Duration = Duration::from_secs(5);
+
+/// By default, how long a connection may take to begin HTTP/2 (or TLS).
+pub const HANDSHAKE_TIMEOUT: Duration = Duration::from_secs(5);
+
 /// Pause after an accept error that is the server's own (out of file
 /// descriptors, memory), instead of retrying at once.
 pub const ACCEPT_BACKOFF: Duration = Duration::from_millis(200);
 
-/// Checks the bearer token of every simulator request.
+/// Checks every simulator request: its connection's place (one in the
+/// reserve is refused), then its bearer token; a request that passes
+/// proves its connection.
 #[derive(Clone)]
 pub struct TokenCheck {
     expected: Option<Arc<str>>,
     metrics: Arc<Metrics>,
+    connections: Arc<Registry>,
+}
+
+impl TokenCheck {
+    fn refusal(&self, request: &Request<()>) -> Option<Status> {
+        let expected = self.expected.as_ref()?;
+        // The scheme is case-insensitive (RFC 9110 §11.1).
+        let header = request
+            .metadata()
+            .get("authorization")
+            .and_then(|v| v.to_str().ok())
+            .map(str::trim);
+        let Some(header) = header else {
+            return Some(Status::unauthenticated(
+                "this server needs a token: send `authorization: Bearer <token>` metadata",
+            ));
+        };
+        let (scheme, token) = header.split_once(' ').unwrap_or((header, ""));
+        if !scheme.eq_ignore_ascii_case("bearer") {
+            // Not echoed: a bare token would land in the client's logs.
+            return Some(Status::unauthenticated(
+                "the authorization header is not of the Bearer scheme (another scheme, or a bare token): send `authorization: Bearer <token>`",
+            ));
+        }
+        if same_secret(token.trim_start().as_bytes(), expected.as_bytes()) {
+            return None;
+        }
+        Some(Status::unauthenticated(
+            "the bearer token is wrong: send the server's --token as `authorization: Bearer <token>`",
+        ))
+    }
 }
 
 impl tonic::service::Interceptor for TokenCheck {
     fn call(&mut self, request: Request<()>) -> Result<Request<()>, Status> {
-        let Some(expected) = &self.expected else {
-            return Ok(request);
+        let refused = self.refusal(&request);
+        let refused = match self
+            .connections
+            .rpc(request.remote_addr(), refused.is_none())
+        {
+            Admitted::Reserve(cap) => Some(Status::unavailable(cap.refusal())),
+            Admitted::Yes => refused,
         };
-        // The scheme is case-insensitive (RFC 9110 §11.1).
-        let given = request
-            .metadata()
-            .get("authorization")
-            .and_then(|v| v.to_str().ok())
-            .and_then(|v| v.trim().split_once(' '))
-            .filter(|(scheme, _)| scheme.eq_ignore_ascii_case("bearer"))
-            .map(|(_, token)| token.trim_start());
-        let refused = match given {
-            Some(token) if same_secret(token.as_bytes(), expected.as_bytes()) => {
-                return Ok(request);
+        match refused {
+            None => Ok(request),
+            Some(refused) => {
+                // The interceptor does not see which method was asked for.
+                self.metrics.failed("", &refused);
+                Err(refused)
             }
-            Some(_) => Status::unauthenticated(
-                "the bearer token is wrong: send the server's --token as `authorization: Bearer <token>`",
-            ),
-            None => Status::unauthenticated(
-                "this server needs a token: send `authorization: Bearer <token>` metadata",
-            ),
-        };
-        // The interceptor does not see which method was asked for.
-        self.metrics.failed("", &refused);
-        Err(refused)
+        }
     }
 }
 
@@ -153,102 +193,6 @@ fn same_secret(given: &[u8], expected: &[u8]) -> bool {
     same.into()
 }
 
-/// An accepted client connection: holds its place under the connection
-/// cap while it lives, and closes when no byte has come from the client
-/// for its silence timeout.
-pub struct Conn {
-    tcp: TcpStream,
-    _slot: OwnedSemaphorePermit,
-    silence: Pin<Box<tokio::time::Sleep>>,
-    quiet: Duration,
-}
-
-impl Conn {
-    fn new(tcp: TcpStream, slot: OwnedSemaphorePermit, quiet: Duration) -> Self {
-        // Dead peers are found by the kernel too, behind NATs that forget.
-        let keepalive = socket2::TcpKeepalive::new().with_time(Duration::from_secs(60));
-        let _ = socket2::SockRef::from(&tcp).set_tcp_keepalive(&keepalive);
-        // Nagle's algorithm with delayed ACKs costs 40 ms a call.
-        let _ = tcp.set_nodelay(true);
-        Conn {
-            tcp,
-            _slot: slot,
-            silence: Box::pin(tokio::time::sleep(quiet)),
-            quiet,
-        }
-    }
-}
-
-impl Connected for Conn {
-    type ConnectInfo = TcpConnectInfo;
-
-    fn connect_info(&self) -> TcpConnectInfo {
-        self.tcp.connect_info()
-    }
-}
-
-impl AsyncRead for Conn {
-    fn poll_read(
-        mut self: Pin<&mut Self>,
-        cx: &mut Context<'_>,
-        buf: &mut ReadBuf<'_>,
-    ) -> Poll<io::Result<()>> {
-        let this = &mut *self;
-        let before = buf.filled().len();
-        match Pin::new(&mut this.tcp).poll_read(cx, buf) {
-            Poll::Ready(Ok(())) => {
-                if buf.filled().len() > before {
-                    let now = tokio::time::Instant::now();
-                    // A silence timeout of Duration::MAX: a year is for ever.
-                    let next = now
-                        .checked_add(this.quiet)
-                        .unwrap_or(now + Duration::from_secs(365 * 86_400));
-                    this.silence.as_mut().reset(next);
-                }
-                Poll::Ready(Ok(()))
-            }
-            Poll::Pending => match this.silence.as_mut().poll(cx) {
-                Poll::Ready(()) => Poll::Ready(Err(io::Error::new(
-                    io::ErrorKind::TimedOut,
-                    "the client sent nothing for too long",
-                ))),
-                Poll::Pending => Poll::Pending,
-            },
-            other => other,
-        }
-    }
-}
-
-impl AsyncWrite for Conn {
-    fn poll_write(
-        mut self: Pin<&mut Self>,
-        cx: &mut Context<'_>,
-        buf: &[u8],
-    ) -> Poll<io::Result<usize>> {
-        Pin::new(&mut self.tcp).poll_write(cx, buf)
-    }
-
-    fn poll_write_vectored(
-        mut self: Pin<&mut Self>,
-        cx: &mut Context<'_>,
-        bufs: &[io::IoSlice<'_>],
-    ) -> Poll<io::Result<usize>> {
-        Pin::new(&mut self.tcp).poll_write_vectored(cx, bufs)
-    }
-
-    fn is_write_vectored(&self) -> bool {
-        self.tcp.is_write_vectored()
-    }
-
-    fn poll_flush(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
-        Pin::new(&mut self.tcp).poll_flush(cx)
-    }
-
-    fn poll_shutdown(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {
-        Pin::new(&mut self.tcp).poll_shutdown(cx)
-    }
-}
-
 /// Whether an accept error is the server's own condition (out of file
 /// descriptors or memory), which retrying at once cannot cure, rather than
 /// one connection's (reset before it was accepted).
@@ -263,28 +207,21 @@ fn server_side(e: &io::Error) -> bool {
     )
 }
 
-/// Accepts connections while fewer than `max` are open, until `stop`
-/// fires (then the listening socket closes at once, so that new clients are
-/// refused instead of left waiting), handing them to `out`.
+/// Accepts connections into `connections` (by its rules, so clients past
+/// a cap are answered at once rather than left waiting) until `stop` fires
+/// (then the listening socket closes at once, so that new clients are
+/// refused), handing them to `out`.
 async fn accept_loop(
     listener: TcpListener,
-    max: usize,
-    quiet: Duration,
+    connections: Arc<Registry>,
     out: tokio::sync::mpsc::Sender<io::Result<Conn>>,
     stop: Arc<tokio::sync::Notify>,
 ) {
-    let slots = Arc::new(Semaphore::new(max.max(1)));
     let mut warned = false;
     loop {
         let accepted = tokio::select! {
             () = stop.notified() => return,
-            slot = Arc::clone(&slots).acquire_owned() => match slot {
-                Ok(slot) => tokio::select! {
-                    () = stop.notified() => return,
-                    a = listener.accept() => a.map(|(tcp, _)| Conn::new(tcp, slot, quiet)),
-                },
-                Err(_) => return,
-            },
+            a = listener.accept() => a.map(|(tcp, peer)| connections.admit(tcp, peer)),
         };
         match accepted {
             Ok(conn) => {
@@ -340,6 +277,19 @@ pub async fn serve(
             .with_catalogue(config.catalogue.clone())
             .with_metrics(Arc::clone(&metrics))
             .with_exit_after(config.exit_after_behaviors);
+    // Kept responses' frames go back to the budget after the retry window.
+    let budget = service.frame_budget();
+    let window = crate::service::RETRY_WINDOW;
+    let releaser = tokio::spawn(async move {
+        let mut tick = tokio::time::interval(window / 12);
+        loop {
+            tick.tick().await;
+            let n = budget.release_older_than(window);
+            if n > 0 {
+                tracing::debug!(released = n, "let go kept responses' frames");
+            }
+        }
+    });
     let metrics_task = match config.metrics {
         Some(addr) => {
             let listener = crate::metrics::bind(addr).await?;
@@ -354,9 +304,18 @@ pub async fn serve(
         None => None,
     };
     let simulator = SimulatorServer::new(service).max_decoding_message_size(MAX_REQUEST_BYTES);
+    let connections = Registry::new(Limits {
+        max: config.max_connections,
+        per_peer: config.max_connections_per_peer,
+        token: config.token.is_some(),
+        auth_grace: config.auth_grace,
+        handshake: config.handshake_timeout,
+        silence: config.connection_silence,
+    });
     let check = TokenCheck {
         expected: config.token.as_deref().map(Arc::from),
         metrics: Arc::clone(&metrics),
+        connections: Arc::clone(&connections),
     };
     let (health, health_service) = tonic_health::server::health_reporter();
     health
@@ -383,13 +342,7 @@ pub async fn serve(
     // and keepalive (the builder's settings do not reach an own stream).
     let (tx, rx) = tokio::sync::mpsc::channel(1);
     let stop = Arc::new(tokio::sync::Notify::new());
-    let acceptor = tokio::spawn(accept_loop(
-        listener,
-        config.max_connections,
-        config.connection_silence,
-        tx,
-        Arc::clone(&stop),
-    ));
+    let acceptor = tokio::spawn(accept_loop(listener, connections, tx, Arc::clone(&stop)));
     let incoming = tokio_stream::wrappers::ReceiverStream::new(rx);
     let (fired_tx, fired_rx) = tokio::sync::oneshot::channel::<()>();
     let signal = async move {
@@ -422,6 +375,7 @@ pub async fn serve(
         }
     };
     reaper.abort();
+    releaser.abort();
     acceptor.abort();
     if let Some(t) = metrics_task {
         t.abort();

@@ -7,8 +7,9 @@
 //! likewise. The bytes of the frames that requests draw, and that kept
 //! responses hold, come from one server-wide budget.
 
-use std::any::Any;
-use std::sync::Arc;
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex, Weak};
+use std::time::{Duration, Instant};
 
 use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
@@ -18,7 +19,7 @@ use affordance_world::StateError;
 use tonic::{Request, Response, Status};
 
 use crate::metrics::Metrics;
-use crate::sessions::{Memo, SessionError, Sessions};
+use crate::sessions::{LastRequest, Memo, SessionError, Sessions};
 use affordance_world::behavior::{ACTIONS, BEHAVIORS, Behavior, BehaviorKind};
 use affordance_world::catalogue::{Catalogue, ObjectKind, UnknownObject};
 use affordance_world::observation::{CAMERA_POSITION, LAYOUT, Observation, flat_bounds};
@@ -108,6 +109,21 @@ pub enum Fault {
         "request_id {0} was that of the session's previous request, which was another request (a retry must repeat its request exactly): number every Step, StepSequence and Reset of a session anew, from a random start when several clients share a session"
     )]
     ReusedId(u64),
+    /// A request id older than the session's last.
+    #[error(
+        "request_id {given} is older than the session's last request ({last}), so it is not run: number a session's Steps, StepSequences and Resets upward (a retry repeats its request's id)"
+    )]
+    StaleId {
+        /// The id given.
+        given: u64,
+        /// The session's last.
+        last: u64,
+    },
+    /// A retry of the session's last request whose response was let go.
+    #[error(
+        "request_id {0} was the session's last request, but its response is no longer kept (a Restore came after it, or its frames were released after the retry window or for the frame budget): the request ran once; read the session's state with a new request"
+    )]
+    NotKept(u64),
     /// A bug on the server's side.
     #[error("internal error: {0}")]
     Internal(String),
@@ -136,7 +152,9 @@ impl From<Fault> for Status {
             }
             Fault::Session(SessionError::NotFound(_)) => Status::not_found(message),
             Fault::Session(SessionError::Full(_)) => Status::resource_exhausted(message),
-            Fault::Session(SessionError::Broken(_)) => Status::failed_precondition(message),
+            Fault::Session(SessionError::Broken(_)) | Fault::StaleId { .. } | Fault::NotKept(_) => {
+                Status::failed_precondition(message)
+            }
             Fault::Session(SessionError::Thread(_)) => Status::resource_exhausted(message),
             Fault::Render(RenderError::Png(_)) | Fault::Internal(_) => Status::internal(message),
             Fault::Render(_) | Fault::Format(_) => Status::invalid_argument(message),
@@ -218,11 +236,26 @@ impl SimulatorService {
     }
 }
 
-/// The bytes of frames the server may hold at once, as permits of one byte.
+/// How long a response's frames are kept for a retry of its request
+/// (unless the budget needs them sooner); a retry after that is answered
+/// FAILED_PRECONDITION, its request having run once.
+pub const RETRY_WINDOW: Duration = Duration::from_secs(60);
+
+/// The bytes of frames the server may hold at once, as permits of one byte,
+/// and the kept responses that hold some, oldest first (so that they can
+/// be let go after [`RETRY_WINDOW`], or when a new request needs the bytes).
 #[derive(Clone)]
 pub struct FrameBudget {
     bytes: Arc<Semaphore>,
     mib: usize,
+    kept: Arc<Mutex<VecDeque<KeptFrames>>>,
+}
+
+/// A kept response holding frames: when, whose, under which request id.
+struct KeptFrames {
+    at: Instant,
+    memo: Weak<Mutex<LastRequest>>,
+    id: u64,
 }
 
 impl FrameBudget {
@@ -238,7 +271,51 @@ impl FrameBudget {
         FrameBudget {
             bytes: Arc::new(Semaphore::new(mib << 20)),
             mib,
+            kept: Arc::default(),
         }
+    }
+
+    /// Notes that `memo` now keeps a response with frames.
+    fn keeping(&self, memo: &Memo, id: u64) {
+        self.kept_list().push_back(KeptFrames {
+            at: Instant::now(),
+            memo: Arc::downgrade(memo),
+            id,
+        });
+    }
+
+    fn kept_list(&self) -> std::sync::MutexGuard<'_, VecDeque<KeptFrames>> {
+        self.kept.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Lets kept responses' frames go, oldest first, while `more` says so
+    /// (a session busy with a request keeps its own).
+    fn release_while(&self, mut more: impl FnMut(&KeptFrames) -> bool) -> usize {
+        let mut kept = self.kept_list();
+        let mut released = 0;
+        while let Some(k) = kept.front() {
+            if !more(k) {
+                break;
+            }
+            let k = kept.pop_front().expect("a front");
+            let Some(memo) = k.memo.upgrade() else {
+                continue;
+            };
+            let Ok(mut last) = memo.try_lock() else {
+                continue;
+            };
+            if last.frames && last.id == k.id {
+                last.response = None;
+                last.frames = false;
+                released += 1;
+            }
+        }
+        released
+    }
+
+    /// Lets go the frames of responses kept longer than `window`; how many.
+    pub fn release_older_than(&self, window: Duration) -> usize {
+        self.release_while(|k| k.at.elapsed() > window)
     }
 
     /// Takes `bytes` from the budget at once, or says how much is free.
@@ -250,14 +327,19 @@ impl FrameBudget {
                 budget_mib: self.mib,
             });
         }
-        u32::try_from(bytes)
-            .ok()
-            .and_then(|n| Arc::clone(&self.bytes).try_acquire_many_owned(n).ok())
-            .ok_or_else(|| Fault::FrameBudget {
-                need_mib: mib(bytes),
-                free_mib: mib(self.bytes.available_permits()),
-                budget_mib: self.mib,
-            })
+        let n = u32::try_from(bytes).unwrap_or(u32::MAX);
+        let mut permit = Arc::clone(&self.bytes).try_acquire_many_owned(n).ok();
+        if permit.is_none() {
+            // Kept responses give their frames back before a request is
+            // refused for want of them.
+            self.release_while(|_| self.bytes.available_permits() < bytes);
+            permit = Arc::clone(&self.bytes).try_acquire_many_owned(n).ok();
+        }
+        permit.ok_or_else(|| Fault::FrameBudget {
+            need_mib: mib(bytes),
+            free_mib: mib(self.bytes.available_permits()),
+            budget_mib: self.mib,
+        })
     }
 
     /// Bytes free now.
@@ -292,20 +374,29 @@ fn fingerprint(request: &impl prost::Message) -> u64 {
 }
 
 /// The kept response of request `request_id` with fingerprint `print`, if
-/// `last` holds it; an error when that id was another request's.
+/// it is a retry of the session's last request; `None` for a new request;
+/// an error for an id older than the last, one that was another request's,
+/// or a retry whose response was let go.
 fn kept<R: Clone + 'static>(
-    last: &Option<(u64, Box<dyn Any + Send>)>,
+    last: &LastRequest,
     request_id: u64,
     print: u64,
 ) -> Result<Option<R>, Fault> {
-    match last {
-        Some((id, previous)) if request_id != 0 && *id == request_id => previous
-            .downcast_ref::<Kept<R>>()
-            .filter(|k| k.fingerprint == print)
-            .map(|k| Some(k.response.clone()))
-            .ok_or(Fault::ReusedId(request_id)),
-        _ => Ok(None),
+    if request_id == 0 || request_id > last.id {
+        return Ok(None);
     }
+    if request_id < last.id {
+        return Err(Fault::StaleId {
+            given: request_id,
+            last: last.id,
+        });
+    }
+    let previous = last.response.as_ref().ok_or(Fault::NotKept(request_id))?;
+    previous
+        .downcast_ref::<Kept<R>>()
+        .filter(|k| k.fingerprint == print)
+        .map(|k| Some(k.response.clone()))
+        .ok_or(Fault::ReusedId(request_id))
 }
 
 /// Runs `f` on the blocking pool.
@@ -538,10 +629,11 @@ impl SimulatorService {
         let request_id = req.request_id;
         let print = fingerprint(&req);
         let memo = session.last_step();
+        let budget = self.frames.clone();
         let metrics = Arc::clone(&self.metrics);
         let response = session
             .run(&req.session_id, request_id, move |world| {
-                answer_once(&memo, request_id, print, || {
+                answer_once(&memo, &budget, request_id, print, || {
                     let t0 = world.sim_time();
                     world.reset(req.seed, object, place)?;
                     metrics.ran(0, world.sim_time() - t0);
@@ -576,7 +668,7 @@ impl SimulatorService {
         let exit_after = self.exit_after;
         let response = session
             .run(&req.session_id, request_id, move |world| {
-                answer_once(&memo, request_id, print, || {
+                answer_once(&memo, &budget, request_id, print, || {
                     let permit = match &frames {
                         Some(((camera, _), _)) => Some(budget.take(frame_bytes(camera))?),
                         None => None,
@@ -608,13 +700,14 @@ impl SimulatorService {
         let include = req.include_trajectory;
         let request_id = req.request_id;
         let memo = session.last_step();
+        let budget = self.frames.clone();
         let metrics = Arc::clone(&self.metrics);
         let response = session
             .run(&req.session_id, request_id, move |world| {
                 if include {
                     trajectory_room(&behaviors, world.sample_every())?;
                 }
-                answer_once(&memo, request_id, print, || {
+                answer_once(&memo, &budget, request_id, print, || {
                     let t0 = world.sim_time();
                     let response = run_sequence(world, &behaviors, include, World::step)?;
                     metrics.ran(response.steps.len() as u64, world.sim_time() - t0);
@@ -678,8 +771,10 @@ impl SimulatorService {
             .run(&req.session_id, 0, move |world| -> Result<_, Fault> {
                 world.restore(&state)?;
                 // A retry of a request made before the Restore is not
-                // answered from before it.
-                *memo.lock().unwrap_or_else(|p| p.into_inner()) = None;
+                // answered from before it: refused, as an older id is.
+                let mut last = memo.lock().unwrap_or_else(|p| p.into_inner());
+                last.response = None;
+                last.frames = false;
                 Ok(observation(&world.observe()))
             })
             .await
@@ -784,6 +879,7 @@ impl Simulator for SimulatorService {
 /// with the frame bytes it holds, when it is numbered.
 fn answer_once<R: Clone + Send + 'static>(
     memo: &Memo,
+    budget: &FrameBudget,
     request_id: u64,
     print: u64,
     run: impl FnOnce() -> Result<(R, Option<OwnedSemaphorePermit>), Fault>,
@@ -792,15 +888,20 @@ fn answer_once<R: Clone + Send + 'static>(
     if let Some(r) = kept::<R>(&last, request_id, print)? {
         return Ok(r);
     }
-    *last = None;
+    last.response = None;
+    last.frames = false;
     let (response, frames) = run()?;
     if request_id != 0 {
-        let k = Kept {
+        last.id = request_id;
+        last.frames = frames.is_some();
+        if frames.is_some() {
+            budget.keeping(memo, request_id);
+        }
+        last.response = Some(Box::new(Kept {
             response: response.clone(),
             fingerprint: print,
             _frames: frames,
-        };
-        *last = Some((request_id, Box::new(k)));
+        }));
     }
     Ok(response)
 }

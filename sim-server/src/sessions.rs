@@ -87,10 +87,22 @@ impl Drop for TurnGuard {
     }
 }
 
-/// What the session's previous Step, StepSequence or Reset answered, under
-/// its request id, for a retry of it (the service's own type, kept opaque
-/// here).
-pub type Memo = Arc<Mutex<Option<(u64, Box<dyn Any + Send>)>>>;
+/// The session's last numbered Step, StepSequence or Reset: its request id
+/// and, while kept for a retry, its response.
+#[derive(Default)]
+pub struct LastRequest {
+    /// The request id of the session's last numbered request that ran (0:
+    /// none); an older one is refused.
+    pub id: u64,
+    /// Its response (the service's own type, kept opaque here), until the
+    /// next request, a Restore, or the frame budget's need lets it go.
+    pub response: Option<Box<dyn Any + Send>>,
+    /// Whether the kept response holds frame bytes of the budget.
+    pub frames: bool,
+}
+
+/// A session's [`LastRequest`], shared with the frame budget.
+pub type Memo = Arc<Mutex<LastRequest>>;
 
 /// How long a session's thread keeps watching for its next request after
 /// answering one, before it sleeps, when a core is spare (see [`Cores`]).

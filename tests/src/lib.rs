@@ -169,3 +169,52 @@ async fn relay(
     // Dropping both halves of both sides closes the connection.
     upstream.abort();
 }
+
+/// A minimal client of `grpc.health.v1`, written against the public wire
+/// format, so the test does not lean on the server's own health crate.
+pub mod health {
+    use tonic::codegen::http::uri::PathAndQuery;
+    use tonic::transport::Channel;
+
+    /// `grpc.health.v1.HealthCheckRequest`.
+    #[derive(Clone, PartialEq, prost::Message)]
+    pub struct HealthCheckRequest {
+        /// The service asked about ("" for the server).
+        #[prost(string, tag = "1")]
+        pub service: String,
+    }
+
+    /// `grpc.health.v1.HealthCheckResponse`.
+    #[derive(Clone, PartialEq, prost::Message)]
+    pub struct HealthCheckResponse {
+        /// 1: SERVING.
+        #[prost(int32, tag = "1")]
+        pub status: i32,
+    }
+
+    /// A client of `grpc.health.v1.Health`.
+    pub struct HealthClient(tonic::client::Grpc<Channel>);
+
+    impl HealthClient {
+        /// On `channel`.
+        pub fn new(channel: Channel) -> Self {
+            HealthClient(tonic::client::Grpc::new(channel))
+        }
+
+        /// `Check`.
+        pub async fn check(
+            &mut self,
+            request: HealthCheckRequest,
+        ) -> Result<tonic::Response<HealthCheckResponse>, tonic::Status> {
+            self.0
+                .ready()
+                .await
+                .map_err(|e| tonic::Status::unavailable(e.to_string()))?;
+            let codec = tonic_prost::ProstCodec::default();
+            let path = PathAndQuery::from_static("/grpc.health.v1.Health/Check");
+            self.0
+                .unary(tonic::Request::new(request), path, codec)
+                .await
+        }
+    }
+}

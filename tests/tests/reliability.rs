@@ -344,47 +344,19 @@ fn the_bearer_scheme_is_read_in_any_case_and_only_the_token_matches() {
         ] {
             let e = c.create_session(with(bad)).await.unwrap_err();
             assert_eq!(e.code(), Code::Unauthenticated, "{bad:?}");
+            // Another scheme is named as the fault, and no part of what was
+            // sent is echoed.
+            let scheme = !bad.to_ascii_lowercase().starts_with("bearer");
+            assert_eq!(
+                e.message().contains("not of the Bearer scheme"),
+                scheme,
+                "{bad:?}: {}",
+                e.message()
+            );
+            assert!(!e.message().contains("s3cret"), "{}", e.message());
         }
         server.shutdown().await;
     });
-}
-
-#[test]
-fn connections_past_the_cap_wait_until_one_closes() {
-    let rt = runtime();
-    rt.block_on(async {
-        let server = TestServer::start(ServerConfig {
-            max_connections: 2,
-            ..Default::default()
-        })
-        .await;
-        let held: Vec<_> = futures_connect(server.addr, 2).await;
-        tokio::time::sleep(Duration::from_millis(100)).await;
-        let endpoint = tonic::transport::Endpoint::from_shared(server.url())
-            .unwrap()
-            .timeout(Duration::from_millis(300));
-        let mut c = v1::simulator_client::SimulatorClient::new(endpoint.connect_lazy());
-        assert!(c.get_spec(v1::GetSpecRequest {}).await.is_err());
-        drop(held);
-        let mut ok = false;
-        for _ in 0..20 {
-            if c.get_spec(v1::GetSpecRequest {}).await.is_ok() {
-                ok = true;
-                break;
-            }
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-        assert!(ok, "a place did not come free when a connection closed");
-        server.shutdown().await;
-    });
-}
-
-async fn futures_connect(addr: std::net::SocketAddr, n: usize) -> Vec<tokio::net::TcpStream> {
-    let mut v = Vec::new();
-    for _ in 0..n {
-        v.push(tokio::net::TcpStream::connect(addr).await.unwrap());
-    }
-    v
 }
 
 #[test]
@@ -550,6 +522,89 @@ fn a_request_id_answers_only_a_repeat_of_its_own_request() {
         c.create_session(made("stick")).await.unwrap();
         let e = c.create_session(made("mallet")).await.unwrap_err();
         assert_eq!(e.code(), Code::InvalidArgument, "{e}");
+        server.shutdown().await;
+    });
+}
+
+#[test]
+fn an_older_request_id_is_refused_and_so_is_a_retry_from_before_a_restore() {
+    let rt = runtime();
+    rt.block_on(async {
+        let server = TestServer::start(ServerConfig::default()).await;
+        let mut c = server.client().await;
+        let id = create(&mut c, "stick", 2).await.session_id;
+        c.step(step(&id, 8, 50)).await.unwrap();
+        let kept = c.step(step(&id, 13, 51)).await.unwrap().into_inner();
+        // 50 again, delayed behind 51: refused, not run.
+        let e = c.step(step(&id, 8, 50)).await.unwrap_err();
+        assert_eq!(e.code(), Code::FailedPrecondition, "{e}");
+        assert!(
+            e.message()
+                .contains("older than the session's last request (51)"),
+            "{e}"
+        );
+        // 51 again is a retry: its kept response, nothing run.
+        let again = c.step(step(&id, 13, 51)).await.unwrap().into_inner();
+        assert_eq!(again, kept);
+        // After a Restore, a retry of a request from before it is refused.
+        let state = c
+            .snapshot(v1::SnapshotRequest {
+                session_id: id.clone(),
+            })
+            .await
+            .unwrap()
+            .into_inner()
+            .state;
+        c.restore(v1::RestoreRequest {
+            session_id: id.clone(),
+            state,
+        })
+        .await
+        .unwrap();
+        let e = c.step(step(&id, 13, 51)).await.unwrap_err();
+        assert_eq!(e.code(), Code::FailedPrecondition, "{e}");
+        assert!(e.message().contains("no longer kept"), "{e}");
+        c.step(step(&id, 10, 52)).await.unwrap();
+        server.shutdown().await;
+    });
+}
+
+#[test]
+fn kept_frames_give_way_to_a_new_request_that_needs_the_budget() {
+    let rt = runtime();
+    rt.block_on(async {
+        let server = TestServer::start(ServerConfig {
+            frame_budget_mib: 9,
+            ..Default::default()
+        })
+        .await;
+        let mut c = server.client().await;
+        // 240 frames of 128 × 96 at most: 8.4 MiB asked of 9.
+        let framed = |session: &str, request_id: u64| {
+            let mut r = slow_step(session, request_id);
+            r.frames.as_mut().unwrap().settings = Some(v1::RenderSettings {
+                width: 128,
+                height: 96,
+                format: v1::ImageFormat::Rgb as i32,
+                ..Default::default()
+            });
+            r
+        };
+        let a = create(&mut c, "stick", 1).await.session_id;
+        let first = c.step(framed(&a, 1)).await.unwrap().into_inner();
+        let held: usize = first.frames.iter().map(|f| f.data.len()).sum();
+        assert!(
+            held > 1 << 20,
+            "the kept response holds {held} bytes: too few to need the budget"
+        );
+        // Another session's request needs bytes the kept response holds: the
+        // kept frames are let go and the request runs.
+        let b = create(&mut c, "stick", 2).await.session_id;
+        c.step(framed(&b, 1)).await.unwrap();
+        // A retry of the first is refused, its request having run once.
+        let e = c.step(framed(&a, 1)).await.unwrap_err();
+        assert_eq!(e.code(), Code::FailedPrecondition, "{e}");
+        assert!(e.message().contains("no longer kept"), "{e}");
         server.shutdown().await;
     });
 }

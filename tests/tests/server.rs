@@ -10,6 +10,7 @@ use std::time::Duration;
 
 use affordance_proto::v1::simulator_client::SimulatorClient;
 use affordance_proto::v1::{self, step_request::Action};
+use e2e_tests::health::{HealthCheckRequest, HealthClient};
 use e2e_tests::{TestServer, create};
 use sim_server::server::ServerConfig;
 use tonic::transport::Channel;
@@ -514,69 +515,15 @@ async fn a_token_guards_the_simulator_but_not_health() {
         .connect()
         .await
         .unwrap();
-    let mut health = tonic_health_client(channel);
+    let mut health = HealthClient::new(channel);
     let status = health
-        .check(tonic_health_request())
+        .check(HealthCheckRequest::default())
         .await
         .unwrap()
         .into_inner()
         .status;
     assert_eq!(status, 1, "SERVING");
     server.shutdown().await;
-}
-
-fn tonic_health_client(channel: Channel) -> HealthClient {
-    HealthClient::new(channel)
-}
-
-fn tonic_health_request() -> HealthCheckRequest {
-    HealthCheckRequest {
-        service: String::new(),
-    }
-}
-
-use health::{HealthCheckRequest, HealthClient};
-
-/// A minimal client of `grpc.health.v1`, written against the public wire
-/// format, so the test does not lean on the server's own health crate.
-mod health {
-    use tonic::codegen::http::uri::PathAndQuery;
-    use tonic::transport::Channel;
-
-    #[derive(Clone, PartialEq, prost::Message)]
-    pub struct HealthCheckRequest {
-        #[prost(string, tag = "1")]
-        pub service: String,
-    }
-
-    #[derive(Clone, PartialEq, prost::Message)]
-    pub struct HealthCheckResponse {
-        #[prost(int32, tag = "1")]
-        pub status: i32,
-    }
-
-    pub struct HealthClient(tonic::client::Grpc<Channel>);
-
-    impl HealthClient {
-        pub fn new(channel: Channel) -> Self {
-            HealthClient(tonic::client::Grpc::new(channel))
-        }
-
-        pub async fn check(
-            &mut self,
-            request: HealthCheckRequest,
-        ) -> Result<tonic::Response<HealthCheckResponse>, tonic::Status> {
-            self.0
-                .ready()
-                .await
-                .map_err(|e| tonic::Status::unavailable(e.to_string()))?;
-            let codec = tonic_prost::ProstCodec::default();
-            let path = PathAndQuery::from_static("/grpc.health.v1.Health/Check");
-            self.0
-                .unary(tonic::Request::new(request), path, codec)
-                .await
-        }
-    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

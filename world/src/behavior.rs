@@ -188,7 +188,7 @@ pub struct Behavior {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum BehaviorError {
     /// The parameter is NaN or infinite.
-    #[error("{name}: parameter {value} is not a finite number")]
+    #[error("{name}: parameter {} is not a finite number", crate::text::Short(*.value))]
     NotFinite {
         /// Behavior name.
         name: &'static str,
@@ -196,7 +196,7 @@ pub enum BehaviorError {
         value: f64,
     },
     /// The parameter is outside the valid range (never clamped).
-    #[error("{name}: parameter {value} {unit} is outside the valid range {min}..={max} {unit}")]
+    #[error("{name}: parameter {} {unit} is outside the valid range {min}..={max} {unit}", crate::text::Short(*.value))]
     OutOfRange {
         /// Behavior name.
         name: &'static str,

@@ -235,8 +235,8 @@ pub enum WorldError {
     Behavior(#[from] BehaviorError),
     /// An explicit placement outside the reachable zone or not finite.
     #[error(
-        "placement ({x}, {y}, yaw {yaw}) is invalid: {reason}; the origin must be {}..{} m from the waist axis, within ±{}° of straight ahead, with finite yaw",
-        REACH_DISTANCE[0], REACH_DISTANCE[1], (REACH_BEARING.to_degrees()).round()
+        "placement ({}, {}, yaw {}) is invalid: {reason}; the origin must be {}..{} m from the waist axis, within ±{}° of straight ahead, with finite yaw",
+        crate::text::Short(*.x), crate::text::Short(*.y), crate::text::Short(*.yaw), REACH_DISTANCE[0], REACH_DISTANCE[1], (REACH_BEARING.to_degrees()).round()
     )]
     Placement {
         /// Given x.
