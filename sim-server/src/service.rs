@@ -106,7 +106,7 @@ pub enum Fault {
     /// A request id that was the session's previous request's, for another
     /// request.
     #[error(
-        "request_id {0} was that of the session's previous request, which was another request (a retry must repeat its request exactly): number every Step, StepSequence and Reset of a session anew, from a random start when several clients share a session"
+        "request_id {0} was that of the session's previous request, which was another request (a retry must repeat its request exactly): number every Step, StepSequence and Reset of a session anew, upward"
     )]
     ReusedId(u64),
     /// A request id older than the session's last.

@@ -986,11 +986,20 @@ async fn a_restored_session_goes_on_as_the_snapshotted_one_and_bad_states_change
         .unwrap()
         .into_inner();
     assert!(restored.observation.is_some());
-    // The kept response was forgotten: the same request id runs anew, from
+    // The kept response was forgotten: a retry of the request from before
+    // the Restore is refused, not replayed, and the next request runs from
     // the restored world.
+    let e = c
+        .step(v1::StepRequest {
+            request_id: 41,
+            ..discrete(&b, 5, true)
+        })
+        .await
+        .unwrap_err();
+    assert_eq!(e.code(), Code::FailedPrecondition, "{}", e.message());
     let mut got = vec![
         c.step(v1::StepRequest {
-            request_id: 41,
+            request_id: 42,
             ..discrete(&b, 5, true)
         })
         .await
