@@ -161,7 +161,7 @@ awk '
 ' "$tmp/rapier.txt" "$tmp/mujoco.txt" | tee "$tmp/table-$round.txt"
 if [ "$api" = 1 ]; then
     # The load rows: clients, behaviors/s, sim s/wall s, held %, ...; a
-    # physics step is 0.005 s of simulated time (SPEC section 2).
+    # physics step is 0.005 s of simulated time (docs/world.md).
     for mode in step sequence; do
     awk -v windows="$windows" -v window_s="$window_s" -v mode="$mode" "$median_awk"'
         FNR == 1 { file++ }

@@ -80,6 +80,9 @@ LABEL org.opencontainers.image.title="binding-affordances sim-server" \
 COPY --from=gather /roots/sim-server/ /
 USER 10001:10001
 EXPOSE 50051
+# Frames in mappings of their own, given back when freed (the server would
+# otherwise start itself again with this setting: see its main.rs).
+ENV GLIBC_TUNABLES=glibc.malloc.mmap_threshold=131072
 # Listening beyond loopback is a choice: inside a container it is the only
 # way to be reached. Set SIM_SERVER_TOKEN (and mount a certificate for TLS:
 # --tls-cert/--tls-key, with SIM_SERVER_HEALTH_URL=https://localhost:50051

@@ -18,7 +18,7 @@
 //! 3. **Reliability.** Each distinct candidate is replayed
 //!    [`DEFAULT_RETESTS`] times more from fresh placements and h0; those
 //!    that bind in at least [`crate::table::DEFAULT_MIN_REPRODUCTION`] of
-//!    them are the discovered affordances, and SPEC v4 §5's findings are
+//!    them are the discovered affordances, and the findings of docs/babbler.md are
 //!    checked on them.
 //!
 //! Every replay is outside the agent's budget and reported apart. The
@@ -38,9 +38,9 @@ use crate::learner::{Env, EnvError, Learner, LearnerConfig, test_windows};
 use crate::perception::{Judgement, Perception};
 use crate::table::{DEFAULT_MIN_REPRODUCTION, Table};
 
-/// The longest window replayed, in behaviors after h0 (SPEC §5's default).
+/// The longest window replayed, in behaviors after h0 (docs/babbler.md's default).
 pub const DEFAULT_MAX_LEN: usize = 4;
-/// Replays of each candidate from fresh placements (SPEC §5's default).
+/// Replays of each candidate from fresh placements (docs/babbler.md's default).
 pub const DEFAULT_RETESTS: u32 = 5;
 /// The published evaluation seeds: run `r` of a benchmark is scored with
 /// `EVALUATION_SEEDS[r % len]`.
@@ -167,7 +167,7 @@ pub struct Score {
     pub discovered: usize,
     /// Bindings none of whose windows bound again from h0.
     pub bindings_not_reproduced: u64,
-    /// The findings of SPEC v4 §5 on the discovered sequences.
+    /// The findings of docs/babbler.md on the discovered sequences.
     pub findings: Vec<RunFinding>,
     /// Discovered sequences whose wrist-frame I1 is at most their arm-frame I1.
     pub wrist_at_most_arm: usize,

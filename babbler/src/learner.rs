@@ -1,4 +1,4 @@
-//! The learner of the paper (SPEC §5): behavioral babbling — a seeded random
+//! The learner of the paper (docs/babbler.md): behavioral babbling — a seeded random
 //! walk over the 13 exploratory actions with a history since the last h0 —
 //! and, when a behavior binds, test sequences of increasing length replayed
 //! from h0; the shortest that reproduces the binding is a candidate. Every
@@ -33,7 +33,7 @@ pub struct StepData {
 
 impl StepData {
     /// Whether the world is fit to go on from: the object in reach, and for
-    /// an h0, an h0 that completed (SPEC §3: one that did not is treated
+    /// an h0, an h0 that completed (docs/world.md: one that did not is treated
     /// like an object out of reach).
     fn usable_after(&self, b: Behavior) -> bool {
         !self.out_of_reach
@@ -332,7 +332,7 @@ impl<'a> Learner<'a> {
         while self.counts.used < self.config.budget {
             // The paper's robot babbles "sequences of exploratory behaviors",
             // each from h0: a long walk without h0 piles up the wrist's roll
-            // and pitch offsets that touch-object adds (SPEC §3).
+            // and pitch offsets that touch-object adds (docs/world.md).
             // (An opening the strategy chose runs whole.)
             if self.config.excursion > 0
                 && history.len() >= self.config.excursion

@@ -1,4 +1,4 @@
-//! Perception (SPEC §5): body frames from three markers by Gram–Schmidt,
+//! Perception (docs/babbler.md): body frames from three markers by Gram–Schmidt,
 //! camera coordinates converted into a frame, the invariants I1 and I2 per
 //! frame, "object moved", "frame moved at the object", and binding by the
 //! detection rule `paper` or `follow`. Works on the flat observations the server
@@ -142,7 +142,7 @@ pub fn spread(points: &[Vec<Vector3<f64>>]) -> f64 {
     total / corners as f64
 }
 
-/// Which frames' Γ makes a binding (SPEC §5).
+/// Which frames' Γ makes a binding (docs/babbler.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Detect {
     /// The paper's rule: the object moved and Γ = 1 in some frame that
@@ -193,7 +193,7 @@ pub struct Judgement {
     /// I2 per frame: I1 over S_j, the I1 a still object would have read;
     /// `None` where S_j is below [`MIN_STILL_SPREAD`].
     pub i2: Vec<Option<f64>>,
-    /// Whether each frame moved at the object (SPEC §5).
+    /// Whether each frame moved at the object (docs/babbler.md).
     pub frame_moved: Vec<bool>,
     /// Whether some corner moved more than the threshold (camera coordinates).
     pub moved: bool,
@@ -225,7 +225,7 @@ impl Perception {
 /// I2 is undefined when a still object would have spread less than this
 /// in the frame (m): the frame hardly moved where the object is.
 pub const MIN_STILL_SPREAD: f64 = 0.001;
-/// Γ2 = 1 when I2 is below this (SPEC §5).
+/// Γ2 = 1 when I2 is below this (docs/babbler.md).
 pub const DEFAULT_I2_THRESHOLD: f64 = 0.5;
 
 /// Checks an I2 threshold: a finite number above 0. The error says what

@@ -1,5 +1,5 @@
 //! An object's shape as the learner sees it: from the corners of the first
-//! observation alone (SPEC §2: 8 corners per box, box by box, each box's
+//! observation alone (docs/world.md: 8 corners per box, box by box, each box's
 //! corners in a published order), never from a catalogue. The first box's
 //! corners give the object's axes (`u` along its main axis, `v` across it,
 //! `w` up) and its centre the origin; every box becomes its extent in that

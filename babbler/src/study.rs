@@ -93,7 +93,7 @@ impl Run {
         }
     }
 
-    /// Where a study lists it: by object, strategy and seed (SPEC §6).
+    /// Where a study lists it: by object, strategy and seed (docs/babbler.md, studies).
     fn order(&self) -> (String, String, u64, u32) {
         (
             self.object.clone(),

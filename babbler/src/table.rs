@@ -13,7 +13,7 @@ use affordance_world::{Behavior, behavior::format_sequence};
 use crate::perception::Judgement;
 
 /// The default reliability threshold: an entry's re-tests must bind at
-/// least this often (SPEC §5).
+/// least this often (docs/babbler.md).
 pub const DEFAULT_MIN_REPRODUCTION: f64 = 0.8;
 
 /// One learned sequence.

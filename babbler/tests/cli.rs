@@ -1,7 +1,7 @@
 //! The `babbler` binary end to end, each run with its embedded server:
 //! learning the dumbbell on a short budget finds a grasp (and draws its
 //! plots); an interrupted run resumes without losing or duplicating entries;
-//! `run --json` prints what SPEC §6 says; `run --video` writes a GIF;
+//! `run --json` prints what docs/babbler.md says; `run --video` writes a GIF;
 //! mistakes in what is typed exit with code 2.
 
 use std::path::Path;
@@ -1031,7 +1031,7 @@ fn a_study_in_shards_over_two_servers_merges_into_the_unsharded_study() {
         assert_eq!(whole[key], merged[key], "{key}");
     }
     let runs = whole["runs"].as_array().unwrap();
-    // Sorted by object, strategy and seed (SPEC §6).
+    // Sorted by object, strategy and seed (docs/babbler.md, studies).
     let order: Vec<(String, String, u64)> = runs
         .iter()
         .map(|r| {

@@ -110,7 +110,7 @@ pub(crate) fn placement(p: Option<(f64, f64, f64)>) -> Result<Option<v1::Placeme
     }
 }
 
-/// The detection rule and the I2 threshold of a client (SPEC §5).
+/// The detection rule and the I2 threshold of a client (docs/babbler.md).
 pub(crate) fn detection(detect: &str, i2_threshold: f64) -> Result<(Detect, f64), Failure> {
     let rule = detect.parse::<Detect>().map_err(|_| {
         Failure::invalid(format!(
@@ -755,7 +755,7 @@ impl Client {
         Ok((PyArray1::from_vec(py, values), count, time))
     }
 
-    /// The session's whole world as bytes (SPEC v4 §6's Snapshot): give it
+    /// The session's whole world as bytes (docs/protocol.md's Snapshot): give it
     /// to `restore` on a session of the same object to go on from here.
     fn snapshot<'py>(&self, py: Python<'py>, session_id: String) -> PyResult<Bound<'py, PyBytes>> {
         let req = v1::SnapshotRequest { session_id };

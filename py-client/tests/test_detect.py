@@ -1,4 +1,4 @@
-"""The detection rules of binding (SPEC §5) in the env: ``info["i2"]`` and
+"""The detection rules of binding (docs/babbler.md) in the env: ``info["i2"]`` and
 ``info["frame_moved"]``, a grasp-and-lift binding by ``paper`` and by
 ``follow``, the I2 threshold reaching the reward, and bad arguments."""
 

@@ -20,7 +20,7 @@ def test_rgb_array_frames_show_the_object_and_follow_the_arm():
     env.reset(seed=0)
     first = env.render()
     assert first.shape == (240, 320, 3) and first.dtype == np.uint8
-    # The stick is red (SPEC colours): some pixels are clearly red.
+    # The stick is red (its published colour): some pixels are clearly red.
     r, g, b = (first[..., i].astype(int) for i in range(3))
     assert ((r > g + 60) & (r > b + 60)).sum() > 50
     env.step(1)  # rotate-arm(+20)

@@ -63,7 +63,7 @@ struct Cli {
     /// (a Step's frames, and a response kept for a retry).
     #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=4095))]
     frame_budget_mib: u32,
-    /// An objects file (TOML, SPEC §2): user-defined objects offered beside
+    /// An objects file (TOML, docs/server.md): user-defined objects offered beside
     /// the seven. Repeatable. A file with an error stops the server (exit
     /// 2) before it serves.
     #[arg(long = "objects", value_name = "FILE")]
@@ -102,6 +102,9 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if cli.command.is_none() {
+        with_malloc_settings();
+    }
     sim_server::server::init_logs("info");
     let runtime = match tokio::runtime::Runtime::new() {
         Ok(rt) => rt,
@@ -192,6 +195,43 @@ async fn run(cli: Cli, catalogue: affordance_world::Catalogue) -> anyhow::Result
     tracing::info!("sim-server stopped");
     Ok(())
 }
+
+/// glibc's malloc settings for frames, set by starting the server again
+/// with them (glibc reads `GLIBC_TUNABLES` at start only), unless
+/// `GLIBC_TUNABLES` is set already.
+///
+/// By default glibc raises its mmap threshold to the size of the largest
+/// block freed (up to 32 MiB), so after one big frame Step the next frames
+/// come from the session threads' heap arenas and stay resident once freed:
+/// 544 MB resident after `tests/examples/frame_memory.rs`'s nine 2048²
+/// frame Steps, against 159 MB (the two responses still kept) with the
+/// threshold fixed at glibc's starting 128 KiB, which keeps each frame in a
+/// mapping of its own, given back when it is freed.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn with_malloc_settings() {
+    use std::os::unix::process::CommandExt;
+    const TUNABLES: &str = "glibc.malloc.mmap_threshold=131072";
+    if std::env::var_os("GLIBC_TUNABLES").is_some() {
+        return;
+    }
+    let Ok(exe) = std::env::current_exe() else {
+        return;
+    };
+    let mut args = std::env::args_os();
+    let arg0 = args.next().unwrap_or_else(|| exe.clone().into_os_string());
+    let e = std::process::Command::new(&exe)
+        .arg0(arg0)
+        .args(args)
+        .env("GLIBC_TUNABLES", TUNABLES)
+        .exec();
+    // Only reached when the start failed: serve with the defaults.
+    eprintln!(
+        "warning: could not start again with {TUNABLES} ({e}); frames' memory may stay resident"
+    );
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn with_malloc_settings() {}
 
 /// A number of seconds in 0.1..=86400.
 fn seconds(s: &str) -> Result<f64, String> {

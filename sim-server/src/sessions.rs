@@ -718,19 +718,28 @@ mod tests {
         let runs = Arc::new(AtomicUsize::new(0));
         rt.block_on(async {
             let counted = Arc::clone(&runs);
+            // The first request says when it runs, and runs until released.
+            let (started_tx, started) = tokio::sync::oneshot::channel::<()>();
+            let (release, released) = std::sync::mpsc::channel::<()>();
             let first = sa.run(&a, 7, move |_| {
-                std::thread::sleep(Duration::from_millis(150));
+                let _ = started_tx.send(());
+                let _ = released.recv();
                 counted.fetch_add(1, Ordering::SeqCst);
             });
             let others = async {
-                tokio::time::sleep(Duration::from_millis(30)).await;
+                started.await.unwrap();
                 // Another request, numbered or not, is refused at once.
                 for id in [0, 8] {
                     let r = sa.run(&a, id, |_| ()).await;
                     assert!(matches!(r, Err(SessionError::Busy(_))), "{r:?}");
                 }
-                // A retry of the running one waits behind it and runs after.
-                sa.run(&a, 7, |_| ()).await
+                // A retry of the running one waits behind it and runs after:
+                // it claims its place when first polled, before the release.
+                let retry = sa.run(&a, 7, |_| ());
+                let (retried, ()) = tokio::join!(retry, async {
+                    release.send(()).unwrap();
+                });
+                retried
             };
             let (done, retried) = tokio::join!(first, others);
             done.unwrap();

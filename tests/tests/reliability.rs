@@ -172,17 +172,31 @@ fn a_session_runs_one_request_at_a_time() {
         let mut first = c.clone();
         let slow = slow_step(&id, 9);
         let running = tokio::spawn(async move { first.step(slow).await });
-        tokio::time::sleep(Duration::from_millis(40)).await;
-        // Another request is refused at once, not queued.
-        let t = Instant::now();
+        // Once the slow Step runs, a Render (which changes nothing) is
+        // refused: that is the sign it has started.
+        let render = v1::RenderRequest {
+            session_id: id.clone(),
+            settings: Some(v1::RenderSettings {
+                width: 16,
+                height: 16,
+                ..Default::default()
+            }),
+        };
+        loop {
+            match c.render(render.clone()).await {
+                Err(e) if e.code() == Code::Aborted => break,
+                Ok(_) => assert!(
+                    !running.is_finished(),
+                    "the slow Step ended before it was seen running"
+                ),
+                Err(e) => panic!("{e}"),
+            }
+        }
+        // Another request is refused, not queued behind it (a queued one
+        // would run once the slow Step ends, and succeed).
         let busy = c.step(step(&id, 13, 10)).await.unwrap_err();
         assert_eq!(busy.code(), Code::Aborted, "{busy}");
         assert!(busy.message().contains("one at a time"), "{busy}");
-        assert!(
-            t.elapsed() < Duration::from_millis(100),
-            "{:?}",
-            t.elapsed()
-        );
         let busy = c.step(step(&id, 13, 0)).await.unwrap_err();
         assert_eq!(busy.code(), Code::Aborted, "{busy}");
         // A retry of the running Step waits for it and gets its response.

@@ -1,4 +1,4 @@
-//! The squeeze across masses (SPEC v4's objects-file range: user boxes of
+//! The squeeze across masses (the objects file's range (docs/server.md): user boxes of
 //! densities 100–5000 kg/m³, 0.05 to 2 kg, and the seven's graspable bars):
 //! after both inner faces touch, how high the squeeze peaks (the gripper's
 //! bound is 30 N), from which step it stays within 26 ± 2 N (40 asked), and

@@ -1,4 +1,4 @@
-//! The behaviors (SPEC §3): their table, parameter ranges, the discrete
+//! The behaviors (docs/world.md): their table, parameter ranges, the discrete
 //! action table, and the text syntax users type (`touch-object(0) b7 b0(+20)`).
 
 use std::fmt;
@@ -260,7 +260,7 @@ impl Behavior {
         Ok(())
     }
 
-    /// The behavior of a discrete action index (SPEC §3).
+    /// The behavior of a discrete action index (docs/world.md).
     pub fn from_action(index: u32) -> Result<Self, BehaviorError> {
         ACTIONS
             .get(index as usize)
@@ -311,7 +311,7 @@ impl fmt::Display for Behavior {
 /// are of the same work.
 pub const HOLDING_CYCLE: [u32; 9] = [8, 13, 10, 1, 3, 4, 2, 11, 12];
 
-/// The discrete action table (SPEC §3), index 0..=13.
+/// The discrete action table (docs/world.md), index 0..=13.
 pub const ACTIONS: [Behavior; 14] = [
     Behavior {
         kind: BehaviorKind::ResetRobot,
@@ -449,7 +449,7 @@ fn parse_number(text: &str) -> Option<f64> {
     if ok { text.parse().ok() } else { None }
 }
 
-/// Parses a sequence of behaviors separated by whitespace (SPEC §3).
+/// Parses a sequence of behaviors separated by whitespace (docs/world.md).
 pub fn parse_sequence(text: &str) -> Result<Vec<Behavior>, SequenceError> {
     let seq: Vec<Behavior> = text
         .split_whitespace()

@@ -1,4 +1,4 @@
-//! Friction as a property of a pair of surfaces (SPEC v4 §2): the robot's
+//! Friction as a property of a pair of surfaces (docs/world.md): the robot's
 //! surfaces (the gripping faces' pads, the fingertips, the rest of the hand
 //! and the arm, the table) against the objects' materials, each pair's
 //! coefficient from a published table, applied per contact manifold by

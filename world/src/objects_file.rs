@@ -1,4 +1,4 @@
-//! The objects file (SPEC §2): user-defined objects beside the seven, in
+//! The objects file (docs/server.md): user-defined objects beside the seven, in
 //! TOML, one `[[object]]` table per object, its boxes in centimetres in the
 //! object frame (`u` along the main axis, `v` across it, `w` up).
 //!

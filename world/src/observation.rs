@@ -1,4 +1,4 @@
-//! The observation of SPEC §4: 23 body markers, 5 tactile activations, the
+//! The observation of docs/world.md: 23 body markers, 5 tactile activations, the
 //! object's colour and up to 24 object corners, in camera coordinates; as a
 //! struct and as the flat 149 floats, with the bounds the flat form keeps.
 

@@ -100,7 +100,7 @@ pub const GRIP_GROWTH_PER_KG: f32 = 48_000.0;
 /// The share of the gap between the squeeze and its target that the gripper
 /// closes a step.
 pub const GRIP_RESPONSE: f32 = 0.2;
-/// The force a touch-object rests on the object with (N), SPEC v4 §3: the
+/// The force a touch-object rests on the object with (N), docs/world.md: the
 /// largest the arm's guarded stop leaves on an object when it does not back
 /// off, measured over touch-object at −10, 0 and +10 on the seven objects,
 /// eight placements each (4.8 N on the h-frame's crossbar, 4.3 N on the

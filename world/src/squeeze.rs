@@ -106,7 +106,7 @@ impl SqueezeLoop {
     }
 }
 
-/// How a close-gripper squeezed: what SPEC v4's squeeze across masses asks
+/// How a close-gripper squeezed: what the squeeze across masses (docs/world.md) asks
 /// of it (settled within 26 ± 2 N within 40 steps of the pinch, never over
 /// the 30 N bound, the object never faster than 0.15 m/s while closing).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -128,7 +128,7 @@ pub const SETTLE_STEPS: usize = 40;
 pub const CLOSING_SPEED_BOUND: f32 = 0.15;
 
 impl SqueezeMeasure {
-    /// Whether it is as SPEC v4 asks.
+    /// Whether it is as the squeeze across masses asks.
     pub fn holds(&self) -> bool {
         self.peak <= scene::FINGER_MAX_FORCE
             && self.settled_at <= SETTLE_STEPS

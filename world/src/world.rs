@@ -526,7 +526,7 @@ pub struct World {
     on_object: f32,
     /// All the hand's contact forces on the object after the last step (N).
     object_contact: f32,
-    /// A touch resting on the object (SPEC v4 §3), if one is.
+    /// A touch resting on the object (docs/world.md), if one is.
     rest: Option<Rest>,
     /// Where the servos were sent the last step: `cmd`, lowered by a rest.
     target: ArmPose,
@@ -835,7 +835,7 @@ impl World {
         self.check_finite();
     }
 
-    /// Runs a discrete action (SPEC §3).
+    /// Runs a discrete action (docs/world.md).
     pub fn step_action(&mut self, index: u32) -> Result<StepResult, WorldError> {
         let b = Behavior::from_action(index)?;
         self.step(b)

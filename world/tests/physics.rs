@@ -204,7 +204,7 @@ fn a_held_stick_stays_in_the_hand_until_reset_robot_drops_it() {
 
 #[test]
 fn the_squeeze_settles_under_the_bound_for_the_lightest_and_heaviest_user_boxes() {
-    // SPEC v4's objects-file extremes: 0.05 kg (density 100, a tall bar) and
+    // The objects file's extremes: 0.05 kg (density 100, a tall bar) and
     // 2 kg (density 5000), both inside the start opening, at every start.
     for (size, density) in [([30.0, 3.5, 4.8], 100.0), ([30.0, 3.5, 3.8], 5000.0)] {
         let text = format!(

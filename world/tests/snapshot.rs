@@ -1,4 +1,4 @@
-//! A world's state (SPEC v4 §6): a world restored from it goes on bit for
+//! A world's state (docs/protocol.md): a world restored from it goes on bit for
 //! bit as the one it was taken of — for every object, through a touch's
 //! rest, a grasp and a hook — whatever world it is restored into; a state
 //! of another object, truncated, corrupt or of another format is refused and

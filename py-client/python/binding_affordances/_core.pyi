@@ -33,7 +33,7 @@ __all__ = [
 ACTION_TEXTS: Final[tuple[str, ...]]
 #: The seven objects' names (the world's catalogue).
 OBJECTS: Final[tuple[str, ...]]
-#: The detection rules of binding (SPEC §5): ``"paper"`` and ``"follow"``.
+#: The detection rules of binding (docs/babbler.md): ``"paper"`` and ``"follow"``.
 DETECT_RULES: Final[tuple[str, ...]]
 #: The default I2 threshold of the rule ``"follow"`` (0.5).
 DEFAULT_I2_THRESHOLD: Final[float]

@@ -13,7 +13,7 @@ bound. The score is made from that recording alone (docs/benchmark.md):
    the same last behaviors as one tried before takes that try's result);
 3. each distinct candidate is replayed 5 times more from fresh placements;
    those binding in ≥ 80 % of them are the agent's *discovered
-   affordances*, and the paper's findings (SPEC v4 §5) are checked on them.
+   affordances*, and the paper's findings (docs/babbler.md) are checked on them.
 
 Replays are outside the budget, reported apart, and seeded by the published
 evaluation seed (``EVALUATION_SEEDS``) and their order, so a recording

@@ -26,10 +26,10 @@ __all__ = ["ACTION_TEXTS", "DEFAULT_I2_THRESHOLD", "DETECT_RULES", "OBJECTS", "B
 #: The seven objects of the paper, by the names the server knows them by.
 OBJECTS: tuple[str, ...] = _core.OBJECTS
 
-#: The 14 discrete actions, by index (SPEC §3), in their canonical text.
+#: The 14 discrete actions, by index (docs/world.md), in their canonical text.
 ACTION_TEXTS: tuple[str, ...] = _core.ACTION_TEXTS
 
-#: The detection rules (SPEC §5): ``"paper"`` and ``"follow"``.
+#: The detection rules (docs/babbler.md): ``"paper"`` and ``"follow"``.
 DETECT_RULES: tuple[str, ...] = _core.DETECT_RULES
 
 #: Γ2 = 1 when I2 is below this (the rule ``"follow"``), by default.
@@ -199,7 +199,7 @@ class BindingAffordancesEnv(gymnasium.Env):
     ## Version History
 
     - v0: first version.
-    - v0, with the perception of SPEC §5 v3: a frame counts towards binding
+    - v0, with the perception of docs/babbler.md: a frame counts towards binding
       only where it moved at the object; ``detect=`` (``"paper"``, the
       default, or ``"follow"``) and ``i2_threshold=``; ``info["i2"]`` and
       ``info["frame_moved"]``.
@@ -402,9 +402,9 @@ class BindingAffordancesEnv(gymnasium.Env):
         return self._step(behavior=str(behavior))
 
     def get_state(self) -> bytes:
-        """The env's whole state as bytes: the server's world state (SPEC v4
-        §6's Snapshot, in the format ``spec_from_server["snapshot_format"]``
-        names) after one line of the env's own (its episode's clock, object
+        """The env's whole state as bytes: the server's world state
+        (docs/protocol.md's Snapshot, in the format
+        ``spec_from_server["snapshot_format"]`` names) after one line of the env's own (its episode's clock, object
         and world seed, and ``np_random``'s state). ``set_state`` on any
         env of the same server version goes on from it bit for bit:
         observations, infos and the resets after."""

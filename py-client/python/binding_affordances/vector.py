@@ -350,7 +350,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         except Exception:
             pass
 
-    # -- states (SPEC v4 §6) ---------------------------------------------------
+    # -- states (docs/protocol.md) ---------------------------------------------------
 
     def get_state(self) -> list[bytes]:
         """Each env's whole state, as ``BindingAffordancesEnv.get_state``

@@ -1,4 +1,4 @@
-//! A world's state as bytes, and back (SPEC v4 §6's Snapshot and Restore).
+//! A world's state as bytes, and back (docs/protocol.md's Snapshot and Restore).
 //!
 //! The world is deterministic: the same object placed the same way, then
 //! the same behaviors, give the same world bit for bit (the physics tests'
