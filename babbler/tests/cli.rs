@@ -492,6 +492,81 @@ fn a_run_whose_server_crashes_three_times_writes_the_undisturbed_runs_table() {
 }
 
 #[test]
+fn a_study_over_two_servers_one_of_which_crashes_writes_the_undisturbed_study() {
+    let dir = temp_dir("crash-study");
+    let study = |out: &str, extra: &[&str]| {
+        let mut c = babbler();
+        c.args([
+            "study",
+            "--object",
+            "stick,dumbbell",
+            "--strategies",
+            "random,progress",
+            "--repeat",
+            "2",
+            "--sim-minutes",
+            "0.5",
+            "--seed",
+            "5",
+            "--jobs",
+            "2",
+            "--out",
+        ])
+        .arg(dir.join(out))
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+        c
+    };
+    succeeds(&mut study("calm", &[]));
+    // The same study over two servers; the first crashes after every 40
+    // behaviors it runs (replays included), twice, and is started again on
+    // its port each time; the second stays up.
+    let (p1, p2) = (free_port(), free_port());
+    let first = server_process(p1, Some(40));
+    let mut steady = server_process(p2, None);
+    let supervisor = std::thread::spawn(move || {
+        let mut server = first;
+        let mut crashes = 0;
+        while crashes < 2 {
+            let status = server.wait().unwrap();
+            if status.code() != Some(86) {
+                break;
+            }
+            crashes += 1;
+            server = server_process(p1, (crashes < 2).then_some(40));
+        }
+        (crashes, server)
+    });
+    let (u1, u2) = (
+        format!("http://127.0.0.1:{p1}"),
+        format!("http://127.0.0.1:{p2}"),
+    );
+    let output = study("crashed", &["--server", &u1, "--server", &u2])
+        .spawn()
+        .unwrap()
+        .wait_with_output()
+        .unwrap();
+    let (crashes, mut last) = supervisor.join().unwrap();
+    for s in [&mut last, &mut steady] {
+        let _ = s.kill();
+        let _ = s.wait();
+    }
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{err}");
+    assert_eq!(crashes, 2, "{err}");
+    let calm = read_json(&dir.join("calm/study.json"));
+    let crashed = read_json(&dir.join("crashed/study.json"));
+    assert_eq!(calm["runs"].as_array().unwrap().len(), 8);
+    for key in ["settings", "runs", "summary"] {
+        assert_eq!(
+            calm[key], crashed[key],
+            "{key} differs from the undisturbed study's"
+        );
+    }
+}
+
+#[test]
 fn run_video_writes_a_gif_with_frames_from_inside_every_behavior() {
     let out = temp_dir("video");
     let gif_path = out.join("grasp.gif");

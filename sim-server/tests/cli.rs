@@ -29,6 +29,13 @@ fn a_token_that_could_never_match_is_refused_at_start() {
 /// Starts the server with `args` under `sh -c` prefix `shell` (e.g. a
 /// ulimit); returns it and the address it listens on.
 fn start(shell: &str, args: &[&str]) -> (Child, String) {
+    let (child, addr, _) = start_logged(shell, args);
+    (child, addr)
+}
+
+/// As [`start`], with the log lines before the one that says where it
+/// listens.
+fn start_logged(shell: &str, args: &[&str]) -> (Child, String, Vec<String>) {
     let mut child = Command::new("sh")
         .arg("-c")
         .arg(format!("{shell} exec \"$0\" \"$@\""))
@@ -40,15 +47,53 @@ fn start(shell: &str, args: &[&str]) -> (Child, String) {
         .spawn()
         .unwrap();
     let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let mut before = Vec::new();
     let addr = loop {
         let line = lines.next().expect("the server stopped").unwrap();
         if let Some(rest) = line.split("addr=").nth(1) {
             break rest.split_whitespace().next().unwrap().to_string();
         }
+        before.push(line);
     };
     // Keep reading its log, so that it never blocks on a full pipe.
     std::thread::spawn(move || for _ in lines {});
-    (child, addr)
+    (child, addr, before)
+}
+
+/// The soft and hard limits on open files of process `pid`.
+#[cfg(target_os = "linux")]
+fn open_files_limits(pid: u32) -> (String, String) {
+    let limits = std::fs::read_to_string(format!("/proc/{pid}/limits")).unwrap();
+    let line = limits
+        .lines()
+        .find(|l| l.starts_with("Max open files"))
+        .unwrap()
+        .to_string();
+    let v: Vec<&str> = line.split_whitespace().collect();
+    (v[3].to_string(), v[4].to_string())
+}
+
+#[test]
+#[cfg(target_os = "linux")]
+fn the_soft_limit_on_open_files_is_raised_and_caps_that_do_not_fit_are_said() {
+    let (mut child, _, log) = start_logged("ulimit -S -n 64;", &[]);
+    let (soft, hard) = open_files_limits(child.id());
+    let _ = child.kill();
+    let _ = child.wait();
+    assert_eq!(soft, hard, "the soft limit stayed below the hard one");
+    assert!(
+        !log.iter().any(|l| l.contains("limit on open files")),
+        "{log:?}"
+    );
+    // A hard limit below what --max-connections needs: said at start.
+    let (mut child, _, log) = start_logged("ulimit -n 100;", &["--max-connections", "256"]);
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(
+        log.iter()
+            .any(|l| l.contains("limit on open files is below what --max-connections needs")),
+        "{log:?}"
+    );
 }
 
 fn signal(child: &Child, sig: &str) {
