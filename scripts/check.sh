@@ -14,6 +14,9 @@ cargo fmt --all -- --check
 step "lints (cargo clippy --all-targets -D warnings)"
 cargo clippy --workspace --all-targets -- -D warnings
 
+step "docs (cargo doc --workspace --no-deps, warnings and broken intra-doc links refused)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
+
 step "tests (cargo test --workspace)"
 cargo test --workspace
 

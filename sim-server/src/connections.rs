@@ -59,7 +59,7 @@ pub struct Limits {
     /// a reserve connection lives.
     pub auth_grace: Duration,
     /// How long a connection may take to send its first
-    /// [`PREFACE_BYTES`] bytes.
+    /// 24 bytes (the HTTP/2 preface's length).
     pub handshake: Duration,
     /// A connection from which no byte has come for this long is closed.
     pub silence: Duration,

@@ -51,7 +51,7 @@ impl Surface {
     }
 }
 
-/// What an object is made of: a row of [`MATERIALS`].
+/// What an object is made of: one of [`Material::ALL`], with its pairs against the robot's surfaces ([`Material::against`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Material {
     /// Dry, clean wood: the paper's seven objects.

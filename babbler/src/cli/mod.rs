@@ -1,0 +1,6 @@
+//! The `babbler` command's modules: its arguments, its commands' wiring
+//! and printing.
+
+pub(crate) mod args;
+pub(crate) mod commands;
+pub(crate) mod study;
