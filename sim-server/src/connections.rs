@@ -177,7 +177,10 @@ impl Registry {
     /// What the connection from `peer` may do; a regular one becomes
     /// proven when `passed` (its rpc passed the token check).
     pub fn rpc(&self, peer: Option<SocketAddr>, passed: bool) -> Admitted {
-        let Some(entry) = peer.and_then(|p| self.inner().open.get(&p).cloned()) else {
+        // Under the registry's lock, so that a newcomer cannot take the
+        // place of a connection whose first call has just passed.
+        let inner = self.inner();
+        let Some(entry) = peer.and_then(|p| inner.open.get(&p)) else {
             return Admitted::Yes;
         };
         match entry.reserve {
@@ -215,7 +218,7 @@ impl Cap {
     pub fn refusal(self) -> String {
         match self {
             Cap::Total(n) => format!(
-                "the server holds its most connections ({n}, --max-connections), all in use by authenticated clients: try again later"
+                "the server holds its most connections ({n}, --max-connections), all in use by clients that have called it: try again later"
             ),
             Cap::PerPeer(n) => format!(
                 "the server holds its most connections from your address ({n}, --max-connections-per-peer), all in use: close some, or try again later"
@@ -350,7 +353,16 @@ impl AsyncWrite for Conn {
         cx: &mut Context<'_>,
         buf: &[u8],
     ) -> Poll<io::Result<usize>> {
-        Pin::new(&mut self.tcp).poll_write(cx, buf)
+        let this = &mut *self;
+        match Pin::new(&mut this.tcp).poll_write(cx, buf) {
+            // A client that does not read holds the server's writes: the
+            // rules close it all the same.
+            Poll::Pending => match this.must_close(cx) {
+                Some(why) => Poll::Ready(Err(io::Error::new(io::ErrorKind::TimedOut, why))),
+                None => Poll::Pending,
+            },
+            other => other,
+        }
     }
 
     fn poll_write_vectored(

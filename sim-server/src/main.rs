@@ -198,7 +198,8 @@ async fn run(cli: Cli, catalogue: affordance_world::Catalogue) -> anyhow::Result
 
 /// glibc's malloc settings for frames, set by starting the server again
 /// with them (glibc reads `GLIBC_TUNABLES` at start only), unless
-/// `GLIBC_TUNABLES` is set already.
+/// `GLIBC_TUNABLES` is set already (the user's own settings are kept as
+/// they are).
 ///
 /// By default glibc raises its mmap threshold to the size of the largest
 /// block freed (up to 32 MiB), so after one big frame Step the next frames
@@ -211,18 +212,21 @@ async fn run(cli: Cli, catalogue: affordance_world::Catalogue) -> anyhow::Result
 fn with_malloc_settings() {
     use std::os::unix::process::CommandExt;
     const TUNABLES: &str = "glibc.malloc.mmap_threshold=131072";
-    if std::env::var_os("GLIBC_TUNABLES").is_some() {
+    // Our own mark, so that the second start never starts a third, whatever
+    // glibc does with GLIBC_TUNABLES (it keeps it, and ignores it, for a
+    // binary with file capabilities).
+    const STARTED_AGAIN: &str = "SIM_SERVER_MALLOC_SETTINGS";
+    if std::env::var_os("GLIBC_TUNABLES").is_some() || std::env::var_os(STARTED_AGAIN).is_some() {
         return;
     }
-    let Ok(exe) = std::env::current_exe() else {
-        return;
-    };
     let mut args = std::env::args_os();
-    let arg0 = args.next().unwrap_or_else(|| exe.clone().into_os_string());
-    let e = std::process::Command::new(&exe)
+    let arg0 = args.next().unwrap_or_else(|| "sim-server".into());
+    // This very file, even if the path it was started from has changed.
+    let e = std::process::Command::new("/proc/self/exe")
         .arg0(arg0)
         .args(args)
         .env("GLIBC_TUNABLES", TUNABLES)
+        .env(STARTED_AGAIN, "1")
         .exec();
     // Only reached when the start failed: serve with the defaults.
     eprintln!(

@@ -736,7 +736,7 @@ mod tests {
                 // A retry of the running one waits behind it and runs after:
                 // it claims its place when first polled, before the release.
                 let retry = sa.run(&a, 7, |_| ());
-                let (retried, ()) = tokio::join!(retry, async {
+                let (retried, ()) = tokio::join!(biased; retry, async {
                     release.send(()).unwrap();
                 });
                 retried

@@ -171,7 +171,15 @@ fn a_session_runs_one_request_at_a_time() {
         let id = create(&mut c, "stick", 2).await.session_id;
         let mut first = c.clone();
         let slow = slow_step(&id, 9);
-        let running = tokio::spawn(async move { first.step(slow).await });
+        // The slow Step, sent again if it met one of the Renders below.
+        let running = tokio::spawn(async move {
+            loop {
+                match first.step(slow.clone()).await {
+                    Err(e) if e.code() == Code::Aborted => continue,
+                    r => break r,
+                }
+            }
+        });
         // Once the slow Step runs, a Render (which changes nothing) is
         // refused: that is the sign it has started.
         let render = v1::RenderRequest {
@@ -468,13 +476,23 @@ fn a_connection_that_says_nothing_is_closed() {
     use tokio::io::AsyncReadExt;
     let rt = runtime();
     rt.block_on(async {
+        // The handshake's timeout far beyond the test: what closes the
+        // connection is its silence.
         let server = TestServer::start(ServerConfig {
-            connection_silence: Duration::from_millis(300),
+            connection_silence: Duration::from_millis(500),
+            handshake_timeout: Duration::from_secs(600),
             max_connections: 1,
             ..Default::default()
         })
         .await;
         let mut silent = tokio::net::TcpStream::connect(server.addr).await.unwrap();
+        {
+            use tokio::io::AsyncWriteExt;
+            silent
+                .write_all(b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n")
+                .await
+                .unwrap();
+        }
         let mut buf = [0u8; 64];
         let t = Instant::now();
         // The server closes it: the read ends (EOF or reset) instead of
