@@ -5,7 +5,9 @@
 //! the babbler's perception, so Python and Rust agree on binding by
 //! construction. The `gymnasium.Env` itself is Python (`python/`).
 
+mod benchmark;
 mod client;
+mod convert;
 mod errors;
 mod vector;
 
@@ -15,15 +17,15 @@ use pyo3::prelude::*;
 #[pymodule]
 mod _core {
     #[pymodule_export]
+    use super::benchmark::bench_rust_steps;
+    #[pymodule_export]
+    use super::benchmark::record_babbler;
+    #[pymodule_export]
+    use super::benchmark::score_recording;
+    #[pymodule_export]
+    use super::benchmark::wilson_interval;
+    #[pymodule_export]
     use super::client::Client;
-    #[pymodule_export]
-    use super::client::bench_rust_steps;
-    #[pymodule_export]
-    use super::client::record_babbler;
-    #[pymodule_export]
-    use super::client::score_recording;
-    #[pymodule_export]
-    use super::client::wilson_interval;
     #[pymodule_export]
     use super::vector::VectorClient;
 
