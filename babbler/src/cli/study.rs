@@ -54,32 +54,175 @@ impl Progress for RunBar {
     }
 }
 
-pub(crate) fn study(
-    connections: &[Target],
-    catalogue: &Catalogue,
-    a: StudyArgs,
-) -> anyhow::Result<()> {
-    use babbler::study::{self as st, Settings};
-    let objects = study_objects(catalogue, a.object.as_deref().unwrap_or("all"))?;
+/// What every worker of a study shares: where runs come from and go, and
+/// how each is made.
+struct Pool {
+    queue: std::sync::Mutex<std::collections::VecDeque<(String, String, u32)>>,
+    base: Plan,
+    servers: Vec<String>,
+    catalogue: Catalogue,
+    out: std::path::PathBuf,
+    repeat: u32,
+    resume: bool,
+    budget: f64,
+}
+
+/// A failed run: whether its checkpoint had other settings (a mistake in
+/// what was typed), and what to say.
+type Failed = (bool, String);
+
+impl Pool {
+    /// Runs the queue's runs one after another on `conn` until it is empty.
+    fn work(
+        &self,
+        conn: &Target,
+        bar: &ProgressBar,
+        total: &ProgressBar,
+    ) -> Vec<Result<babbler::study::Run, Failed>> {
+        let mut done = Vec::new();
+        loop {
+            let next = self.queue.lock().map(|mut q| q.pop_front()).unwrap_or(None);
+            let Some((object, strategy, r)) = next else {
+                break;
+            };
+            // A panic in one run costs that run only, named.
+            let attempt =
+                std::panic::AssertUnwindSafe(|| self.one(conn, bar, &object, &strategy, r));
+            let result = std::panic::catch_unwind(attempt)
+                .unwrap_or_else(|_| Err(anyhow::anyhow!("the run crashed")));
+            total.inc(1);
+            done.push(result.map_err(|e| {
+                (
+                    e.downcast_ref::<SettingsMismatch>().is_some(),
+                    format!("{object} {strategy} run {r}: {e:#}"),
+                )
+            }));
+        }
+        bar.finish_and_clear();
+        done
+    }
+
+    /// Run `r` of `object` under `strategy`, written where the study keeps it.
+    fn one(
+        &self,
+        conn: &Target,
+        bar: &ProgressBar,
+        object: &str,
+        strategy: &str,
+        r: u32,
+    ) -> anyhow::Result<babbler::study::Run> {
+        let kind = self
+            .catalogue
+            .find(object)
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let strategy_kind: babbler::learner::Strategy =
+            strategy.parse().map_err(anyhow::Error::msg)?;
+        // The run's table, relative to the study's folder, where
+        // `learn_object` writes it.
+        let table = if self.repeat > 1 {
+            format!("{strategy}/run-{r}/{object}.json")
+        } else {
+            format!("{strategy}/{object}.json")
+        };
+        // --resume keeps the runs that finished; one cut off starts over, so
+        // that every run of a study is the run an uninterrupted study makes.
+        let finished = std::fs::read_to_string(self.out.join(&table))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .is_some_and(|t| t["complete"] == true);
+        let plan = Plan {
+            out: self.out.join(strategy),
+            repeat: self.repeat,
+            resume: self.resume && finished,
+            strategy: strategy_kind,
+            ..self.base.clone()
+        };
+        bar.set_prefix(format!("{object} {strategy} {r}"));
+        bar.set_position(0);
+        let notice = bar.clone();
+        let label = format!("{object} {strategy} {r}");
+        let notify = Box::new(move |m: &str| say(&notice, &format!("{label}: {m}")));
+        let progress = RunBar {
+            bar: bar.clone(),
+            offset: self.budget * f64::from(r),
+        };
+        let run = experiment::learn_object(
+            conn,
+            kind,
+            &plan,
+            self.servers.clone(),
+            r,
+            &progress,
+            notify,
+        )?;
+        Ok(babbler::study::Run::of(&run.json, strategy, r, table))
+    }
+}
+
+/// The study's settings from its arguments: objects and strategies sorted,
+/// so that the same plan typed in another order is the same study.
+fn settings_of(a: &StudyArgs, objects: &[ObjectKind]) -> babbler::study::Settings {
     let mut strategies = Vec::new();
     for s in &a.strategies {
         if !strategies.contains(s) {
             strategies.push(*s);
         }
     }
-    // Sorted, so that the same plan typed in another order is the same study.
     let sorted = |mut v: Vec<String>| {
         v.sort();
         v
     };
-    let settings = Settings {
+    babbler::study::Settings {
         objects: sorted(objects.iter().map(|o| o.name().to_string()).collect()),
         strategies: sorted(strategies.iter().map(|s| s.name().to_string()).collect()),
         repeat: a.repeat,
         seed: a.seed,
         sim_minutes: a.sim_minutes,
         learner: a.learner.recorded(),
-    };
+    }
+}
+
+/// The runs the workers made, and what failed.
+fn gathered(
+    handles: Vec<std::thread::JoinHandle<Vec<Result<babbler::study::Run, Failed>>>>,
+) -> (Vec<babbler::study::Run>, Vec<String>, bool) {
+    let mut finished = Vec::new();
+    let mut failed = Vec::new();
+    // A checkpoint made with other settings is a mistake in what was typed.
+    let mut usage = false;
+    for h in handles {
+        match h.join() {
+            Ok(results) => {
+                for r in results {
+                    match r {
+                        Ok(run) => finished.push(run),
+                        Err((mismatch, e)) => {
+                            usage |= mismatch;
+                            failed.push(e);
+                        }
+                    }
+                }
+            }
+            Err(_) => failed.push("a worker crashed".into()),
+        }
+    }
+    (finished, failed, usage)
+}
+
+fn bar_style(template: &str) -> ProgressStyle {
+    ProgressStyle::with_template(template)
+        .expect("a valid template")
+        .progress_chars("=> ")
+}
+
+pub(crate) fn study(
+    connections: &[Target],
+    catalogue: &Catalogue,
+    a: StudyArgs,
+) -> anyhow::Result<()> {
+    use babbler::study as st;
+    let objects = study_objects(catalogue, a.object.as_deref().unwrap_or("all"))?;
+    let settings = settings_of(&a, &objects);
     let all = st::plan(&settings);
     let (shard_text, runs) = match &a.shard {
         Some(text) => {
@@ -108,132 +251,40 @@ pub(crate) fn study(
             String::new()
         },
         objects.len(),
-        strategies.len(),
+        settings.strategies.len(),
         a.repeat,
         count_noun(connections.len(), "server")
     );
     let servers: Vec<String> = connections.iter().map(|c| c.url.clone()).collect();
-    let queue = Arc::new(std::sync::Mutex::new(
-        runs.iter()
-            .cloned()
-            .collect::<std::collections::VecDeque<_>>(),
-    ));
+    let budget = a.sim_minutes * 60.0;
+    let pool = Arc::new(Pool {
+        queue: std::sync::Mutex::new(runs.iter().cloned().collect()),
+        base: a.learner.plan(a.sim_minutes, a.seed, a.out.clone()),
+        servers: servers.clone(),
+        catalogue: catalogue.clone(),
+        out: a.out.clone(),
+        repeat: a.repeat,
+        resume: a.resume,
+        budget,
+    });
     let bars = MultiProgress::new();
     let total = bars.add(ProgressBar::new(runs.len() as u64));
-    total.set_style(
-        ProgressStyle::with_template("{prefix:>24} [{bar:30}] {pos:>5}/{len} runs  {elapsed}")
-            .expect("a valid template")
-            .progress_chars("=> "),
-    );
+    total.set_style(bar_style(
+        "{prefix:>24} [{bar:30}] {pos:>5}/{len} runs  {elapsed}",
+    ));
     total.set_prefix("study");
-    let style = ProgressStyle::with_template("{prefix:>24} [{bar:30}] {pos:>5}/{len} sim s  {msg}")
-        .expect("a valid template")
-        .progress_chars("=> ");
-    let budget = a.sim_minutes * 60.0;
-    let base = Arc::new(a.learner.plan(a.sim_minutes, a.seed, a.out.clone()));
+    let style = bar_style("{prefix:>24} [{bar:30}] {pos:>5}/{len} sim s  {msg}");
     let handles: Vec<_> = (0..jobs)
         .map(|w| {
             let conn = connections[w % connections.len()].clone();
-            let queue = Arc::clone(&queue);
-            let base = Arc::clone(&base);
-            let servers = servers.clone();
+            let pool = Arc::clone(&pool);
             let bar = bars.add(ProgressBar::new(budget.ceil() as u64));
             bar.set_style(style.clone());
             let total = total.clone();
-            let (out, repeat, resume) = (a.out.clone(), a.repeat, a.resume);
-            let catalogue = catalogue.clone();
-            std::thread::spawn(move || {
-                let mut done = Vec::new();
-                loop {
-                    let next = queue.lock().map(|mut q| q.pop_front()).unwrap_or(None);
-                    let Some((object, strategy, r)) = next else {
-                        break;
-                    };
-                    // A panic in one run costs that run only, named.
-                    let attempt =
-                        std::panic::AssertUnwindSafe(|| -> anyhow::Result<babbler::study::Run> {
-                            let kind = catalogue
-                                .find(&object)
-                                .map_err(|e| anyhow::anyhow!("{e}"))?;
-                            let strategy_kind: babbler::learner::Strategy =
-                                strategy.parse().map_err(anyhow::Error::msg)?;
-                            // The run's table, relative to the study's folder,
-                            // where `learn_object` writes it.
-                            let table = if repeat > 1 {
-                                format!("{strategy}/run-{r}/{object}.json")
-                            } else {
-                                format!("{strategy}/{object}.json")
-                            };
-                            // --resume keeps the runs that finished; one cut off
-                            // starts over, so that every run of a study is the
-                            // run an uninterrupted study makes.
-                            let finished = std::fs::read_to_string(out.join(&table))
-                                .ok()
-                                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-                                .is_some_and(|t| t["complete"] == true);
-                            let plan = Plan {
-                                out: out.join(&strategy),
-                                repeat,
-                                resume: resume && finished,
-                                strategy: strategy_kind,
-                                ..(*base).clone()
-                            };
-                            bar.set_prefix(format!("{object} {strategy} {r}"));
-                            bar.set_position(0);
-                            let notice = bar.clone();
-                            let label = format!("{object} {strategy} {r}");
-                            let notify =
-                                Box::new(move |m: &str| say(&notice, &format!("{label}: {m}")));
-                            let progress = RunBar {
-                                bar: bar.clone(),
-                                offset: budget * f64::from(r),
-                            };
-                            let run = experiment::learn_object(
-                                &conn,
-                                kind,
-                                &plan,
-                                servers.clone(),
-                                r,
-                                &progress,
-                                notify,
-                            )?;
-                            Ok(babbler::study::Run::of(&run.json, &strategy, r, table))
-                        });
-                    let result = std::panic::catch_unwind(attempt)
-                        .unwrap_or_else(|_| Err(anyhow::anyhow!("the run crashed")));
-                    total.inc(1);
-                    done.push(result.map_err(|e| {
-                        (
-                            e.downcast_ref::<SettingsMismatch>().is_some(),
-                            format!("{object} {strategy} run {r}: {e:#}"),
-                        )
-                    }));
-                }
-                bar.finish_and_clear();
-                done
-            })
+            std::thread::spawn(move || pool.work(&conn, &bar, &total))
         })
         .collect();
-    let mut finished = Vec::new();
-    let mut failed = Vec::new();
-    // A checkpoint made with other settings is a mistake in what was typed.
-    let mut usage = false;
-    for h in handles {
-        match h.join() {
-            Ok(results) => {
-                for r in results {
-                    match r {
-                        Ok(run) => finished.push(run),
-                        Err((mismatch, e)) => {
-                            usage |= mismatch;
-                            failed.push(e);
-                        }
-                    }
-                }
-            }
-            Err(_) => failed.push("a worker crashed".into()),
-        }
-    }
+    let (finished, failed, usage) = gathered(handles);
     total.finish();
     let study = st::Study::new(settings, vec![shard_text], servers, finished);
     write_study_files(&a.out, &study)?;
