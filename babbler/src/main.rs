@@ -7,7 +7,6 @@ mod cli;
 
 use std::process::ExitCode;
 
-use affordance_world::parse_sequence;
 use anyhow::{Context, bail};
 use babbler::client::Target;
 use babbler::experiment::SettingsMismatch;
@@ -52,75 +51,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         .map_err(|e| Usage(e.to_string()))?;
     let remote = !cli.global.servers.is_empty();
     // Check what was typed before starting anything.
-    match &cli.command {
-        Command::Learn(a) => {
-            if a.object != "all" {
-                check_object(&catalogue, remote, &a.object)?;
-            }
-            check_sim_minutes(a.sim_minutes)?;
-            a.learner.check()?;
-            if let Some(dir) = &a.prior {
-                babbler::prior::read_prior(dir, &a.object).map_err(Usage)?;
-            }
-        }
-        Command::Run(a) => {
-            a.detection.check()?;
-            check_object(&catalogue, remote, &a.object)?;
-            parse_sequence(&a.sequence).map_err(|e| Usage(format!("the sequence: {e}")))?;
-        }
-        Command::Map(a) => {
-            check_object(&catalogue, remote, &a.object)?;
-            a.detection.check()?;
-            babbler::map::parse_sweep(&a.sweep).map_err(|e| Usage(format!("--sweep {e}")))?;
-            parse_sequence(&a.then).map_err(|e| Usage(format!("--then: {e}")))?;
-        }
-        Command::Predict(a) => {
-            check_object(&catalogue, remote, &a.object)?;
-            babbler::prior::read_prior(&a.prior, &a.object).map_err(Usage)?;
-        }
-        Command::Study(a) => {
-            let Some(objects) = &a.object else {
-                bail!(Usage("study needs --object all or --object a,b".into()));
-            };
-            if !remote {
-                study_objects(&catalogue, objects)?;
-            }
-            check_sim_minutes(a.sim_minutes)?;
-            a.learner.check()?;
-            if let Some(s) = &a.shard {
-                babbler::study::parse_shard(s).map_err(|e| Usage(format!("--shard {e}")))?;
-            }
-        }
-        Command::Verify(a) => {
-            if let Some(t) = a.i2_threshold {
-                Detection {
-                    detect: Default::default(),
-                    i2_threshold: t,
-                }
-                .check()?;
-            }
-            if let Some(o) = &a.object {
-                check_object(&catalogue, remote, o)?;
-            }
-        }
-    }
-    if cli.global.ca_cert.is_some() {
-        if cli.global.servers.is_empty() {
-            return Err(Usage(
-                "--ca-cert is for a remote server with TLS: give its --server https://… too".into(),
-            )
-            .into());
-        }
-        for url in &cli.global.servers {
-            affordance_proto::connect::check_ca_cert(url, true, "--ca-cert").map_err(Usage)?;
-        }
-    }
-    let ca_cert = match &cli.global.ca_cert {
-        Some(p) => {
-            Some(std::fs::read(p).with_context(|| format!("reading --ca-cert {}", p.display()))?)
-        }
-        None => None,
-    };
+    cli.command.check(&catalogue, remote)?;
+    let ca_cert = cli.global.ca_cert()?;
     // The embedded server, when no --server is given; it lives as long as
     // this runtime.
     let server_rt = tokio::runtime::Runtime::new().context("starting the runtime")?;

@@ -3,8 +3,8 @@
 
 use std::path::PathBuf;
 
-use affordance_world::{Catalogue, ObjectKind};
-use anyhow::bail;
+use affordance_world::{Catalogue, ObjectKind, parse_sequence};
+use anyhow::{Context, bail};
 use babbler::client::Target;
 use babbler::experiment::{self, Plan};
 use clap::{Args, Parser, Subcommand};
@@ -428,4 +428,119 @@ pub(crate) fn remote_catalogue(connections: &[Target]) -> anyhow::Result<Catalog
         }
     }
     Ok(first.map(|(c, _, _)| c).unwrap_or_default())
+}
+
+impl LearnArgs {
+    /// What was typed, checked before anything starts.
+    pub(crate) fn check(&self, catalogue: &Catalogue, remote: bool) -> anyhow::Result<()> {
+        if self.object != "all" {
+            check_object(catalogue, remote, &self.object)?;
+        }
+        check_sim_minutes(self.sim_minutes)?;
+        self.learner.check()?;
+        if let Some(dir) = &self.prior {
+            babbler::prior::read_prior(dir, &self.object).map_err(Usage)?;
+        }
+        Ok(())
+    }
+}
+
+impl RunArgs {
+    /// What was typed, checked before anything starts.
+    pub(crate) fn check(&self, catalogue: &Catalogue, remote: bool) -> anyhow::Result<()> {
+        self.detection.check()?;
+        check_object(catalogue, remote, &self.object)?;
+        parse_sequence(&self.sequence).map_err(|e| Usage(format!("the sequence: {e}")))?;
+        Ok(())
+    }
+}
+
+impl MapArgs {
+    /// What was typed, checked before anything starts.
+    pub(crate) fn check(&self, catalogue: &Catalogue, remote: bool) -> anyhow::Result<()> {
+        check_object(catalogue, remote, &self.object)?;
+        self.detection.check()?;
+        babbler::map::parse_sweep(&self.sweep).map_err(|e| Usage(format!("--sweep {e}")))?;
+        parse_sequence(&self.then).map_err(|e| Usage(format!("--then: {e}")))?;
+        Ok(())
+    }
+}
+
+impl PredictArgs {
+    /// What was typed, checked before anything starts.
+    pub(crate) fn check(&self, catalogue: &Catalogue, remote: bool) -> anyhow::Result<()> {
+        check_object(catalogue, remote, &self.object)?;
+        babbler::prior::read_prior(&self.prior, &self.object).map_err(Usage)?;
+        Ok(())
+    }
+}
+
+impl StudyArgs {
+    /// What was typed, checked before anything starts.
+    pub(crate) fn check(&self, catalogue: &Catalogue, remote: bool) -> anyhow::Result<()> {
+        let Some(objects) = &self.object else {
+            bail!(Usage("study needs --object all or --object a,b".into()));
+        };
+        if !remote {
+            crate::cli::study::study_objects(catalogue, objects)?;
+        }
+        check_sim_minutes(self.sim_minutes)?;
+        self.learner.check()?;
+        if let Some(s) = &self.shard {
+            babbler::study::parse_shard(s).map_err(|e| Usage(format!("--shard {e}")))?;
+        }
+        Ok(())
+    }
+}
+
+impl VerifyArgs {
+    /// What was typed, checked before anything starts.
+    pub(crate) fn check(&self, catalogue: &Catalogue, remote: bool) -> anyhow::Result<()> {
+        if let Some(t) = self.i2_threshold {
+            Detection {
+                detect: Default::default(),
+                i2_threshold: t,
+            }
+            .check()?;
+        }
+        if let Some(o) = &self.object {
+            check_object(catalogue, remote, o)?;
+        }
+        Ok(())
+    }
+}
+
+impl Command {
+    /// The command's arguments, checked before anything starts (a mistake
+    /// is a [`Usage`] error: exit 2).
+    pub(crate) fn check(&self, catalogue: &Catalogue, remote: bool) -> anyhow::Result<()> {
+        match self {
+            Command::Learn(a) => a.check(catalogue, remote),
+            Command::Run(a) => a.check(catalogue, remote),
+            Command::Map(a) => a.check(catalogue, remote),
+            Command::Predict(a) => a.check(catalogue, remote),
+            Command::Study(a) => a.check(catalogue, remote),
+            Command::Verify(a) => a.check(catalogue, remote),
+        }
+    }
+}
+
+impl Global {
+    /// The `--ca-cert` file's bytes, checked against the servers given.
+    pub(crate) fn ca_cert(&self) -> anyhow::Result<Option<Vec<u8>>> {
+        let Some(path) = &self.ca_cert else {
+            return Ok(None);
+        };
+        if self.servers.is_empty() {
+            bail!(Usage(
+                "--ca-cert is for a remote server with TLS: give its --server https://… too".into(),
+            ));
+        }
+        for url in &self.servers {
+            affordance_proto::connect::check_ca_cert(url, true, "--ca-cert").map_err(Usage)?;
+        }
+        let bytes =
+            std::fs::read(path).with_context(|| format!("reading --ca-cert {}", path.display()))?;
+        Ok(Some(bytes))
+    }
 }
