@@ -243,6 +243,41 @@ async fn accept_loop(
     }
 }
 
+/// Closes sessions idle for longer than `timeout`, for ever.
+async fn expire_idle(sessions: Arc<Sessions>, timeout: Duration) {
+    let mut tick = tokio::time::interval(
+        (timeout / 4).clamp(Duration::from_millis(10), Duration::from_secs(5)),
+    );
+    loop {
+        tick.tick().await;
+        let n = sessions.expire(timeout);
+        if n > 0 {
+            tracing::info!(expired = n, "closed idle sessions");
+        }
+    }
+}
+
+/// Gives kept responses' frames back to `budget` after the retry window,
+/// for ever.
+async fn release_kept_frames(budget: crate::service::FrameBudget) {
+    let window = crate::service::RETRY_WINDOW;
+    let mut tick = tokio::time::interval(window / 12);
+    loop {
+        tick.tick().await;
+        let n = budget.release_older_than(window);
+        if n > 0 {
+            tracing::debug!(released = n, "let go kept responses' frames");
+        }
+    }
+}
+
+/// Reflection over the simulator's and health's descriptors.
+fn reflection() -> tonic_reflection::server::Builder<'static> {
+    tonic_reflection::server::Builder::configure()
+        .register_encoded_file_descriptor_set(affordance_proto::FILE_DESCRIPTOR_SET)
+        .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
+}
+
 /// Serves on `listener` until `shutdown` completes, then drains in-flight
 /// requests and returns.
 pub async fn serve(
@@ -255,21 +290,7 @@ pub async fn serve(
     }
     let sessions = Arc::new(Sessions::new(config.max_sessions));
 
-    // Idle sessions expire.
-    let expiring = Arc::clone(&sessions);
-    let timeout = config.idle_timeout;
-    let reaper = tokio::spawn(async move {
-        let mut tick = tokio::time::interval(
-            (timeout / 4).clamp(Duration::from_millis(10), Duration::from_secs(5)),
-        );
-        loop {
-            tick.tick().await;
-            let n = expiring.expire(timeout);
-            if n > 0 {
-                tracing::info!(expired = n, "closed idle sessions");
-            }
-        }
-    });
+    let reaper = tokio::spawn(expire_idle(Arc::clone(&sessions), config.idle_timeout));
 
     let metrics = Arc::new(Metrics::default());
     let service =
@@ -277,19 +298,7 @@ pub async fn serve(
             .with_catalogue(config.catalogue.clone())
             .with_metrics(Arc::clone(&metrics))
             .with_exit_after(config.exit_after_behaviors);
-    // Kept responses' frames go back to the budget after the retry window.
-    let budget = service.frame_budget();
-    let window = crate::service::RETRY_WINDOW;
-    let releaser = tokio::spawn(async move {
-        let mut tick = tokio::time::interval(window / 12);
-        loop {
-            tick.tick().await;
-            let n = budget.release_older_than(window);
-            if n > 0 {
-                tracing::debug!(released = n, "let go kept responses' frames");
-            }
-        }
-    });
+    let releaser = tokio::spawn(release_kept_frames(service.frame_budget()));
     let metrics_task = match config.metrics {
         Some(addr) => {
             let listener = crate::metrics::bind(addr).await?;
@@ -322,11 +331,6 @@ pub async fn serve(
         .set_serving::<SimulatorServer<SimulatorService>>()
         .await;
     // Both reflection versions: grpcio's Python client still asks v1alpha.
-    let reflection = || {
-        tonic_reflection::server::Builder::configure()
-            .register_encoded_file_descriptor_set(affordance_proto::FILE_DESCRIPTOR_SET)
-            .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
-    };
     let reflection_v1 = reflection().build_v1()?;
     let reflection_v1alpha = reflection().build_v1alpha()?;
 
