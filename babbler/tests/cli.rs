@@ -416,6 +416,30 @@ fn server_process(port: u16, exit_after: Option<u64>) -> std::process::Child {
     child
 }
 
+/// Starts `first`'s server again on `port` each time it crashes, `times`
+/// times (each crashing again after `exit_after` behaviors, but the last,
+/// which stays up): the crashes counted, and the last server.
+fn restarted(
+    first: std::process::Child,
+    port: u16,
+    times: u32,
+    exit_after: u64,
+) -> std::thread::JoinHandle<(u32, std::process::Child)> {
+    std::thread::spawn(move || {
+        let mut server = first;
+        let mut crashes = 0;
+        while crashes < times {
+            let status = server.wait().unwrap();
+            if status.code() != Some(86) {
+                break;
+            }
+            crashes += 1;
+            server = server_process(port, (crashes < times).then_some(exit_after));
+        }
+        (crashes, server)
+    })
+}
+
 #[test]
 fn a_run_whose_server_crashes_three_times_writes_the_undisturbed_runs_table() {
     let learn_on = |port: u16, out: &Path| {
@@ -452,19 +476,7 @@ fn a_run_whose_server_crashes_three_times_writes_the_undisturbed_runs_table() {
     let crashed = temp_dir("crashed");
     let child = learn_on(port, &crashed);
     // Each crashed server is started again; the last stays up.
-    let supervisor = std::thread::spawn(move || {
-        let mut server = first;
-        let mut crashes = 0;
-        while crashes < 3 {
-            let status = server.wait().unwrap();
-            if status.code() != Some(86) {
-                break;
-            }
-            crashes += 1;
-            server = server_process(port, (crashes < 3).then_some(quarter));
-        }
-        (crashes, server)
-    });
+    let supervisor = restarted(first, port, 3, quarter);
     let output = child.wait_with_output().unwrap();
     let (crashes, mut last) = supervisor.join().unwrap();
     let _ = last.kill();
@@ -525,19 +537,7 @@ fn a_study_over_two_servers_one_of_which_crashes_writes_the_undisturbed_study() 
     let (p1, p2) = (free_port(), free_port());
     let first = server_process(p1, Some(40));
     let mut steady = server_process(p2, None);
-    let supervisor = std::thread::spawn(move || {
-        let mut server = first;
-        let mut crashes = 0;
-        while crashes < 2 {
-            let status = server.wait().unwrap();
-            if status.code() != Some(86) {
-                break;
-            }
-            crashes += 1;
-            server = server_process(p1, (crashes < 2).then_some(40));
-        }
-        (crashes, server)
-    });
+    let supervisor = restarted(first, p1, 2, 40);
     let (u1, u2) = (
         format!("http://127.0.0.1:{p1}"),
         format!("http://127.0.0.1:{p2}"),

@@ -37,6 +37,17 @@ fn with_token<T>(message: T) -> Request<T> {
     r
 }
 
+/// `n` clients, each on a connection of its own, that have made a call.
+async fn callers(server: &TestServer, n: usize) -> Vec<SimulatorClient<Channel>> {
+    let mut held = Vec::new();
+    for _ in 0..n {
+        let mut c = server.client().await;
+        c.get_spec(v1::GetSpecRequest {}).await.unwrap();
+        held.push(c);
+    }
+    held
+}
+
 async fn healthy(server: &TestServer) -> bool {
     let mut health = HealthClient::new(channel(server).await);
     matches!(
@@ -122,12 +133,7 @@ async fn past_the_cap_a_client_is_answered_at_once_and_health_still_is() {
     })
     .await;
     // Two clients that have called hold their places.
-    let mut held = Vec::new();
-    for _ in 0..2 {
-        let mut c = server.client().await;
-        c.get_spec(v1::GetSpecRequest {}).await.unwrap();
-        held.push(c);
-    }
+    let mut held = callers(&server, 2).await;
     let t = Instant::now();
     let mut late = server.client().await;
     let e = late.get_spec(v1::GetSpecRequest {}).await.unwrap_err();
@@ -167,12 +173,7 @@ async fn the_per_peer_cap_answers_at_once_and_names_itself() {
         ..Default::default()
     })
     .await;
-    let mut held = Vec::new();
-    for _ in 0..2 {
-        let mut c = server.client().await;
-        c.get_spec(v1::GetSpecRequest {}).await.unwrap();
-        held.push(c);
-    }
+    let _held = callers(&server, 2).await;
     let e = server
         .client()
         .await
