@@ -8,10 +8,10 @@
 
 use std::time::Duration;
 
-use affordance_proto::connect::{ConnectError, tls_failure};
+use affordance_proto::connect::{ConnectError, Failing};
 use affordance_proto::v1::{self, step_request::Action};
 use affordance_world::{Behavior, Outcome};
-use tonic::{Code, Status};
+use tonic::Status;
 
 use crate::learner::{Env, EnvError, StepData};
 
@@ -31,16 +31,7 @@ impl From<ConnectError> for EnvError {
 /// or the session is still busy with the call's first try. Not a refused
 /// certificate or a failed handshake, which fail the same way every time.
 pub fn transient(s: &Status) -> bool {
-    let retryable = match s.code() {
-        Code::Unavailable | Code::Cancelled | Code::Aborted => true,
-        // A connection cut under a call.
-        Code::Unknown => {
-            let m = s.message();
-            m.contains("transport") || m.contains("connection") || m.contains("h2 protocol")
-        }
-        _ => false,
-    };
-    retryable && tls_failure(s, "--ca-cert").is_none()
+    Failing::of(s, "--ca-cert").retryable()
 }
 
 /// Runs `call` until it succeeds, fails for good, or the retries run out.
@@ -101,22 +92,21 @@ pub fn outcome_of(value: i32) -> Option<Outcome> {
 
 /// The error of rpc `what` that failed with `s`, by its cause.
 pub fn env_error(what: &str, url: &str, s: Status) -> EnvError {
-    if let Some(advice) = tls_failure(&s, "--ca-cert") {
-        return EnvError::Certificate(format!("{what} on {url}: {advice}"));
-    }
     let m = format!("{what} on {url}: {} ({:?})", s.message(), s.code());
-    match s.code() {
-        Code::NotFound => EnvError::SessionLost(m),
-        Code::Unavailable | Code::Cancelled | Code::Aborted | Code::Unknown => {
-            EnvError::Unavailable(format!(
-                "{m}; is sim-server running there? (tried again for about a minute)"
-            ))
-        }
-        Code::Unauthenticated | Code::PermissionDenied => EnvError::Unauthenticated(format!(
+    match Failing::of(&s, "--ca-cert") {
+        Failing::Certificate(advice) => EnvError::Certificate(format!("{what} on {url}: {advice}")),
+        Failing::SessionGone => EnvError::SessionLost(m),
+        Failing::Unreachable | Failing::SessionBusy => EnvError::Unavailable(format!(
+            "{m}; is sim-server running there? (tried again for about a minute)"
+        )),
+        Failing::TimedOut => EnvError::Unavailable(format!(
+            "{m}: no answer within the call's deadline; is the server overloaded or hung?"
+        )),
+        Failing::Unauthenticated => EnvError::Unauthenticated(format!(
             "{m}: give the server's token with --token (or SIM_SERVER_TOKEN)"
         )),
-        Code::InvalidArgument | Code::OutOfRange => EnvError::InvalidArgument(m),
-        _ => EnvError::Other(m),
+        Failing::InvalidArgument => EnvError::InvalidArgument(m),
+        Failing::Exhausted | Failing::Precondition | Failing::Other => EnvError::Other(m),
     }
 }
 

@@ -344,3 +344,106 @@ mod tests {
         );
     }
 }
+
+/// What a failed call's status means to a client: one reading for every
+/// client of this project (the babbler and the Python package map it to
+/// their own errors).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Failing {
+    /// The TLS handshake refused the server's certificate: what to do.
+    Certificate(String),
+    /// The server is down, restarting, at its connection caps, or the
+    /// connection was cut (UNAVAILABLE, CANCELLED, a transport error).
+    Unreachable,
+    /// No answer within the call's deadline (DEADLINE_EXCEEDED).
+    TimedOut,
+    /// The session is running another request (ABORTED).
+    SessionBusy,
+    /// No token, or the wrong one (UNAUTHENTICATED, PERMISSION_DENIED).
+    Unauthenticated,
+    /// The request is wrong (INVALID_ARGUMENT, OUT_OF_RANGE).
+    InvalidArgument,
+    /// No such session: closed, expired, or the server restarted (NOT_FOUND).
+    SessionGone,
+    /// Sessions, frames or threads used up (RESOURCE_EXHAUSTED).
+    Exhausted,
+    /// The session cannot do it now (FAILED_PRECONDITION).
+    Precondition,
+    /// Anything else (INTERNAL, UNIMPLEMENTED, …).
+    Other,
+}
+
+impl Failing {
+    /// How `s` reads; `ca_option` names the client's CA option in the
+    /// certificate's advice.
+    pub fn of(s: &Status, ca_option: &str) -> Failing {
+        use tonic::Code;
+        if let Some(advice) = tls_failure(s, ca_option) {
+            return Failing::Certificate(advice);
+        }
+        match s.code() {
+            Code::Unavailable | Code::Cancelled => Failing::Unreachable,
+            // A connection cut under a call.
+            Code::Unknown => {
+                let m = s.message();
+                if m.contains("transport") || m.contains("connection") || m.contains("h2 protocol")
+                {
+                    Failing::Unreachable
+                } else {
+                    Failing::Other
+                }
+            }
+            Code::DeadlineExceeded => Failing::TimedOut,
+            Code::Aborted => Failing::SessionBusy,
+            Code::Unauthenticated | Code::PermissionDenied => Failing::Unauthenticated,
+            Code::InvalidArgument | Code::OutOfRange => Failing::InvalidArgument,
+            Code::NotFound => Failing::SessionGone,
+            Code::ResourceExhausted => Failing::Exhausted,
+            Code::FailedPrecondition => Failing::Precondition,
+            _ => Failing::Other,
+        }
+    }
+
+    /// Whether the same call, with the same request id, may succeed when
+    /// tried again: the server was unreachable, or the session was still
+    /// busy with the call's first try. A deadline already waited its time.
+    pub fn retryable(&self) -> bool {
+        matches!(self, Failing::Unreachable | Failing::SessionBusy)
+    }
+}
+
+#[cfg(test)]
+mod failing_tests {
+    use super::Failing;
+    use tonic::{Code, Status};
+
+    #[test]
+    fn every_status_reads_one_way_and_only_unreachable_or_busy_is_retried() {
+        let cases = [
+            (Code::Unavailable, Failing::Unreachable),
+            (Code::Cancelled, Failing::Unreachable),
+            (Code::DeadlineExceeded, Failing::TimedOut),
+            (Code::Aborted, Failing::SessionBusy),
+            (Code::Unauthenticated, Failing::Unauthenticated),
+            (Code::PermissionDenied, Failing::Unauthenticated),
+            (Code::InvalidArgument, Failing::InvalidArgument),
+            (Code::OutOfRange, Failing::InvalidArgument),
+            (Code::NotFound, Failing::SessionGone),
+            (Code::ResourceExhausted, Failing::Exhausted),
+            (Code::FailedPrecondition, Failing::Precondition),
+            (Code::Internal, Failing::Other),
+            (Code::Unknown, Failing::Other),
+        ];
+        for (code, reading) in cases {
+            let f = Failing::of(&Status::new(code, "why"), "--ca-cert");
+            assert_eq!(f, reading, "{code:?}");
+            assert_eq!(
+                f.retryable(),
+                matches!(code, Code::Unavailable | Code::Cancelled | Code::Aborted),
+                "{code:?}"
+            );
+        }
+        let cut = Status::unknown("transport error");
+        assert_eq!(Failing::of(&cut, "--ca-cert"), Failing::Unreachable);
+    }
+}

@@ -7,7 +7,7 @@
 use pyo3::PyErr;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
-use tonic::{Code, Status};
+use tonic::Status;
 
 /// Why a call failed; each cause has its exception class.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -78,18 +78,18 @@ impl Failure {
 
     /// The failure of rpc `what` on the server at `url`, by its status code.
     pub fn from_status(what: &str, url: &str, s: &Status) -> Self {
-        if let Some(advice) = affordance_proto::connect::tls_failure(s, "ca_cert") {
-            return Failure::new(Cause::Certificate, format!("{what} on {url}: {advice}"));
-        }
-        let cause = match s.code() {
-            Code::Unavailable | Code::Cancelled | Code::DeadlineExceeded => Cause::Connection,
-            Code::Unknown if s.message().contains("transport") => Cause::Connection,
-            Code::Unauthenticated | Code::PermissionDenied => Cause::Authentication,
-            Code::InvalidArgument | Code::OutOfRange => Cause::InvalidArgument,
-            Code::NotFound => Cause::SessionNotFound,
-            Code::ResourceExhausted => Cause::ServerBusy,
-            Code::FailedPrecondition => Cause::Simulation,
-            _ => Cause::Other,
+        use affordance_proto::connect::Failing;
+        let cause = match Failing::of(s, "ca_cert") {
+            Failing::Certificate(advice) => {
+                return Failure::new(Cause::Certificate, format!("{what} on {url}: {advice}"));
+            }
+            Failing::Unreachable | Failing::TimedOut => Cause::Connection,
+            Failing::Unauthenticated => Cause::Authentication,
+            Failing::InvalidArgument => Cause::InvalidArgument,
+            Failing::SessionGone => Cause::SessionNotFound,
+            Failing::Exhausted | Failing::SessionBusy => Cause::ServerBusy,
+            Failing::Precondition => Cause::Simulation,
+            Failing::Other => Cause::Other,
         };
         let message = match cause {
             Cause::Connection => format!(
@@ -121,6 +121,7 @@ impl From<Failure> for PyErr {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tonic::Code;
 
     #[test]
     fn status_codes_map_to_causes() {
@@ -131,7 +132,9 @@ mod tests {
             (Code::NotFound, Cause::SessionNotFound),
             (Code::ResourceExhausted, Cause::ServerBusy),
             (Code::FailedPrecondition, Cause::Simulation),
-            (Code::Aborted, Cause::Other),
+            (Code::Aborted, Cause::ServerBusy),
+            (Code::DeadlineExceeded, Cause::Connection),
+            (Code::Internal, Cause::Other),
         ];
         for (code, cause) in cases {
             let f = Failure::from_status("Step", "http://h:1", &Status::new(code, "why"));

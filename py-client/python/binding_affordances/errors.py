@@ -47,7 +47,9 @@ class SessionNotFoundError(BindingAffordancesError, LookupError):
 
 
 class ServerBusyError(BindingAffordancesError):
-    """The server holds as many sessions as it may (its ``--max-sessions``)."""
+    """The server or the session is busy: it holds as many sessions as it may
+    (its ``--max-sessions``), its frame budget is spent, or the session was
+    still running another request after the client's retries."""
 
 
 class SimulationError(BindingAffordancesError, RuntimeError):
