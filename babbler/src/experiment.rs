@@ -226,6 +226,141 @@ pub fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// How run `seed` of `plan` is made, on a server of `spec`.
+fn provenance_of(
+    plan: &Plan,
+    perception: &Perception,
+    spec: &affordance_proto::v1::Spec,
+    seed: u64,
+    servers: Vec<String>,
+) -> Provenance {
+    Provenance {
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        seed,
+        base_seed: plan.seed,
+        budget_sim_seconds: plan.budget_sim_seconds,
+        max_len: plan.max_len,
+        excursion: plan.excursion,
+        retests: plan.retests,
+        min_reproduction: plan.min_reproduction,
+        epsilon_cm: perception.epsilon * 100.0,
+        moved_threshold_cm: perception.moved_threshold * 100.0,
+        i2_threshold: perception.i2_threshold,
+        detect: perception.detect.name().to_string(),
+        sample_every: plan.sample_every,
+        dt: spec.dt,
+        server_version: spec.version.clone(),
+        solver: solver_text(spec),
+        arm: arm_text(spec),
+        materials: materials_text(spec),
+        servers,
+        prior: plan.prior.as_ref().map(|p| p.display().to_string()),
+        strategy: plan.strategy.name().to_string(),
+        parameters: plan.parameters.name().to_string(),
+        parameter_ranges: (plan.parameters == crate::parameters::Parameters::Continuous)
+            .then(crate::parameters::ranges),
+    }
+}
+
+/// The sequences `--prior` predicts to bind on `name`, with the familiar
+/// object each comes from (none without `--prior`).
+fn prior_sequences(
+    plan: &Plan,
+    name: &str,
+    shape: Option<&Shape>,
+    progress: &dyn Progress,
+) -> anyhow::Result<Vec<(Vec<Behavior>, String)>> {
+    Ok(match (&plan.prior, shape) {
+        (Some(dir), Some(shape)) => {
+            let (familiar, without) =
+                crate::prior::read_prior(dir, name).map_err(anyhow::Error::msg)?;
+            if !without.is_empty() {
+                progress.notice(&format!(
+                    "{name}: --prior passes over tables without a shape: {}",
+                    without.join(", ")
+                ));
+            }
+            crate::prior::predict(shape, &familiar)
+                .into_iter()
+                .map(|p| {
+                    parse_sequence(&p.sequence.join(" "))
+                        .map(|s| (s, p.from))
+                        .map_err(|e| anyhow::anyhow!("{e}"))
+                })
+                .collect::<anyhow::Result<Vec<_>>>()?
+        }
+        (Some(_), None) => {
+            bail!("{name}: the first observation shows no object to relate to --prior")
+        }
+        _ => Vec::new(),
+    })
+}
+
+/// Where a run starts: done already, or from its checkpoint's table and
+/// counts (or an empty table).
+enum Resumed {
+    Done(Box<ObjectRun>),
+    From(Box<(Table, Counts)>),
+}
+
+/// With `--resume`, the checkpoint at `json_path` if there is one: refused
+/// (a `SettingsMismatch`) when made with other settings than `provenance`'s.
+fn resumed(
+    plan: &Plan,
+    name: &str,
+    json_path: &Path,
+    provenance: &Provenance,
+    perception: &Perception,
+    progress: &dyn Progress,
+) -> anyhow::Result<Resumed> {
+    Ok(match (plan.resume, std::fs::read_to_string(json_path)) {
+        (true, Ok(text)) => {
+            let saved: TableJson = serde_json::from_str(&text)
+                .with_context(|| format!("reading the checkpoint {}", json_path.display()))?;
+            let p = &saved.provenance;
+            let differing = p.settings_differing_from(provenance);
+            if !differing.is_empty() {
+                bail!(SettingsMismatch(format!(
+                    "{}: the checkpoint was made with other settings ({} differ; it has seed {}, --detect {}, --i2-threshold {}, --max-len {}, --excursion {}, --sample-every {}, {} simulated s, --retests {}, --min-reproduction {}, --prior {}, --strategy {}, --parameters {}); resume with the same ones, or start afresh in another --out",
+                    json_path.display(),
+                    differing.join(", "),
+                    p.seed,
+                    p.detect,
+                    p.i2_threshold,
+                    p.max_len,
+                    p.excursion,
+                    p.sample_every,
+                    p.budget_sim_seconds,
+                    p.retests,
+                    p.min_reproduction,
+                    p.prior.as_deref().unwrap_or("none"),
+                    p.strategy,
+                    p.parameters
+                )));
+            }
+            if saved.complete {
+                progress.status(format!("done earlier: {} entries", saved.entries.len()));
+                let (table, _) = saved.table().map_err(anyhow::Error::msg)?;
+                return Ok(Resumed::Done(Box::new(ObjectRun {
+                    json: saved,
+                    table,
+                    wall: 0.0,
+                })));
+            }
+            progress.notice(&format!(
+                "{name}: resuming with {} candidates after {:.0} simulated s",
+                saved.entries.len() + saved.candidates.len(),
+                saved.sim_seconds
+            ));
+            Resumed::From(Box::new(saved.table().map_err(anyhow::Error::msg)?))
+        }
+        _ => Resumed::From(Box::new((
+            Table::new(perception.layout.frame_names()),
+            Counts::default(),
+        ))),
+    })
+}
+
 /// Checkpoints: after every new candidate and every this many behaviors.
 const CHECKPOINT_EVERY: u64 = 500;
 
@@ -254,92 +389,16 @@ pub fn learn_object(
     let done_before = plan.budget_sim_seconds * f64::from(run);
     let (mut env, perception, spec) =
         open_session(conn, name, seed, plan.sample_every, plan.detection, notify)?;
-    let provenance = Provenance {
-        version: env!("CARGO_PKG_VERSION").to_string(),
-        seed,
-        base_seed: plan.seed,
-        budget_sim_seconds: plan.budget_sim_seconds,
-        max_len: plan.max_len,
-        excursion: plan.excursion,
-        retests: plan.retests,
-        min_reproduction: plan.min_reproduction,
-        epsilon_cm: perception.epsilon * 100.0,
-        moved_threshold_cm: perception.moved_threshold * 100.0,
-        i2_threshold: perception.i2_threshold,
-        detect: perception.detect.name().to_string(),
-        sample_every: plan.sample_every,
-        dt: spec.dt,
-        server_version: spec.version.clone(),
-        solver: solver_text(&spec),
-        arm: arm_text(&spec),
-        materials: materials_text(&spec),
-        servers,
-        prior: plan.prior.as_ref().map(|p| p.display().to_string()),
-        strategy: plan.strategy.name().to_string(),
-        parameters: plan.parameters.name().to_string(),
-        parameter_ranges: (plan.parameters == crate::parameters::Parameters::Continuous)
-            .then(crate::parameters::ranges),
-    };
+    let provenance = provenance_of(plan, &perception, &spec, seed, servers);
     let (values, corners) = env.first_observation();
     let shape = Shape::from_observation(&perception.layout, values, corners);
 
     // Resume from a checkpoint: its entries and what it had used.
-    let (mut table, counts) = match (plan.resume, std::fs::read_to_string(&json_path)) {
-        (true, Ok(text)) => {
-            let saved: TableJson = serde_json::from_str(&text)
-                .with_context(|| format!("reading the checkpoint {}", json_path.display()))?;
-            let p = &saved.provenance;
-            let same = p.detect == provenance.detect
-                && p.retests == provenance.retests
-                && p.min_reproduction == provenance.min_reproduction
-                && p.i2_threshold == provenance.i2_threshold
-                && p.max_len == provenance.max_len
-                && p.excursion == provenance.excursion
-                && p.seed == provenance.seed
-                && p.sample_every == provenance.sample_every
-                && p.budget_sim_seconds == provenance.budget_sim_seconds
-                && p.prior == provenance.prior
-                && p.strategy == provenance.strategy
-                && p.parameters == provenance.parameters;
-            if !same {
-                bail!(SettingsMismatch(format!(
-                    "{}: the checkpoint was made with other settings (seed {}, --detect {}, --i2-threshold {}, --max-len {}, --excursion {}, --sample-every {}, {} simulated s, --retests {}, --min-reproduction {}, --prior {}, --strategy {}, --parameters {}); resume with the same ones, or start afresh in another --out",
-                    json_path.display(),
-                    p.seed,
-                    p.detect,
-                    p.i2_threshold,
-                    p.max_len,
-                    p.excursion,
-                    p.sample_every,
-                    p.budget_sim_seconds,
-                    p.retests,
-                    p.min_reproduction,
-                    p.prior.as_deref().unwrap_or("none"),
-                    p.strategy,
-                    p.parameters
-                )));
-            }
-            if saved.complete {
-                progress.status(format!("done earlier: {} entries", saved.entries.len()));
-                let (table, _) = saved.table().map_err(anyhow::Error::msg)?;
-                return Ok(ObjectRun {
-                    json: saved,
-                    table,
-                    wall: 0.0,
-                });
-            }
-            progress.notice(&format!(
-                "{name}: resuming with {} candidates after {:.0} simulated s",
-                saved.entries.len() + saved.candidates.len(),
-                saved.sim_seconds
-            ));
-            saved.table().map_err(anyhow::Error::msg)?
-        }
-        _ => (
-            Table::new(perception.layout.frame_names()),
-            Counts::default(),
-        ),
-    };
+    let (mut table, counts) =
+        match resumed(plan, name, &json_path, &provenance, &perception, progress)? {
+            Resumed::Done(run) => return Ok(*run),
+            Resumed::From(fresh) => *fresh,
+        };
     table.min_reproduction = plan.min_reproduction;
     let config = LearnerConfig {
         seed,
@@ -353,30 +412,7 @@ pub fn learn_object(
     let mut learner = Learner::new(config, &perception, counts);
     let mut checkpoint_error = None;
     let mut last_checkpoint = 0u64;
-    let prior = match (&plan.prior, &shape) {
-        (Some(dir), Some(shape)) => {
-            let (familiar, without) =
-                crate::prior::read_prior(dir, name).map_err(anyhow::Error::msg)?;
-            if !without.is_empty() {
-                progress.notice(&format!(
-                    "{name}: --prior passes over tables without a shape: {}",
-                    without.join(", ")
-                ));
-            }
-            crate::prior::predict(shape, &familiar)
-                .into_iter()
-                .map(|p| {
-                    parse_sequence(&p.sequence.join(" "))
-                        .map(|s| (s, p.from))
-                        .map_err(|e| anyhow::anyhow!("{e}"))
-                })
-                .collect::<anyhow::Result<Vec<_>>>()?
-        }
-        (Some(_), None) => {
-            bail!("{name}: the first observation shows no object to relate to --prior")
-        }
-        _ => Vec::new(),
-    };
+    let prior = prior_sequences(plan, name, shape.as_ref(), progress)?;
     let mut on_event = |event: &Event, table: &Table, counts: &Counts| {
         progress.position(done_before + counts.used);
         progress.status(format!(

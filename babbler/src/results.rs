@@ -378,6 +378,40 @@ pub struct MergedEntries {
     pub runs: usize,
 }
 
+impl Provenance {
+    /// The run settings (the flags that decide what a run finds) in which
+    /// `self` and `other` differ, by flag name; empty when a checkpoint of
+    /// one may be resumed with the other. Versions, the solver and the
+    /// servers are what the run met, not settings, and are not compared.
+    pub fn settings_differing_from(&self, other: &Provenance) -> Vec<&'static str> {
+        let mut differ = Vec::new();
+        let mut check = |same: bool, flag: &'static str| {
+            if !same {
+                differ.push(flag);
+            }
+        };
+        check(self.seed == other.seed, "--seed");
+        check(self.detect == other.detect, "--detect");
+        check(self.i2_threshold == other.i2_threshold, "--i2-threshold");
+        check(self.max_len == other.max_len, "--max-len");
+        check(self.excursion == other.excursion, "--excursion");
+        check(self.sample_every == other.sample_every, "--sample-every");
+        check(
+            self.budget_sim_seconds == other.budget_sim_seconds,
+            "--sim-minutes",
+        );
+        check(self.retests == other.retests, "--retests");
+        check(
+            self.min_reproduction == other.min_reproduction,
+            "--min-reproduction",
+        );
+        check(self.prior == other.prior, "--prior");
+        check(self.strategy == other.strategy, "--strategy");
+        check(self.parameters == other.parameters, "--parameters");
+        differ
+    }
+}
+
 impl TableJson {
     /// The JSON form of `table`.
     pub fn new(
@@ -680,6 +714,20 @@ pub fn per_frame<T>(frames: &[String], values: impl IntoIterator<Item = T>) -> B
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn provenance_names_the_settings_two_runs_differ_in() {
+        let a = provenance(5);
+        assert!(a.settings_differing_from(&a).is_empty());
+        let mut b = provenance(3);
+        b.strategy = "progress".into();
+        b.servers = vec!["http://elsewhere:1".into()];
+        b.solver = "another".into();
+        assert_eq!(
+            a.settings_differing_from(&b),
+            vec!["--retests", "--strategy"]
+        );
+    }
     use crate::report::markdown_report;
     use crate::table::tests::{judged, seq};
 
