@@ -316,6 +316,50 @@ impl<'a> Learner<'a> {
         self.run_from_here(env, window)
     }
 
+    /// After a binding at the end of `history`: replays its test windows
+    /// from h0, shortest first, on the budget, and records the first that
+    /// binds again. The window the last replay ran, if the world goes on
+    /// from it (`None`: a replay found the object lost or the session gone,
+    /// and the walk starts again from h0).
+    fn shortest_reproduction(
+        &mut self,
+        env: &mut dyn Env,
+        table: &mut Table,
+        history: &[Behavior],
+        on_event: &mut dyn FnMut(&Event, &Table, &Counts),
+    ) -> Result<Option<Vec<Behavior>>, EnvError> {
+        let windows: Vec<Vec<Behavior>> = test_windows(history, self.config.max_len)
+            .into_iter()
+            .map(|w| w.to_vec())
+            .collect();
+        let mut after = None;
+        for w in windows {
+            if self.counts.used >= self.config.budget {
+                break;
+            }
+            self.counts.tests += 1;
+            let lost = self.counts.sessions_lost;
+            match self.replay(env, &w)? {
+                None => {
+                    // A lost session's new world is placed already.
+                    if self.counts.sessions_lost == lost {
+                        self.new_placement(env)?;
+                    }
+                    return Ok(None);
+                }
+                Some(j) => {
+                    after = Some(w.clone());
+                    if j.bound() {
+                        table.record(&w, &j, self.counts.used);
+                        on_event(&Event::Entry, table, &self.counts);
+                        break;
+                    }
+                }
+            }
+        }
+        Ok(after)
+    }
+
     /// Babbles until the budget is spent, recording candidates in `table`.
     pub fn learn(
         &mut self,
@@ -395,36 +439,7 @@ impl<'a> Learner<'a> {
                 .first_binding
                 .get_or_insert(self.counts.behaviors);
             // The binding is seen: find the shortest sequence that reproduces it.
-            let windows: Vec<Vec<Behavior>> = test_windows(&history, self.config.max_len)
-                .into_iter()
-                .map(|w| w.to_vec())
-                .collect();
-            let mut after = None;
-            for w in windows {
-                if self.counts.used >= self.config.budget {
-                    break;
-                }
-                self.counts.tests += 1;
-                let lost = self.counts.sessions_lost;
-                match self.replay(env, &w)? {
-                    None => {
-                        // A lost session's new world is placed already.
-                        if self.counts.sessions_lost == lost {
-                            self.new_placement(env)?;
-                        }
-                        after = None;
-                        break;
-                    }
-                    Some(j) => {
-                        after = Some(w.clone());
-                        if j.bound() {
-                            table.record(&w, &j, self.counts.used);
-                            on_event(&Event::Entry, table, &self.counts);
-                            break;
-                        }
-                    }
-                }
-            }
+            let after = self.shortest_reproduction(env, table, &history, on_event)?;
             // Go on from where the last test left the world.
             match after {
                 Some(w) => {
