@@ -194,13 +194,6 @@ impl Registry {
         }
     }
 
-    /// Open connections: regular, and in the reserve.
-    pub fn counts(&self) -> (usize, usize) {
-        let inner = self.inner();
-        let reserve = inner.open.values().filter(|e| e.reserve.is_some()).count();
-        (inner.open.len() - reserve, reserve)
-    }
-
     fn remove(&self, entry: &Arc<Entry>) {
         let mut inner = self.inner();
         if inner

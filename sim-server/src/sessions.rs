@@ -97,8 +97,6 @@ pub struct LastRequest {
     /// Its response (the service's own type, kept opaque here), until the
     /// next request, a Restore, or the frame budget's need lets it go.
     pub response: Option<Box<dyn Any + Send>>,
-    /// Whether the kept response holds frame bytes of the budget.
-    pub frames: bool,
 }
 
 /// A session's [`LastRequest`], shared with the frame budget.

@@ -75,9 +75,9 @@ impl FrameBudget {
                 busy.push(k);
                 continue;
             };
-            if last.frames && last.id == k.id {
-                last.response = None;
-                last.frames = false;
+            // Its response is still the one with frames while the session's
+            // last id is its own (a retry never makes another).
+            if last.id == k.id && last.response.take().is_some() {
                 released += 1;
             }
         }

@@ -344,7 +344,6 @@ impl SimulatorService {
                 // answered from before it: refused, as an older id is.
                 let mut last = memo.lock().unwrap_or_else(|p| p.into_inner());
                 last.response = None;
-                last.frames = false;
                 Ok(observation(&world.observe()))
             })
             .await

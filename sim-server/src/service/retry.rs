@@ -63,11 +63,9 @@ pub(crate) fn answer_once<R: Clone + Send + 'static>(
         return Ok(r);
     }
     last.response = None;
-    last.frames = false;
     let (response, frames) = run()?;
     if request_id != 0 {
         last.id = request_id;
-        last.frames = frames.is_some();
         if frames.is_some() {
             budget.keeping(memo, request_id);
         }
