@@ -12,7 +12,7 @@
 //! `cargo run --release -p babbler --example sensitivity`
 
 use affordance_world::world::Constants;
-use affordance_world::{ObjectKind, Placement, StepResult, World, parse_sequence};
+use affordance_world::{ObjectKind, Placement, StepResult, World, WorldConfig, parse_sequence};
 use babbler::findings::PAPER_ROWS;
 use babbler::perception::{Layout, Perception};
 
@@ -28,7 +28,8 @@ fn run(
     start: (u64, Option<Placement>),
     seq: &str,
 ) -> Vec<StepResult> {
-    let mut w = World::new(object, start.0, 0, start.1).expect("world");
+    let mut w =
+        World::new(WorldConfig::new(object).seed(start.0).placement(start.1)).expect("world");
     w.set_constants(c);
     // Placed and settled again, under these constants.
     w.reset(Some(start.0), None, start.1).expect("reset");

@@ -11,7 +11,7 @@
 //! `cargo run --release -p babbler --example sensitivity_learning`
 
 use affordance_world::world::Constants;
-use affordance_world::{ObjectKind, World};
+use affordance_world::{ObjectKind, World, WorldConfig};
 use babbler::findings::{self, with_interval};
 use babbler::learner::{DEFAULT_EXCURSION, Learner, LearnerConfig};
 use babbler::local::WorldEnv;
@@ -24,7 +24,7 @@ const SEED: u64 = 2026;
 /// One run: whether each beam finding holds, and the entries.
 fn run(c: Constants, p: &Perception, frames: &[String], r: u64) -> (Vec<bool>, usize) {
     let seed = SEED + r;
-    let mut world = World::new(ObjectKind::Beam, seed, 0, None).expect("world");
+    let mut world = World::new(WorldConfig::new(ObjectKind::Beam).seed(seed)).expect("world");
     world.set_constants(c);
     // Placed and settled again, under these constants.
     world.reset(Some(seed), None, None).expect("reset");

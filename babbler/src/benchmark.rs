@@ -373,26 +373,7 @@ pub fn score(
         .iter()
         .map(|e| (e.sequence.clone(), e.found_at))
         .collect();
-    let candidates = table
-        .entries
-        .iter()
-        .map(|e| {
-            let (reproduced, replays) = e.reproduction.unwrap_or((0, 0));
-            ScoredSequence {
-                sequence: format_sequence(&e.sequence),
-                found_at_sim_seconds: e.found_at,
-                times_found: e.times_found,
-                invariant_cm: frames
-                    .iter()
-                    .cloned()
-                    .zip(e.invariants.iter().map(|v| v * 100.0))
-                    .collect(),
-                reproduced,
-                replays,
-                reliable: table.is_reliable(e),
-            }
-        })
-        .collect();
+    let candidates = scored(&table, frames);
     let used = episodes
         .iter()
         .flatten()
@@ -419,6 +400,30 @@ pub fn score(
         replays,
         sessions_lost: lost,
     })
+}
+
+/// Every candidate of `table`, as a score lists it.
+fn scored(table: &Table, frames: &[String]) -> Vec<ScoredSequence> {
+    table
+        .entries
+        .iter()
+        .map(|e| {
+            let (reproduced, replays) = e.reproduction.unwrap_or((0, 0));
+            ScoredSequence {
+                sequence: format_sequence(&e.sequence),
+                found_at_sim_seconds: e.found_at,
+                times_found: e.times_found,
+                invariant_cm: frames
+                    .iter()
+                    .cloned()
+                    .zip(e.invariants.iter().map(|v| v * 100.0))
+                    .collect(),
+                reproduced,
+                replays,
+                reliable: table.is_reliable(e),
+            }
+        })
+        .collect()
 }
 
 /// An [`Env`] that records what runs on it, as an agent's [`Recording`]:

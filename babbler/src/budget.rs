@@ -80,6 +80,31 @@ pub struct Counts {
     pub prerequisite: PrerequisiteReport,
     /// The `progress` strategy's model (absent under the others).
     pub progress: Option<crate::progress::ProgressModel>,
+    /// How a run with `--prior` spent its budget (zero without).
+    pub aim: AimReport,
+}
+
+/// How a run with `--prior` spent its budget: on testing the carried-over
+/// entries, then on excursions aimed where they failed
+/// ([`crate::learner::AIM_SHARE`]) and on the strategy's own.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct AimReport {
+    /// Testing the carried-over entries: tests run, and the simulated
+    /// seconds of their placements, h0s and sequences.
+    pub carried_over: Spent,
+    /// The openings aimed at: each carried-over entry that did not
+    /// reproduce reliably, up to and including its touch-object.
+    pub aims: Vec<String>,
+    /// Excursions from h0 after the carried-over entries were tested, when
+    /// some of them failed (none are counted when all reproduced).
+    pub excursions: u64,
+    /// Of those, the ones started with an aimed opening.
+    pub aimed: u64,
+    /// Behaviors of the aimed excursions (their openings included, their
+    /// h0s and the tests they led to not) and their simulated seconds.
+    pub aimed_babbling: Spent,
+    /// How often each opening started one.
+    pub openings: BTreeMap<String, u64>,
 }
 
 /// What the `prerequisite` strategy did: how often an excursion started

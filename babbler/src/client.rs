@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use affordance_proto::connect::{ConnectError, Failing};
 use affordance_proto::v1::{self, step_request::Action};
-use affordance_world::{Behavior, Outcome};
+use affordance_world::Behavior;
 use tonic::Status;
 
 use crate::learner::{Env, EnvError, StepData};
@@ -67,27 +67,12 @@ where
     }
 }
 
+pub use affordance_proto::convert::outcome_of;
+
 /// A behavior as a Step's action: its discrete index when it is one of the
 /// 14, else the kind and parameter.
 pub fn proto_action(b: Behavior) -> Action {
-    match b.action_index() {
-        Some(i) => Action::Discrete(i as u32),
-        None => Action::Behavior(v1::Behavior {
-            kind: b.kind.proto_number(),
-            parameter: b.parameter,
-        }),
-    }
-}
-
-/// The world's outcome of a Step's `outcome` field (`None`: unspecified).
-pub fn outcome_of(value: i32) -> Option<Outcome> {
-    match v1::Outcome::try_from(value) {
-        Ok(v1::Outcome::Completed) => Some(Outcome::Completed),
-        Ok(v1::Outcome::Touched) => Some(Outcome::Touched),
-        Ok(v1::Outcome::TimedOut) => Some(Outcome::TimedOut),
-        Ok(v1::Outcome::Blocked) => Some(Outcome::Blocked),
-        _ => None,
-    }
+    Action::from(b)
 }
 
 /// The error of rpc `what` that failed with `s`, by its cause.
@@ -366,7 +351,7 @@ impl GrpcEnv {
                     .iter()
                     .map(|&b| v1::SequenceAction {
                         action: Some(v1::sequence_action::Action::Behavior(v1::Behavior {
-                            kind: b.kind.proto_number(),
+                            kind: affordance_proto::convert::kind_number(b.kind),
                             parameter: b.parameter,
                         })),
                     })
@@ -497,5 +482,9 @@ impl Env for GrpcEnv {
 
     fn sim_time(&self) -> f64 {
         self.offset + self.last
+    }
+
+    fn sessions_recovered(&self) -> u64 {
+        self.recovered
     }
 }

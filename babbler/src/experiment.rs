@@ -15,7 +15,7 @@ use anyhow::{Context, bail};
 
 use crate::budget::Counts;
 use crate::client::{GrpcEnv, Target, outcome_of};
-use crate::learner::{Event, Learner, LearnerConfig, Strategy};
+use crate::learner::{Env, Event, Learner, LearnerConfig, Strategy};
 use crate::perception::{Detect, Layout, Perception};
 use crate::report::markdown_report;
 use crate::results::{
@@ -268,19 +268,26 @@ fn prior_sequences(
     plan: &Plan,
     name: &str,
     shape: Option<&Shape>,
+    spec: &affordance_proto::v1::Spec,
     progress: &dyn Progress,
 ) -> anyhow::Result<Vec<(Vec<Behavior>, String)>> {
     Ok(match (&plan.prior, shape) {
         (Some(dir), Some(shape)) => {
-            let (familiar, without) =
+            let (mut familiar, without) =
                 crate::prior::read_prior(dir, name).map_err(anyhow::Error::msg)?;
+            crate::prior::Familiar::with_hefts(&mut familiar, spec);
+            let hand = crate::likeness::Hand::from_spec(spec).map_err(anyhow::Error::msg)?;
+            let new = crate::prior::NewObject {
+                shape,
+                heft: crate::likeness::Heft::from_spec(spec, name),
+            };
             if !without.is_empty() {
                 progress.notice(&format!(
                     "{name}: --prior passes over tables without a shape: {}",
                     without.join(", ")
                 ));
             }
-            crate::prior::predict(shape, &familiar)
+            crate::prior::predict(&hand, &new, &familiar)
                 .into_iter()
                 .map(|p| {
                     parse_sequence(&p.sequence.join(" "))
@@ -376,8 +383,65 @@ pub fn learn_object(
     progress: &dyn Progress,
     notify: Box<dyn Fn(&str) + Send>,
 ) -> anyhow::Result<ObjectRun> {
-    let started = Instant::now();
     let name = object.name();
+    let seed = object_seed(plan.seed.wrapping_add(u64::from(run)), object);
+    let (mut env, perception, spec) =
+        open_session(conn, name, seed, plan.sample_every, plan.detection, notify)?;
+    let (values, corners) = env.first_observation();
+    let shape = Shape::from_observation(&perception.layout, values, corners);
+    let seen = Seen {
+        perception: &perception,
+        spec: &spec,
+        shape,
+    };
+    let this = RunOf {
+        name,
+        seed,
+        run,
+        servers,
+    };
+    let r = learn_in(&mut env, &seen, &this, plan, progress);
+    env.close();
+    r
+}
+
+/// What the first look at a session showed: how to perceive it, the
+/// server's `Spec`, and the object's shape.
+pub struct Seen<'a> {
+    /// The perception of the session's layout.
+    pub perception: &'a Perception,
+    /// The server's `GetSpec`.
+    pub spec: &'a affordance_proto::v1::Spec,
+    /// The object's shape in the first observation.
+    pub shape: Option<Shape>,
+}
+
+/// Which run of which object.
+pub struct RunOf<'a> {
+    /// The object's name.
+    pub name: &'a str,
+    /// Its seed (from [`object_seed`]).
+    pub seed: u64,
+    /// Which of `--repeat`'s runs (0-based).
+    pub run: u32,
+    /// The servers it runs on, as its provenance records them.
+    pub servers: Vec<String>,
+}
+
+/// [`learn_object`] on any [`Env`]: resumes from a checkpoint with the same
+/// settings (and says so when the checkpoint was made with other
+/// settings), tests the prior's predictions, learns, checkpoints,
+/// re-tests, and writes `<object>.json` and `.csv`.
+pub fn learn_in(
+    env: &mut dyn Env,
+    seen: &Seen,
+    this: &RunOf,
+    plan: &Plan,
+    progress: &dyn Progress,
+) -> anyhow::Result<ObjectRun> {
+    let started = Instant::now();
+    let (name, seed, run) = (this.name, this.seed, this.run);
+    let (perception, spec) = (seen.perception, seen.spec);
     let out = if plan.repeat > 1 {
         plan.out.join(format!("run-{run}"))
     } else {
@@ -385,17 +449,13 @@ pub fn learn_object(
     };
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let json_path = out.join(format!("{name}.json"));
-    let seed = object_seed(plan.seed.wrapping_add(u64::from(run)), object);
     let done_before = plan.budget_sim_seconds * f64::from(run);
-    let (mut env, perception, spec) =
-        open_session(conn, name, seed, plan.sample_every, plan.detection, notify)?;
-    let provenance = provenance_of(plan, &perception, &spec, seed, servers);
-    let (values, corners) = env.first_observation();
-    let shape = Shape::from_observation(&perception.layout, values, corners);
+    let provenance = provenance_of(plan, perception, spec, seed, this.servers.clone());
+    let shape = seen.shape.clone();
 
     // Resume from a checkpoint: its entries and what it had used.
     let (mut table, counts) =
-        match resumed(plan, name, &json_path, &provenance, &perception, progress)? {
+        match resumed(plan, name, &json_path, &provenance, perception, progress)? {
             Resumed::Done(run) => return Ok(*run),
             Resumed::From(fresh) => *fresh,
         };
@@ -409,10 +469,10 @@ pub fn learn_object(
         strategy: plan.strategy,
         parameters: plan.parameters,
     };
-    let mut learner = Learner::new(config, &perception, counts);
+    let mut learner = Learner::new(config, perception, counts);
     let mut checkpoint_error = None;
     let mut last_checkpoint = 0u64;
-    let prior = prior_sequences(plan, name, shape.as_ref(), progress)?;
+    let prior = prior_sequences(plan, name, shape.as_ref(), spec, progress)?;
     let mut on_event = |event: &Event, table: &Table, counts: &Counts| {
         progress.position(done_before + counts.used);
         progress.status(format!(
@@ -443,16 +503,16 @@ pub fn learn_object(
     };
     if !prior.is_empty() {
         progress.status(format!("testing {} carried-over entries", prior.len()));
-        learner.carry_over(&mut env, &mut table, &prior, &mut on_event)?;
+        learner.carry_over(env, &mut table, &prior, &mut on_event)?;
     }
-    learner.learn(&mut env, &mut table, &mut on_event)?;
+    learner.learn(env, &mut table, &mut on_event)?;
     if let Some(e) = checkpoint_error {
         return Err(e);
     }
     progress.status(format!("re-testing {} candidates", table.len()));
-    let retesting = learner.retest(&mut env, &mut table)?;
+    let retesting = learner.retest(env, &mut table)?;
     // Sessions the server lost and the env rebuilt bit for bit.
-    learner.counts.sessions_lost += env.recovered;
+    learner.counts.sessions_lost += env.sessions_recovered();
     let mut json = TableJson::new(name, &table, &learner.counts, &retesting, true, provenance);
     json.shape = shape;
     write_atomic(&json_path, &serde_json::to_string_pretty(&json)?)?;
@@ -471,7 +531,6 @@ pub fn learn_object(
     } else {
         progress.status(message);
     }
-    env.close();
     Ok(ObjectRun {
         json,
         table,
@@ -759,3 +818,6 @@ pub fn write_study(
     }
     Ok(printed)
 }
+
+#[cfg(test)]
+mod tests;

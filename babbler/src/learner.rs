@@ -76,6 +76,11 @@ pub trait Env {
     fn new_placement(&mut self) -> Result<(), EnvError>;
     /// Simulated seconds the world has run.
     fn sim_time(&self) -> f64;
+    /// Sessions the server lost that the env rebuilt, bit for bit, without
+    /// the learner seeing it (0 for an env that cannot).
+    fn sessions_recovered(&self) -> u64 {
+        0
+    }
 }
 
 /// How the learner runs.
@@ -174,6 +179,37 @@ pub fn opening_pairs(table: &Table) -> Vec<([Behavior; 2], usize)> {
     pairs
 }
 
+/// With `--prior`, the share of excursions from h0 that start with an
+/// opening where a carried-over entry failed ([`aim_openings`]); the
+/// others are the strategy's own.
+pub const AIM_SHARE: f64 = 0.5;
+
+/// Where the new object differs from what the prior predicted: each
+/// carried-over entry of `table` that was rated and did not reproduce
+/// reliably, up to and including its last touch-object (the offset, and
+/// the opening the hand met it with), once each, in the table's order.
+/// Carried-over entries without a touch-object aim nowhere.
+pub fn aim_openings(table: &Table) -> Vec<Vec<Behavior>> {
+    let mut out: Vec<Vec<Behavior>> = Vec::new();
+    for e in &table.entries {
+        if e.from_prior.is_none() || e.reproduction.is_none() || table.is_reliable(e) {
+            continue;
+        }
+        let Some(touch) = e
+            .sequence
+            .iter()
+            .rposition(|b| b.kind == affordance_world::BehaviorKind::TouchObject)
+        else {
+            continue;
+        };
+        let opening = e.sequence[..=touch].to_vec();
+        if !out.contains(&opening) {
+            out.push(opening);
+        }
+    }
+    out
+}
+
 /// The default longest excursion (exploratory behaviors after h0).
 pub const DEFAULT_EXCURSION: usize = 6;
 
@@ -217,6 +253,8 @@ pub struct Learner<'a> {
     /// Whether a tactile sensor read more than [`TOUCH_N`] at the end of
     /// the last behavior.
     touching: bool,
+    /// Whether carried-over entries are being tested ([`Learner::carry_over`]).
+    carrying: bool,
 }
 
 /// A tactile reading above this (N) is a touch, for the `progress`
@@ -239,6 +277,7 @@ impl<'a> Learner<'a> {
             rng,
             counts,
             touching: false,
+            carrying: false,
         }
     }
 
@@ -268,6 +307,9 @@ impl<'a> Learner<'a> {
         let took = env.sim_time() - before;
         self.counts.used += took;
         self.counts.behaviors += 1;
+        if self.carrying {
+            self.counts.aim.carried_over.seconds += took;
+        }
         let s = &mut self.counts.spending;
         match phase {
             Phase::Babbling => s.babbling.add(took),
@@ -297,6 +339,9 @@ impl<'a> Learner<'a> {
         }
         let took = env.sim_time() - before;
         self.counts.used += took;
+        if self.carrying {
+            self.counts.aim.carried_over.seconds += took;
+        }
         self.counts.restarts += 1;
         self.counts.spending.placements.add(took);
         Ok(())
@@ -373,6 +418,14 @@ impl<'a> Learner<'a> {
         let mut queued: Vec<Behavior> = Vec::new();
         // Where the walk is, for the `progress` strategy.
         let mut context = crate::progress::Context::START;
+        // Where carried-over entries failed, and whether this excursion
+        // started there.
+        let aims = aim_openings(table);
+        self.counts.aim.aims = aims
+            .iter()
+            .map(|a| affordance_world::behavior::format_sequence(a))
+            .collect();
+        let mut aiming = false;
         while self.counts.used < self.config.budget {
             // The paper's robot babbles "sequences of exploratory behaviors",
             // each from h0: a long walk without h0 piles up the wrist's roll
@@ -390,12 +443,19 @@ impl<'a> Learner<'a> {
                 queued.clear();
                 context = crate::progress::Context::START;
                 need_reset = false;
+                aiming = false;
                 if !d.usable_after(ACTIONS[0]) {
                     if !d.session_lost {
                         self.new_placement(env)?;
                     }
                     need_reset = true;
-                } else if self.config.strategy == Strategy::Prerequisite {
+                    continue;
+                }
+                if !aims.is_empty() {
+                    queued = self.aim(&aims);
+                    aiming = !queued.is_empty();
+                }
+                if !aiming && self.config.strategy == Strategy::Prerequisite {
                     queued = self.opening(table);
                 }
                 continue;
@@ -414,7 +474,13 @@ impl<'a> Learner<'a> {
                     )
                 }
             };
+            let before = self.counts.used;
             let (d, j) = self.step(env, b, Phase::Babbling)?;
+            if aiming {
+                let a = &mut self.counts.aim.aimed_babbling;
+                a.count += 1;
+                a.seconds += self.counts.used - before;
+            }
             history.push(b);
             if let (Some(model), Some(i)) = (self.counts.progress.as_mut(), slot)
                 && !d.session_lost
@@ -453,6 +519,23 @@ impl<'a> Learner<'a> {
             }
         }
         Ok(())
+    }
+
+    /// At the start of an excursion, with [`AIM_SHARE`]: one of `aims`,
+    /// drawn uniformly; else nothing. Returned in reverse, to be popped.
+    fn aim(&mut self, aims: &[Vec<Behavior>]) -> Vec<Behavior> {
+        let a = &mut self.counts.aim;
+        a.excursions += 1;
+        if self.rng.random::<f64>() >= AIM_SHARE {
+            return Vec::new();
+        }
+        let pick = &aims[self.rng.random_range(0..aims.len())];
+        let a = &mut self.counts.aim;
+        a.aimed += 1;
+        *a.openings
+            .entry(affordance_world::behavior::format_sequence(pick))
+            .or_insert(0) += 1;
+        pick.iter().rev().copied().collect()
     }
 
     /// [`Strategy::Prerequisite`] at the start of an excursion: an opening
@@ -502,66 +585,84 @@ impl<'a> Learner<'a> {
         prior: &[(Vec<Behavior>, String)],
         on_event: &mut dyn FnMut(&Event, &Table, &Counts),
     ) -> Result<(), EnvError> {
+        // Counted as they run (`step`, `new_placement`), so that every
+        // checkpoint holds what the carried-over tests used so far.
+        self.carrying = true;
         for (sequence, from) in prior {
             if table.entries.iter().any(|e| &e.sequence == sequence) {
                 continue;
             }
-            let (mut bound, mut valid) = (0u32, 0u32);
-            let mut first: Option<(Judgement, f64)> = None;
-            let mut last: Option<Judgement> = None;
-            for run in 0..self.config.retests.max(1) {
-                // A sequence whose first run does not bind is not pursued.
-                if run == 1 && bound == 0 {
-                    break;
-                }
-                for _attempt in 0..=MAX_REDRAWS {
-                    if self.counts.used >= self.config.budget {
-                        break;
-                    }
-                    self.new_placement(env)?;
-                    let (d, _) = self.step(env, ACTIONS[0], Phase::Test)?;
-                    if !d.usable_after(ACTIONS[0]) {
-                        continue;
-                    }
-                    let lost = self.counts.sessions_lost;
-                    self.counts.tests += 1;
-                    let result = self.run_from_here(env, sequence)?;
-                    if self.counts.sessions_lost != lost {
-                        continue;
-                    }
-                    valid += 1;
-                    if let Some(j) = result {
-                        if j.bound() {
-                            bound += 1;
-                            first.get_or_insert((j.clone(), self.counts.used));
-                        }
-                        last = Some(j);
-                    }
-                    on_event(&Event::Progress, table, &self.counts);
-                    break;
-                }
-            }
-            if valid == 0 {
-                continue;
-            }
-            let (j, at) = match (first, last) {
-                (Some(f), _) => f,
-                (None, Some(l)) => (l, self.counts.used),
-                (None, None) => continue,
-            };
-            table.record(sequence, &j, at);
-            // Rated here only when its runs are all done: one that did not
-            // bind, or `retests` runs. One the budget cut short, or any
-            // with no re-tests asked, is left to `retest` as babbled
-            // candidates are.
-            let rated = self.config.retests > 0 && (bound == 0 || valid >= self.config.retests);
-            if let Some(e) = table.entries.iter_mut().find(|e| &e.sequence == sequence) {
-                e.reproduction = rated.then_some((bound, valid));
-                e.from_prior = Some(from.clone());
-                e.times_found = 0;
-            }
-            on_event(&Event::Entry, table, &self.counts);
+            self.carry_one(env, table, sequence, from, on_event)?;
         }
+        self.carrying = false;
+        Ok(())
+    }
+
+    /// [`Learner::carry_over`] for one sequence.
+    fn carry_one(
+        &mut self,
+        env: &mut dyn Env,
+        table: &mut Table,
+        sequence: &[Behavior],
+        from: &str,
+        on_event: &mut dyn FnMut(&Event, &Table, &Counts),
+    ) -> Result<(), EnvError> {
+        let (mut bound, mut valid) = (0u32, 0u32);
+        let mut first: Option<(Judgement, f64)> = None;
+        let mut last: Option<Judgement> = None;
+        for run in 0..self.config.retests.max(1) {
+            // A sequence whose first run does not bind is not pursued.
+            if run == 1 && bound == 0 {
+                break;
+            }
+            for _attempt in 0..=MAX_REDRAWS {
+                if self.counts.used >= self.config.budget {
+                    break;
+                }
+                self.new_placement(env)?;
+                let (d, _) = self.step(env, ACTIONS[0], Phase::Test)?;
+                if !d.usable_after(ACTIONS[0]) {
+                    continue;
+                }
+                let lost = self.counts.sessions_lost;
+                self.counts.tests += 1;
+                self.counts.aim.carried_over.count += 1;
+                let result = self.run_from_here(env, sequence)?;
+                if self.counts.sessions_lost != lost {
+                    continue;
+                }
+                valid += 1;
+                if let Some(j) = result {
+                    if j.bound() {
+                        bound += 1;
+                        first.get_or_insert((j.clone(), self.counts.used));
+                    }
+                    last = Some(j);
+                }
+                on_event(&Event::Progress, table, &self.counts);
+                break;
+            }
+        }
+        if valid == 0 {
+            return Ok(());
+        }
+        let (j, at) = match (first, last) {
+            (Some(f), _) => f,
+            (None, Some(l)) => (l, self.counts.used),
+            (None, None) => return Ok(()),
+        };
+        table.record(sequence, &j, at);
+        // Rated here only when its runs are all done: one that did not
+        // bind, or `retests` runs. One the budget cut short, or any
+        // with no re-tests asked, is left to `retest` as babbled
+        // candidates are.
+        let rated = self.config.retests > 0 && (bound == 0 || valid >= self.config.retests);
+        if let Some(e) = table.entries.iter_mut().find(|e| &e.sequence == sequence) {
+            e.reproduction = rated.then_some((bound, valid));
+            e.from_prior = Some(from.to_string());
+            e.times_found = 0;
+        }
+        on_event(&Event::Entry, table, &self.counts);
         Ok(())
     }
 

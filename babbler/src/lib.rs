@@ -12,6 +12,7 @@ pub mod client;
 pub mod experiment;
 pub mod findings;
 pub mod learner;
+pub mod likeness;
 pub mod local;
 pub mod map;
 pub mod parameters;

@@ -44,12 +44,12 @@ impl Env for WorldEnv {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use affordance_world::{ObjectKind, parse_sequence};
+    use affordance_world::{ObjectKind, WorldConfig, parse_sequence};
 
     #[test]
     fn a_world_in_process_gives_the_learner_what_a_session_does() {
         let mut env = WorldEnv {
-            world: World::new(ObjectKind::Stick, 3, 0, None).unwrap(),
+            world: World::new(WorldConfig::new(ObjectKind::Stick).seed(3)).unwrap(),
         };
         let start = env.sim_time();
         let touch = parse_sequence("touch-object(0)").unwrap()[0];

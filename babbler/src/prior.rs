@@ -2,22 +2,26 @@
 //! "learn the affordances of a new object by relating them to the
 //! affordances of familiar objects"). The reliable tables of familiar
 //! objects, each with the shape its learner saw ([`crate::shape`]), are
-//! ranked by how alike their objects are to the new one; each reliable
-//! entry is expected to bind on the new object when the two objects are
-//! alike where the entry acts: around the offset of its touch-object, or
-//! along the whole main axis for an entry without one.
+//! ranked by how alike their objects are to the new one for the hand
+//! ([`crate::likeness`]); each reliable entry is expected to bind on the
+//! new object when the hand meets the same situation there at each of its
+//! touch-objects (graspable, landed on, hookable from inside, ...), or,
+//! for an entry without one, when the two objects are geometrically alike
+//! along the whole main axis. Each prediction says why.
 
 use std::path::Path;
 
 use affordance_world::{Behavior, BehaviorKind, parse_sequence};
 use serde::Serialize;
 
+use crate::likeness::{Hand, Heft, Seen, likeness, likeness_at, reason};
 use crate::results::TableJson;
 use crate::shape::Shape;
 
-/// An entry is predicted to bind when the objects are at least this alike
-/// where it acts (0..1; [`crate::shape::section_similarity`]: 0.5 is a
-/// section that differs by [`crate::shape::SECTION_SCALE_CM`] in all).
+/// An entry without a touch-object is predicted to bind when the objects
+/// are at least this alike geometrically overall (0..1;
+/// [`crate::shape::section_similarity`]: 0.5 is a section that differs by
+/// [`crate::shape::SECTION_SCALE_CM`] in all).
 pub const PREDICT_THRESHOLD: f64 = 0.5;
 
 /// A familiar object: its name, its shape, its reliable entries.
@@ -29,6 +33,19 @@ pub struct Familiar {
     pub shape: Shape,
     /// Its reliable entries.
     pub entries: Vec<Vec<Behavior>>,
+    /// Its heft, when the server publishes the object (see
+    /// [`Familiar::with_hefts`]).
+    pub heft: Option<Heft>,
+}
+
+impl Familiar {
+    /// Fills in each object's heft from a server's `GetSpec` (left unknown
+    /// for an object the server does not hold).
+    pub fn with_hefts(familiar: &mut [Familiar], spec: &affordance_proto::v1::Spec) {
+        for f in familiar {
+            f.heft = Heft::from_spec(spec, &f.object);
+        }
+    }
 }
 
 /// The complete tables in `dir` (`<object>.json`, as `learn` writes them)
@@ -67,6 +84,7 @@ pub fn read_prior(dir: &Path, skip: &str) -> Result<(Vec<Familiar>, Vec<String>)
             object: t.object,
             shape,
             entries,
+            heft: None,
         });
     }
     if familiar.is_empty() {
@@ -85,75 +103,181 @@ pub struct Prediction {
     pub sequence: Vec<String>,
     /// The familiar object whose table holds it.
     pub from: String,
-    /// How alike the objects are where the entry acts (0..1).
+    /// The property that made it carry over (`graspable`, `landed on`,
+    /// `hookable from inside`, ...; `alike along the axis` for an entry
+    /// without a touch-object).
+    pub property: String,
+    /// Why, with the figures (for example "graspable: a 3.5 cm section
+    /// between the fingers at the 4 cm opening, as on the stick").
+    pub because: String,
+    /// How alike the objects are for what the hand meets where the entry
+    /// acts (0..1; [`crate::likeness::likeness_at`], the least of its
+    /// touches), or overall for an entry without a touch.
+    pub likeness: f64,
+    /// How alike the objects are for what the hand meets along the whole
+    /// main axis (0..1; [`crate::likeness::likeness`]).
+    pub object_likeness: f64,
+    /// The geometric likeness at the entry's first touch (0..1;
+    /// [`Shape::similarity_at`]), the second, published measure.
     pub similarity: f64,
-    /// How alike the objects are overall (0..1).
+    /// The geometric likeness overall (0..1; [`Shape::similarity`]).
     pub object_similarity: f64,
-    /// The offset of the entry's touch-object (cm), if it has one.
+    /// The offset of the entry's first touch-object (cm), if it has one.
     pub offset_cm: Option<f64>,
+    /// The opening (cm) at that touch.
+    pub opening_cm: Option<f64>,
 }
 
-/// The touch-object offset of a sequence, if it has one (its last).
-pub fn touch_offset(sequence: &[Behavior]) -> Option<f64> {
-    sequence
-        .iter()
-        .rev()
-        .find(|b| b.kind == BehaviorKind::TouchObject)
-        .map(|b| b.parameter)
+/// The object to predict for: its shape and, when the server publishes
+/// it, its heft.
+pub struct NewObject<'a> {
+    /// The shape its first observation shows.
+    pub shape: &'a Shape,
+    /// Its mass against the squeeze.
+    pub heft: Option<Heft>,
 }
 
-/// The entries of `familiar` expected to bind on an object of `shape`: the
-/// familiar objects ranked by overall likeness, and from each the entries
-/// whose likeness where they act reaches [`PREDICT_THRESHOLD`]; a sequence
-/// found in several tables is predicted once, from the most alike. Most
-/// alike first.
-pub fn predict(shape: &Shape, familiar: &[Familiar]) -> Vec<Prediction> {
-    let mut ranked: Vec<(&Familiar, f64)> = familiar
+/// How alike the objects are for an entry with a touch-object, and its
+/// first touch (offset, opening): the least alike of its touches (the
+/// same situation at every point the fingers cover, at the opening the
+/// entry has there); 0 for an entry that closes the gripper when the
+/// squeeze holds one object and not the other. `None` without a touch.
+fn carries(hand: &Hand, new: &Seen, old: &Seen, seq: &[Behavior]) -> Option<(f64, f64, f64)> {
+    let touches = hand.touches(seq);
+    let &(opening, offset) = touches.first()?;
+    let l = touches
         .iter()
-        .map(|f| (f, shape.similarity(&f.shape)))
+        .map(|&(o, x)| likeness_at(hand, new, old, x, o))
+        .fold(1.0, f64::min);
+    let closes = closes_after_touch(seq);
+    let hold_differs = match (new.heft, old.heft) {
+        (Some(a), Some(b)) => a.held() != b.held(),
+        _ => false,
+    };
+    Some(if closes && hold_differs { 0.0 } else { l }).map(|l| (l, offset, opening))
+}
+
+/// Whether a close-gripper follows the sequence's first touch-object (one
+/// before it closes on nothing).
+fn closes_after_touch(seq: &[Behavior]) -> bool {
+    seq.iter()
+        .skip_while(|b| b.kind != BehaviorKind::TouchObject)
+        .any(|b| b.kind == BehaviorKind::CloseGripper)
+}
+
+/// The entries of `familiar` expected to bind on `new`: the familiar
+/// objects ranked by how alike they are for the hand along the main axis
+/// (then geometrically); from each, every entry whose touch-objects each
+/// meet the same situation at every point the fingers cover
+/// ([`crate::likeness`]; the squeeze holding both objects or neither when
+/// it closes the gripper), and every entry without one whose objects are
+/// geometrically alike overall by at least [`PREDICT_THRESHOLD`]. A
+/// sequence found in several tables is predicted once, from the most
+/// alike. Most alike first.
+pub fn predict(hand: &Hand, new: &NewObject, familiar: &[Familiar]) -> Vec<Prediction> {
+    let seen_new = Seen {
+        shape: new.shape,
+        heft: new.heft,
+    };
+    let mut ranked: Vec<(&Familiar, Seen, f64, f64)> = familiar
+        .iter()
+        .map(|f| {
+            let old = Seen {
+                shape: &f.shape,
+                heft: f.heft,
+            };
+            let l = likeness(hand, &seen_new, &old);
+            let g = new.shape.similarity(&f.shape);
+            (f, old, l, g)
+        })
         .collect();
     ranked.sort_by(|a, b| {
-        b.1.total_cmp(&a.1)
+        b.2.total_cmp(&a.2)
+            .then_with(|| b.3.total_cmp(&a.3))
             .then_with(|| a.0.object.cmp(&b.0.object))
     });
     let mut out: Vec<Prediction> = Vec::new();
-    for (f, overall) in ranked {
+    for (f, old, overall, geometric) in &ranked {
         for seq in &f.entries {
-            let offset = touch_offset(seq);
-            let local = match offset {
-                Some(x) => shape.similarity_at(&f.shape, x),
-                None => overall,
+            let p = match carries(hand, &seen_new, old, seq) {
+                Some((l, offset, opening)) => {
+                    if l < 1.0 {
+                        continue;
+                    }
+                    let (property, mut because) =
+                        reason(hand, &seen_new, &f.object, offset, opening);
+                    if let (true, Some(h)) = (closes_after_touch(seq), new.heft) {
+                        because.push_str(&format!(
+                            "; {}: {:.2} kg, the squeeze holds {:.1} kg",
+                            if h.held() { "held" } else { "not held" },
+                            h.mass_kg,
+                            h.holds_kg
+                        ));
+                    }
+                    Prediction {
+                        sequence: Vec::new(),
+                        from: f.object.clone(),
+                        property,
+                        because,
+                        likeness: l,
+                        object_likeness: *overall,
+                        similarity: new.shape.similarity_at(&f.shape, offset),
+                        object_similarity: *geometric,
+                        offset_cm: Some(offset),
+                        opening_cm: Some(opening),
+                    }
+                }
+                None => {
+                    if *geometric < PREDICT_THRESHOLD {
+                        continue;
+                    }
+                    Prediction {
+                        sequence: Vec::new(),
+                        from: f.object.clone(),
+                        property: "alike along the axis".into(),
+                        because: format!(
+                            "no touch-object: the sections along the main axis {:.2} alike to the {}'s",
+                            geometric, f.object
+                        ),
+                        likeness: *overall,
+                        object_likeness: *overall,
+                        similarity: *geometric,
+                        object_similarity: *geometric,
+                        offset_cm: None,
+                        opening_cm: None,
+                    }
+                }
             };
-            if local < PREDICT_THRESHOLD {
-                continue;
-            }
             let text: Vec<String> = seq.iter().map(|b| b.to_string()).collect();
-            match out.iter_mut().find(|p| p.sequence == text) {
-                Some(p) if p.similarity >= local => {}
-                Some(p) => {
-                    p.from = f.object.clone();
-                    p.similarity = local;
-                    p.object_similarity = overall;
+            let key = |p: &Prediction| (p.likeness, p.object_likeness, p.similarity);
+            match out.iter_mut().find(|q| q.sequence == text) {
+                Some(q) if key(q) >= key(&p) => {}
+                Some(q) => {
+                    *q = Prediction {
+                        sequence: text,
+                        ..p
+                    }
                 }
                 None => out.push(Prediction {
                     sequence: text,
-                    from: f.object.clone(),
-                    similarity: local,
-                    object_similarity: overall,
-                    offset_cm: offset,
+                    ..p
                 }),
             }
         }
     }
     out.sort_by(|a, b| {
-        b.similarity
-            .total_cmp(&a.similarity)
-            .then_with(|| b.object_similarity.total_cmp(&a.object_similarity))
+        b.likeness
+            .total_cmp(&a.likeness)
+            .then_with(|| b.object_likeness.total_cmp(&a.object_likeness))
+            .then_with(|| b.similarity.total_cmp(&a.similarity))
             .then_with(|| a.sequence.cmp(&b.sequence))
     });
+    let round = |x: &mut f64| *x = (*x * 1000.0).round() / 1000.0;
     for p in &mut out {
-        p.similarity = (p.similarity * 1000.0).round() / 1000.0;
-        p.object_similarity = (p.object_similarity * 1000.0).round() / 1000.0;
+        round(&mut p.likeness);
+        round(&mut p.object_likeness);
+        round(&mut p.similarity);
+        round(&mut p.object_similarity);
     }
     out
 }
@@ -193,6 +317,7 @@ pub fn prediction_table(text: &str) -> Option<TableJson> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::likeness::tests::HAND;
 
     fn familiar(object: &str, boxes: &[[f64; 6]], entries: &[&str]) -> Familiar {
         Familiar {
@@ -201,10 +326,79 @@ mod tests {
                 boxes_cm: boxes.to_vec(),
             },
             entries: entries.iter().map(|e| parse_sequence(e).unwrap()).collect(),
+            heft: None,
         }
     }
 
     const BAR: [f64; 6] = [-15.0, 15.0, -1.25, 1.25, -1.25, 1.25];
+
+    fn fresh(shape: &Shape) -> NewObject<'_> {
+        NewObject { shape, heft: None }
+    }
+
+    #[test]
+    fn a_thick_stick_and_wider_legs_get_the_grasps_and_hooks_the_geometry_missed() {
+        let stick = familiar(
+            "stick",
+            &[BAR],
+            &["touch-object(0) close-gripper lift-arm(+20)"],
+        );
+        let h_frame = familiar(
+            "h-frame",
+            &[
+                [-15.0, 15.0, 3.75, 6.25, -1.25, 1.25],
+                [-15.0, 15.0, -6.25, -3.75, -1.25, 1.25],
+                [-1.25, 1.25, -3.75, 3.75, -1.25, 1.25],
+            ],
+            &["touch-object(+10) open-gripper rotate-arm(+20)"],
+        );
+        let thick = Shape {
+            boxes_cm: vec![[-15.0, 15.0, -1.75, 1.75, -1.75, 1.75]],
+        };
+        let p = predict(&HAND, &fresh(&thick), &[stick.clone(), h_frame.clone()]);
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert_eq!(p[0].from, "stick");
+        assert!(
+            p[0].similarity < PREDICT_THRESHOLD,
+            "the geometry alone says {}",
+            p[0].similarity
+        );
+        assert!(
+            p[0].because.starts_with("graspable: a 3.5 cm section"),
+            "{}",
+            p[0].because
+        );
+        // Legs 1 cm farther out: still within the open fingers' reach.
+        let wider = Shape {
+            boxes_cm: vec![
+                [-15.0, 15.0, 4.75, 7.25, -1.25, 1.25],
+                [-15.0, 15.0, -7.25, -4.75, -1.25, 1.25],
+                [-1.25, 1.25, -4.75, 4.75, -1.25, 1.25],
+            ],
+        };
+        let p = predict(&HAND, &fresh(&wider), &[stick.clone(), h_frame.clone()]);
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert_eq!(
+            (p[0].from.as_str(), p[0].property.as_str()),
+            ("h-frame", "hookable from inside")
+        );
+        // A squeeze that holds the stick but not the new object: no grasp.
+        let heavy = NewObject {
+            shape: &thick,
+            heft: Some(Heft {
+                mass_kg: 5.0,
+                holds_kg: 4.2,
+            }),
+        };
+        let light = Familiar {
+            heft: Some(Heft {
+                mass_kg: 0.1,
+                holds_kg: 4.2,
+            }),
+            ..stick
+        };
+        assert!(predict(&HAND, &heavy, &[light]).is_empty());
+    }
 
     #[test]
     fn a_grasp_carries_over_where_the_sections_match_and_not_elsewhere() {
@@ -226,7 +420,7 @@ mod tests {
         let new = Shape {
             boxes_cm: vec![BAR, [9.0, 15.0, -4.5, 4.5, -3.0, 3.0]],
         };
-        let p = predict(&new, &[stick, spindle]);
+        let p = predict(&HAND, &fresh(&new), &[stick, spindle]);
         let seqs: Vec<String> = p.iter().map(|p| p.sequence.join(" ")).collect();
         assert_eq!(
             seqs,
@@ -236,7 +430,12 @@ mod tests {
             ]
         );
         assert!(p.iter().all(|p| p.from == "stick" && p.similarity == 1.0));
+        assert!(
+            p.iter()
+                .all(|p| p.property == "graspable" && p.likeness == 1.0)
+        );
         assert_eq!(p[0].offset_cm, Some(-10.0));
+        assert_eq!(p[0].opening_cm, Some(4.0));
     }
 
     #[test]
@@ -249,10 +448,13 @@ mod tests {
         let like = Shape {
             boxes_cm: vec![[-15.0, 15.0, -5.0, 5.0, -2.5, 2.6]],
         };
-        assert_eq!(predict(&like, std::slice::from_ref(&beam)).len(), 1);
+        assert_eq!(
+            predict(&HAND, &fresh(&like), std::slice::from_ref(&beam)).len(),
+            1
+        );
         let bar = Shape {
             boxes_cm: vec![BAR],
         };
-        assert!(predict(&bar, &[beam]).is_empty());
+        assert!(predict(&HAND, &fresh(&bar), &[beam]).is_empty());
     }
 }

@@ -354,6 +354,9 @@ pub struct TableJson {
     /// What the `prerequisite` strategy did (absent under `random`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prerequisite: Option<PrerequisiteReport>,
+    /// How a run with `--prior` spent its budget (absent without).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aim: Option<crate::budget::AimReport>,
     /// The `progress` strategy's model at the end of babbling: its regions
     /// and how its choices were made (absent under the others).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -452,6 +455,7 @@ impl TableJson {
             shape: None,
             prerequisite: (provenance.strategy == "prerequisite")
                 .then(|| counts.prerequisite.clone()),
+            aim: provenance.prior.is_some().then(|| counts.aim.clone()),
             progress: counts.progress.clone(),
             merged: if provenance.parameters == crate::parameters::Parameters::Continuous.name() {
                 let seqs: Vec<Vec<affordance_world::Behavior>> =
@@ -505,6 +509,7 @@ impl TableJson {
             spending: self.spending.clone(),
             prerequisite: self.prerequisite.clone().unwrap_or_default(),
             progress: self.progress.clone(),
+            aim: self.aim.clone().unwrap_or_default(),
         };
         if let Some(m) = &counts.progress
             && m.regions.len() != crate::progress::REGIONS
@@ -712,136 +717,4 @@ pub fn per_frame<T>(frames: &[String], values: impl IntoIterator<Item = T>) -> B
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn provenance_names_the_settings_two_runs_differ_in() {
-        let a = provenance(5);
-        assert!(a.settings_differing_from(&a).is_empty());
-        let mut b = provenance(3);
-        b.strategy = "progress".into();
-        b.servers = vec!["http://elsewhere:1".into()];
-        b.solver = "another".into();
-        assert_eq!(
-            a.settings_differing_from(&b),
-            vec!["--retests", "--strategy"]
-        );
-    }
-    use crate::report::markdown_report;
-    use crate::table::tests::{judged, seq};
-
-    fn provenance(retests: u32) -> Provenance {
-        Provenance {
-            version: "x".into(),
-            seed: 1,
-            base_seed: 0,
-            budget_sim_seconds: 100.0,
-            max_len: 4,
-            excursion: 6,
-            retests,
-            min_reproduction: 0.8,
-            epsilon_cm: 2.0,
-            moved_threshold_cm: 1.0,
-            i2_threshold: 0.5,
-            detect: "paper".into(),
-            sample_every: 10,
-            dt: 0.005,
-            server_version: "x".into(),
-            solver: "s".into(),
-            arm: "a".into(),
-            materials: "m".into(),
-            servers: vec![],
-            prior: None,
-            strategy: "random".into(),
-            parameters: "discrete".into(),
-            parameter_ranges: None,
-        }
-    }
-
-    #[test]
-    fn the_json_form_round_trips() {
-        let mut t = Table::new(vec!["arm".into(), "wrist".into()]);
-        t.record(&seq("b6 b3(0) b0(-20)"), &judged(&[0.017, 0.0171]), 1.5);
-        t.entries[0].reproduction = Some((3, 5));
-        t.record(&seq("b7 b3(0) b0(+20)"), &judged(&[0.015, 0.015]), 2.5);
-        t.entries[1].reproduction = Some((5, 5));
-        let counts = Counts {
-            used: 12.0,
-            behaviors: 40,
-            tests: 3,
-            restarts: 1,
-            h0_failures: 2,
-            sessions_lost: 1,
-            first_binding: Some(17),
-            spending: Spending::default(),
-            prerequisite: Default::default(),
-            progress: None,
-        };
-        let p = provenance(5);
-        let j = TableJson::new("beam", &t, &counts, &RetestReport::default(), true, p);
-        assert_eq!(j.entries.len(), 1);
-        assert_eq!(j.candidates.len(), 1);
-        assert_eq!(j.candidates[0].i2["wrist"], Some(0.342));
-        let text = serde_json::to_string(&j).unwrap();
-        let back: TableJson = serde_json::from_str(&text).unwrap();
-        assert_eq!(back, j);
-        let (t2, c2) = back.table().unwrap();
-        // Sequences, rates and counts come back exactly; the invariants as
-        // the file rounds them.
-        for (a, b) in t2.entries.iter().zip(&t.entries) {
-            assert_eq!(a.sequence, b.sequence);
-            assert_eq!(a.reproduction, b.reproduction);
-            assert_eq!(a.frame_moved, b.frame_moved);
-        }
-        assert_eq!(t2.entries.len(), 2);
-        assert_eq!(c2, counts);
-        let csv = j.csv();
-        assert!(
-            csv.contains(
-                "beam,candidate,\"open-gripper touch-object(0) rotate-arm(-20)\",1.7,0.34,true,1.71,0.342,true,0.6,5,1,1.5"
-            ),
-            "{csv}"
-        );
-        assert!(csv.contains("beam,entry,\"close-gripper"), "{csv}");
-        assert!(markdown_report(&[j]).contains("| beam | 1 | 1 |"));
-    }
-
-    #[test]
-    fn repeated_runs_count_each_sequence_once_per_run() {
-        let p = provenance(5);
-        let counts = Counts::default();
-        let run = |seqs: &[&str], rate: u32| {
-            let mut t = Table::new(vec!["arm".into(), "wrist".into()]);
-            for s in seqs {
-                t.record(&seq(s), &judged(&[0.01, 0.01]), 0.0);
-                t.entries.last_mut().unwrap().reproduction = Some((rate, 2));
-            }
-            TableJson::new(
-                "stick",
-                &t,
-                &counts,
-                &RetestReport::default(),
-                true,
-                p.clone(),
-            )
-        };
-        // The third run's candidate did not reproduce: it is in no table.
-        let summary = RepeatSummary::new(&[
-            run(&["b3(0) b7 b4(+20)", "b0(+20)"], 2),
-            run(&["b3(0) b7 b4(+20)"], 2),
-            run(&["b6"], 1),
-        ]);
-        assert_eq!(summary.runs, 3);
-        let first = &summary.sequences[0];
-        assert_eq!(
-            first.sequence,
-            "touch-object(0) close-gripper lift-arm(+20)"
-        );
-        assert_eq!(first.runs, 2);
-        assert_eq!(first.mean_reproduction_rate, Some(1.0));
-        assert_eq!(summary.sequences.len(), 2);
-        assert!(summary.render().contains("2/3  touch-object(0)"));
-        assert!(summary.markdown().contains("| 2/3 | 100% |"));
-    }
-}
+mod tests;

@@ -881,6 +881,16 @@ fn predict_carries_over_the_grasps_where_the_new_object_is_alike() {
         .map(|p| {
             assert_eq!(p["from"], "stick");
             assert!(p["similarity"].as_f64().unwrap() >= 0.5);
+            // Why: the same situation for the hand, with its figures.
+            assert_eq!(p["property"], "graspable");
+            assert_eq!(p["likeness"], 1.0);
+            let because = p["because"].as_str().unwrap();
+            assert!(
+                because.starts_with(
+                    "graspable: a 2.5 cm section between the fingers at the 4 cm opening, as on the stick; held: "
+                ),
+                "{because}"
+            );
             p["sequence"][0].as_str().unwrap().to_string()
         })
         .collect();
@@ -958,6 +968,10 @@ fn learn_with_a_prior_tests_the_carried_over_entries_first_on_the_budget() {
     assert!(e["found_at_sim_seconds"].as_f64().unwrap() < 60.0, "{e}");
     assert!(e["retests"].as_u64().unwrap() >= 1, "{e}");
     assert_eq!(t["provenance"]["prior"], prior.display().to_string());
+    // Where the budget went: the carried-over test's runs on the budget.
+    let carried = &t["aim"]["carried_over"];
+    assert!(carried["count"].as_u64().unwrap() >= 1, "{}", t["aim"]);
+    assert!(carried["seconds"].as_f64().unwrap() > 0.0, "{}", t["aim"]);
     assert_eq!(t["shape"]["boxes_cm"].as_array().unwrap().len(), 2);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -7,7 +7,7 @@
 //! reported with the true state that says why (the beam's slide and turn
 //! beside the hand's), and pinned as not lifting it.
 
-use affordance_world::{ObjectKind, Placement, StepResult, World, parse_sequence};
+use affordance_world::{ObjectKind, Placement, StepResult, World, WorldConfig, parse_sequence};
 use babbler::findings::PAPER_ROWS;
 use babbler::perception::{Layout, Perception};
 
@@ -30,7 +30,8 @@ fn replay(
     start: (u64, Option<Placement>),
     sequence: &str,
 ) -> (bool, Vec<StepResult>) {
-    let mut w = World::new(object, start.0, 0, start.1).expect("world");
+    let mut w =
+        World::new(WorldConfig::new(object).seed(start.0).placement(start.1)).expect("world");
     w.step_action(0).expect("h0");
     let results: Vec<StepResult> = parse_sequence(sequence)
         .expect("sequence")

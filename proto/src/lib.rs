@@ -3,9 +3,12 @@
 //! The contract is `affordance/v1/simulator.proto` beside this crate; this
 //! crate holds the generated messages, the `Simulator` server trait and
 //! client, the descriptor set that reflection serves, and [`connect`]: how
-//! a client reaches a server.
+//! a client reaches a server; with the feature `world`, [`convert`]: the
+//! messages to the world's types and back.
 
 pub mod connect;
+#[cfg(feature = "world")]
+pub mod convert;
 
 /// The `affordance.v1` package.
 #[allow(missing_docs)] // The generated code carries the .proto's comments, not all items have one.

@@ -18,7 +18,7 @@ use crate::client::*;
 /// GIL is released throughout.
 #[pyfunction]
 #[pyo3(signature = (address, object, seed, actions))]
-pub fn bench_rust_steps(
+pub(crate) fn bench_rust_steps(
     py: Python<'_>,
     address: Option<String>,
     object: String,
@@ -140,7 +140,7 @@ pub(crate) fn env_failure(e: babbler::learner::EnvError) -> Failure {
 #[pyfunction]
 #[pyo3(signature = (recording, evaluation_seed, address = None, token = None, ca_cert = None, objects = None))]
 #[allow(clippy::too_many_arguments)]
-pub fn score_recording(
+pub(crate) fn score_recording(
     py: Python<'_>,
     recording: &str,
     evaluation_seed: u64,
@@ -188,7 +188,7 @@ pub fn score_recording(
 #[pyfunction]
 #[pyo3(signature = (object, seed, budget_sim_seconds = 1800.0, strategy = "random", detect = "paper", i2_threshold = DEFAULT_I2_THRESHOLD, address = None, token = None, ca_cert = None, objects = None))]
 #[allow(clippy::too_many_arguments)]
-pub fn record_babbler(
+pub(crate) fn record_babbler(
     py: Python<'_>,
     object: String,
     seed: u64,
@@ -241,7 +241,7 @@ pub fn record_babbler(
 /// The Wilson 95 % interval of `k` successes in `n` trials (the babbler's
 /// findings use the same), `(0, 1)` for no trials.
 #[pyfunction]
-pub fn wilson_interval(k: usize, n: usize) -> PyResult<(f64, f64)> {
+pub(crate) fn wilson_interval(k: usize, n: usize) -> PyResult<(f64, f64)> {
     if k > n {
         return Err(
             Failure::invalid(format!("wilson_interval: {k} successes in {n} trials")).into(),

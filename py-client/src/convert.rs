@@ -146,49 +146,11 @@ pub(crate) fn spec_dict<'py>(py: Python<'py>, s: &v1::Spec) -> PyResult<Bound<'p
     d.set_item("default_sample_every", s.default_sample_every)?;
     // The solver the server's worlds run (None from a server that does
     // not publish it).
-    let solver = match &s.solver {
-        Some(v) => {
-            let x = PyDict::new(py);
-            x.set_item("engine", &v.engine)?;
-            x.set_item("iterations", v.iterations)?;
-            x.set_item("stabilization_iterations", v.stabilization_iterations)?;
-            x.set_item("contact_frequency_hz", v.contact_frequency_hz)?;
-            x.set_item("table_contact_frequency_hz", v.table_contact_frequency_hz)?;
-            x.set_item("contact_damping_ratio", v.contact_damping_ratio)?;
-            x.set_item("allowed_error_m", v.allowed_error_m)?;
-            x.set_item("prediction_distance_m", v.prediction_distance_m)?;
-            x.set_item("contact_recycling", v.contact_recycling)?;
-            Some(x)
-        }
-        None => None,
-    };
+    let solver = s.solver.as_ref().map(|v| solver_dict(py, v)).transpose()?;
     d.set_item("solver", solver)?;
     // The arm model, the behaviors' motions and the hand's geometry
     // (None from a server that does not publish them).
-    let arm = match &s.arm {
-        Some(a) => {
-            let x = PyDict::new(py);
-            x.set_item("model", &a.model)?;
-            x.set_item("servo_frequency_rad_s", a.servo_frequency_rad_s)?;
-            x.set_item("press_bound_n", a.press_bound_n)?;
-            x.set_item("press_filter_s", a.press_filter_s)?;
-            x.set_item("table_stiffness_n_per_m", a.table_stiffness_n_per_m)?;
-            x.set_item("grip_force_n", a.grip_force_n)?;
-            x.set_item("finger_max_force_n", a.finger_max_force_n)?;
-            x.set_item("finger_speed_m_s", a.finger_speed_m_s)?;
-            x.set_item("settle_steps", a.settle_steps)?;
-            x.set_item("settle_tolerance_rad", a.settle_tolerance_rad)?;
-            x.set_item("back_off_m", a.back_off_m)?;
-            x.set_item("contact_settle_steps", a.contact_settle_steps)?;
-            x.set_item("slow_zone_m", a.slow_zone_m)?;
-            x.set_item("approach_clearance_m", a.approach_clearance_m)?;
-            x.set_item("touch_force_n", a.touch_force_n)?;
-            x.set_item("lower_hold_n", a.lower_hold_n)?;
-            x.set_item("rest_reach_m", a.rest_reach_m)?;
-            Some(x)
-        }
-        None => None,
-    };
+    let arm = s.arm.as_ref().map(|a| arm_dict(py, a)).transpose()?;
     d.set_item("arm", arm)?;
     let profiles = PyList::empty(py);
     for m in &s.motion_profiles {
@@ -201,21 +163,7 @@ pub(crate) fn spec_dict<'py>(py: Python<'py>, s: &v1::Spec) -> PyResult<Bound<'p
         profiles.append(x)?;
     }
     d.set_item("motion_profiles", profiles)?;
-    let hand = match &s.hand {
-        Some(h) => {
-            let x = PyDict::new(py);
-            x.set_item("finger_length_m", h.finger_length_m)?;
-            x.set_item("finger_thickness_m", h.finger_thickness_m)?;
-            x.set_item("finger_width_m", h.finger_width_m)?;
-            x.set_item("min_opening_m", h.min_opening_m)?;
-            x.set_item("max_opening_m", h.max_opening_m)?;
-            x.set_item("start_opening_m", h.start_opening_m)?;
-            x.set_item("palm_offset_m", h.palm_offset_m)?;
-            x.set_item("grip_offset_m", h.grip_offset_m)?;
-            Some(x)
-        }
-        None => None,
-    };
+    let hand = s.hand.as_ref().map(|h| hand_dict(py, h)).transpose()?;
     d.set_item("hand", hand)?;
     let pair = |p: &v1::MaterialPair| -> PyResult<Bound<'py, PyDict>> {
         let x = PyDict::new(py);
@@ -239,6 +187,58 @@ pub(crate) fn spec_dict<'py>(py: Python<'py>, s: &v1::Spec) -> PyResult<Bound<'p
         s.hand_on_table.as_ref().map(pair).transpose()?,
     )?;
     Ok(d)
+}
+
+/// `Spec.solver` as a dict.
+fn solver_dict<'py>(py: Python<'py>, v: &v1::SolverSpec) -> PyResult<Bound<'py, PyDict>> {
+    let x = PyDict::new(py);
+    x.set_item("engine", &v.engine)?;
+    x.set_item("iterations", v.iterations)?;
+    x.set_item("stabilization_iterations", v.stabilization_iterations)?;
+    x.set_item("contact_frequency_hz", v.contact_frequency_hz)?;
+    x.set_item("table_contact_frequency_hz", v.table_contact_frequency_hz)?;
+    x.set_item("contact_damping_ratio", v.contact_damping_ratio)?;
+    x.set_item("allowed_error_m", v.allowed_error_m)?;
+    x.set_item("prediction_distance_m", v.prediction_distance_m)?;
+    x.set_item("contact_recycling", v.contact_recycling)?;
+    Ok(x)
+}
+
+/// `Spec.arm` as a dict.
+fn arm_dict<'py>(py: Python<'py>, a: &v1::ArmSpec) -> PyResult<Bound<'py, PyDict>> {
+    let x = PyDict::new(py);
+    x.set_item("model", &a.model)?;
+    x.set_item("servo_frequency_rad_s", a.servo_frequency_rad_s)?;
+    x.set_item("press_bound_n", a.press_bound_n)?;
+    x.set_item("press_filter_s", a.press_filter_s)?;
+    x.set_item("table_stiffness_n_per_m", a.table_stiffness_n_per_m)?;
+    x.set_item("grip_force_n", a.grip_force_n)?;
+    x.set_item("finger_max_force_n", a.finger_max_force_n)?;
+    x.set_item("finger_speed_m_s", a.finger_speed_m_s)?;
+    x.set_item("settle_steps", a.settle_steps)?;
+    x.set_item("settle_tolerance_rad", a.settle_tolerance_rad)?;
+    x.set_item("back_off_m", a.back_off_m)?;
+    x.set_item("contact_settle_steps", a.contact_settle_steps)?;
+    x.set_item("slow_zone_m", a.slow_zone_m)?;
+    x.set_item("approach_clearance_m", a.approach_clearance_m)?;
+    x.set_item("touch_force_n", a.touch_force_n)?;
+    x.set_item("lower_hold_n", a.lower_hold_n)?;
+    x.set_item("rest_reach_m", a.rest_reach_m)?;
+    Ok(x)
+}
+
+/// `Spec.hand` as a dict.
+fn hand_dict<'py>(py: Python<'py>, h: &v1::HandSpec) -> PyResult<Bound<'py, PyDict>> {
+    let x = PyDict::new(py);
+    x.set_item("finger_length_m", h.finger_length_m)?;
+    x.set_item("finger_thickness_m", h.finger_thickness_m)?;
+    x.set_item("finger_width_m", h.finger_width_m)?;
+    x.set_item("min_opening_m", h.min_opening_m)?;
+    x.set_item("max_opening_m", h.max_opening_m)?;
+    x.set_item("start_opening_m", h.start_opening_m)?;
+    x.set_item("palm_offset_m", h.palm_offset_m)?;
+    x.set_item("grip_offset_m", h.grip_offset_m)?;
+    Ok(x)
 }
 
 /// A Step's answer judged by perception, held without the GIL until it is

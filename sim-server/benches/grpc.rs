@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use affordance_proto::v1::simulator_client::SimulatorClient;
 use affordance_proto::v1::{self, step_request::Action};
-use affordance_world::{ObjectKind, World};
+use affordance_world::{ObjectKind, World, WorldConfig};
 use sim_server::server::{Loopback, ServerConfig};
 use tonic::transport::Channel;
 
@@ -52,7 +52,7 @@ fn overhead(url: &str) {
             remote = [Duration::ZERO; 14];
         }
         let seed = round as u64;
-        let mut w = World::new(ObjectKind::Stick, seed, 0, None).unwrap();
+        let mut w = World::new(WorldConfig::new(ObjectKind::Stick).seed(seed)).unwrap();
         for (i, t) in local.iter_mut().enumerate() {
             let start = Instant::now();
             std::hint::black_box(w.step_action(i as u32).unwrap());
@@ -247,7 +247,8 @@ fn scaling(url: &str) {
         let threads: Vec<_> = (0..sessions)
             .map(|k| {
                 std::thread::spawn(move || {
-                    let mut w = World::new(ObjectKind::Dumbbell, k as u64, 0, None).unwrap();
+                    let mut w =
+                        World::new(WorldConfig::new(ObjectKind::Dumbbell).seed(k as u64)).unwrap();
                     for round in 0..4 {
                         for i in 0..14u32 {
                             w.step_action((i + round) % 14).unwrap();

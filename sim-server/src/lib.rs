@@ -5,7 +5,7 @@
 //!
 //! ```
 //! use affordance_world::{ObjectKind, World};
-//! let mut world = World::new(ObjectKind::Stick, 7, 0, None).unwrap();
+//! let mut world = World::new(WorldConfig::new(ObjectKind::Stick).seed(7)).unwrap();
 //! let result = world.step_action(8).unwrap(); // touch-object(0)
 //! assert!(result.trajectory.len() >= 2);
 //! ```

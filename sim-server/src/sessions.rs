@@ -506,10 +506,10 @@ fn random_hex() -> Result<String, SessionError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use affordance_world::ObjectKind;
+    use affordance_world::{ObjectKind, WorldConfig};
 
     fn world() -> World {
-        World::new(ObjectKind::Stick, 1, 0, None).unwrap()
+        World::new(WorldConfig::new(ObjectKind::Stick).seed(1)).unwrap()
     }
 
     fn runtime() -> tokio::runtime::Runtime {

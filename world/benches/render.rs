@@ -4,11 +4,11 @@
 //! `cargo bench -p affordance-world --bench render`
 #![allow(missing_docs)] // criterion_group! generates an undocumented function.
 
-use affordance_world::{CameraView, ObjectKind, World};
+use affordance_world::{CameraView, ObjectKind, World, WorldConfig};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn frames(c: &mut Criterion) {
-    let world = World::new(ObjectKind::Dumbbell, 3, 0, None).unwrap();
+    let world = World::new(WorldConfig::new(ObjectKind::Dumbbell).seed(3)).unwrap();
     let mut g = c.benchmark_group("render_320x240");
     for view in CameraView::ALL {
         g.bench_function(view.name(), |b| {

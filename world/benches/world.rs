@@ -6,11 +6,11 @@
 //! `cargo bench -p affordance-world --bench world`
 #![allow(missing_docs)] // criterion_group! generates an undocumented function.
 
-use affordance_world::{ObjectKind, World, hand_frame_spread, parse_sequence};
+use affordance_world::{ObjectKind, World, WorldConfig, hand_frame_spread, parse_sequence};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 fn holding(object: ObjectKind) -> World {
-    let mut w = World::new(object, 3, 0, None).unwrap();
+    let mut w = World::new(WorldConfig::new(object).seed(3)).unwrap();
     for b in parse_sequence("h0 touch-object(0) close-gripper lift-arm(+20)").unwrap() {
         w.step(b).unwrap();
     }
@@ -39,7 +39,7 @@ fn physics(c: &mut Criterion) {
     }
     let mut g = c.benchmark_group("physics_step");
     g.throughput(Throughput::Elements(1));
-    let mut idle = World::new(ObjectKind::Stick, 3, 0, None).unwrap();
+    let mut idle = World::new(WorldConfig::new(ObjectKind::Stick).seed(3)).unwrap();
     g.bench_function("idle_stick", |b| b.iter(|| idle.advance(1)));
     let mut stick = holding(ObjectKind::Stick);
     g.bench_function("holding_stick", |b| b.iter(|| stick.advance(1)));
@@ -54,7 +54,7 @@ fn behaviors(c: &mut Criterion) {
     let mut g = c.benchmark_group("behaviors");
     g.sample_size(10);
     g.throughput(Throughput::Elements(mixed.len() as u64));
-    let mut w = World::new(ObjectKind::Stick, 3, 0, None).unwrap();
+    let mut w = World::new(WorldConfig::new(ObjectKind::Stick).seed(3)).unwrap();
     g.bench_function("mixed_sequence", |b| {
         b.iter(|| {
             for &a in &mixed {
@@ -64,7 +64,7 @@ fn behaviors(c: &mut Criterion) {
     });
     g.finish();
     let mut steps = 0u64;
-    let mut w = World::new(ObjectKind::Stick, 3, 0, None).unwrap();
+    let mut w = World::new(WorldConfig::new(ObjectKind::Stick).seed(3)).unwrap();
     for &a in &mixed {
         steps += u64::from(w.step_action(a).unwrap().steps);
     }
@@ -77,7 +77,7 @@ fn behaviors(c: &mut Criterion) {
 fn reset(c: &mut Criterion) {
     let mut g = c.benchmark_group("reset");
     for object in [ObjectKind::Stick, ObjectKind::Mallet, ObjectKind::PiFrame] {
-        let mut w = World::new(object, 3, 0, None).unwrap();
+        let mut w = World::new(WorldConfig::new(object).seed(3)).unwrap();
         g.bench_function(object.name(), |b| {
             b.iter(|| w.reset(None, None, None).unwrap())
         });

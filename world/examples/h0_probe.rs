@@ -7,7 +7,7 @@
 //! `cargo run --release -p affordance-world --example h0_probe -- 200`
 
 use affordance_world::scene::PRESS_BOUND;
-use affordance_world::{ObjectKind, Outcome, World};
+use affordance_world::{ObjectKind, Outcome, World, WorldConfig};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -39,7 +39,8 @@ fn main() {
         let mut worst = String::new();
         let mut failures = Vec::new();
         for walk in 0..walks {
-            let mut world = World::new(object, u64::from(walk), 0, None).expect("world");
+            let mut world =
+                World::new(WorldConfig::new(object).seed(u64::from(walk))).expect("world");
             world.step_action(0).expect("h0");
             let len = rng.random_range(1..=6);
             let actions: Vec<u32> = (0..len).map(|_| rng.random_range(1..14)).collect();

@@ -12,7 +12,7 @@
 
 use std::process::ExitCode;
 
-use affordance_world::{ObjectKind, World, parse_sequence};
+use affordance_world::{ObjectKind, World, WorldConfig, parse_sequence};
 
 const USAGE: &str = "usage: held_steps <idle|OBJECT> <STEPS> (STEPS from 0 to 10000000)";
 
@@ -37,7 +37,7 @@ fn main() -> ExitCode {
             }
         }
     };
-    let mut w = World::new(object, 3, 0, None).expect("a valid world");
+    let mut w = World::new(WorldConfig::new(object).seed(3)).expect("a valid world");
     let rest = w.truth().object_position[2];
     if hold {
         let grasp =

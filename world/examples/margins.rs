@@ -11,7 +11,7 @@
 
 use affordance_world::world::{PLACEMENT_BEARING, PLACEMENT_DISTANCE};
 use affordance_world::{
-    ObjectKind as O, Placement, StepResult, World, hand_frame_spread, parse_sequence,
+    ObjectKind as O, Placement, StepResult, World, WorldConfig, hand_frame_spread, parse_sequence,
 };
 
 /// A start: a seed, and a placement or none (the seed's own).
@@ -19,7 +19,7 @@ type Start = (u64, Option<Placement>);
 
 /// h0 then `seq` from `seed`: the results of `seq`'s behaviors.
 fn run(o: O, seed: Start, seq: &str) -> Vec<StepResult> {
-    let mut w = World::new(o, seed.0, 0, seed.1).unwrap();
+    let mut w = World::new(WorldConfig::new(o).seed(seed.0).placement(seed.1)).unwrap();
     w.step_action(0).unwrap();
     parse_sequence(seq)
         .unwrap()
@@ -177,7 +177,9 @@ fn main() {
                 continue;
             }
             for &s in &seeds {
-                let c = World::new(o, s.0, 0, s.1).unwrap().object_corners();
+                let c = World::new(WorldConfig::new(o).seed(s.0).placement(s.1))
+                    .unwrap()
+                    .object_corners();
                 let t = (c[4][2] - c[5][2]).abs();
                 maxtilt = maxtilt.max(t);
                 if t >= 0.002 {

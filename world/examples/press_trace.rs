@@ -2,7 +2,7 @@
 //! the object went: `cargo run --release -p affordance-world --example
 //! press_trace -- OBJECT SEED "SEQUENCE"`.
 
-use affordance_world::{ObjectKind, World, parse_sequence};
+use affordance_world::{ObjectKind, World, WorldConfig, parse_sequence};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -18,7 +18,8 @@ fn main() {
             std::process::exit(2)
         });
     let seed: u64 = seed.parse().expect("a seed");
-    let mut w = World::new(object, seed, 1, None).expect("a valid world");
+    let mut w =
+        World::new(WorldConfig::new(object).seed(seed).sample_every(1)).expect("a valid world");
     for b in parse_sequence(&format!("h0 {sequence}")).expect("a valid sequence") {
         let verbose = std::env::var_os("TRACE").is_some();
         let mut k = 0u32;

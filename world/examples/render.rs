@@ -7,7 +7,7 @@
 use std::process::ExitCode;
 
 use affordance_world::render::{DEFAULT_HEIGHT, DEFAULT_WIDTH};
-use affordance_world::{CameraView, ObjectKind, World, parse_sequence};
+use affordance_world::{CameraView, ObjectKind, World, WorldConfig, parse_sequence};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -32,7 +32,7 @@ fn main() -> ExitCode {
                 (w.parse()?, h.parse()?)
             }
         };
-        let mut world = World::new(object, seed, 0, None)?;
+        let mut world = World::new(WorldConfig::new(object).seed(seed))?;
         if !sequence.trim().is_empty() {
             for b in parse_sequence(sequence)? {
                 let r = world.step(b)?;

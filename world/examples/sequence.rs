@@ -7,7 +7,9 @@
 
 use std::process::ExitCode;
 
-use affordance_world::{ACTIONS, ObjectKind, World, hand_frame_spread, parse_sequence};
+use affordance_world::{
+    ACTIONS, ObjectKind, World, WorldConfig, hand_frame_spread, parse_sequence,
+};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -33,7 +35,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let mut world = World::new(object, seed, 0, None).expect("a valid world");
+    let mut world = World::new(WorldConfig::new(object).seed(seed)).expect("a valid world");
     println!(
         "{:<20} {:<9} {:>5}  {:>22}  {:>34}  {:>9}",
         "behavior", "outcome", "steps", "object (m)", "touch: li lo ri ro palm (N)", "I1 hand"

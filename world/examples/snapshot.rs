@@ -7,7 +7,7 @@
 
 use std::time::Instant;
 
-use affordance_world::{ACTIONS, ObjectKind, World};
+use affordance_world::{ACTIONS, ObjectKind, World, WorldConfig};
 use rand::{Rng, SeedableRng};
 
 fn main() {
@@ -18,7 +18,8 @@ fn main() {
     for kind in ObjectKind::ALL {
         for n in [10, 100] {
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-            let mut world = World::new(kind, 3, 10, None).expect("world");
+            let mut world =
+                World::new(WorldConfig::new(kind).seed(3).sample_every(10)).expect("world");
             let t = Instant::now();
             for _ in 0..n {
                 let a = rng.random_range(1..ACTIONS.len());
@@ -30,7 +31,8 @@ fn main() {
             let t = Instant::now();
             let state = world.snapshot().expect("snapshot");
             let took = t.elapsed();
-            let mut other = World::new(kind, 99, 10, None).expect("world");
+            let mut other =
+                World::new(WorldConfig::new(kind).seed(99).sample_every(10)).expect("world");
             let t = Instant::now();
             other.restore(&state).expect("restore");
             let restored = t.elapsed();

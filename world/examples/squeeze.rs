@@ -9,7 +9,7 @@
 //! `cargo run --release -p affordance-world --example squeeze`
 
 use affordance_world::robot::{LEFT_INNER, RIGHT_INNER};
-use affordance_world::{World, hand_frame_spread, parse_objects, parse_sequence};
+use affordance_world::{World, WorldConfig, hand_frame_spread, parse_objects, parse_sequence};
 
 const MASSES: [f32; 7] = [0.05, 0.1, 0.25, 0.5, 0.75, 1.0, 2.0];
 const HOLD_STEPS: u32 = 2000;
@@ -31,7 +31,7 @@ fn main() {
              [[object.box]]\nsize = [30, 2.5, 2.5]\nat = [0, 0]\n"
         );
         let kind = parse_objects(&text, "squeeze", &[]).expect("a valid bar")[0];
-        let mut w = World::new(kind, 3, 0, None).expect("a world");
+        let mut w = World::new(WorldConfig::new(kind).seed(3)).expect("a world");
         let mut outcome = "";
         let mut rise = 0.0;
         for b in parse_sequence("h0 touch-object(0) close-gripper lift-arm(+20)").unwrap() {

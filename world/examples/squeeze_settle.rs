@@ -8,7 +8,7 @@
 //! `cargo run --release -p affordance-world --example squeeze_settle`
 
 use affordance_world::squeeze::{CLOSING_SPEED_BOUND, SETTLE_STEPS, measure_close};
-use affordance_world::{ObjectKind, World, parse_objects, parse_sequence, scene};
+use affordance_world::{ObjectKind, World, WorldConfig, parse_objects, parse_sequence, scene};
 
 fn main() {
     // (size in cm, density): 0.05 kg at density 100 on a tall bar; 0.05 and
@@ -42,7 +42,8 @@ fn main() {
         };
         for seed in [1, 2] {
             // A sample every step, so that the close's trajectory is every step.
-            let mut w = World::new(kind, seed, 1, None).expect("world");
+            let mut w =
+                World::new(WorldConfig::new(kind).seed(seed).sample_every(1)).expect("world");
             w.step_action(0).expect("h0");
             w.step(parse_sequence(&format!("touch-object({offset})")).unwrap()[0])
                 .expect("touch");

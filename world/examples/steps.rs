@@ -14,7 +14,7 @@ use std::time::Instant;
 
 use affordance_world::materials::MaterialHooks;
 use affordance_world::{
-    HOLDING_CYCLE, ObjectKind, World, hand_frame_spread, parse_sequence, scene,
+    HOLDING_CYCLE, ObjectKind, World, WorldConfig, hand_frame_spread, parse_sequence, scene,
 };
 use rapier3d::prelude::{PhysicsPipeline, Pose, Rotation, Vector};
 
@@ -23,7 +23,7 @@ const STEPS: u32 = 2000;
 const REPEATS: usize = 7;
 
 fn holding(object: ObjectKind) -> World {
-    let mut w = World::new(object, 3, 0, None).expect("a valid world");
+    let mut w = World::new(WorldConfig::new(object).seed(3)).expect("a valid world");
     for b in parse_sequence("h0 touch-object(0) close-gripper lift-arm(+20)").expect("valid") {
         w.step(b).expect("the grasp runs");
     }
@@ -51,7 +51,7 @@ fn steps_per_second(w: &mut World) -> f64 {
 /// the steps counted as the load example counts them (the behaviors' own,
 /// not the reset's settling), the time of the whole loop.
 fn cycle_steps_per_second() -> f64 {
-    let mut w = World::new(ObjectKind::Stick, 1, 0, None).expect("a valid world");
+    let mut w = World::new(WorldConfig::new(ObjectKind::Stick).seed(1)).expect("a valid world");
     let mut rates: Vec<f64> = (0..=REPEATS)
         .map(|_| {
             let t = Instant::now();
@@ -136,7 +136,7 @@ fn yes(b: bool) -> &'static str {
 }
 
 fn main() {
-    let mut idle = World::new(ObjectKind::Stick, 3, 0, None).expect("a valid world");
+    let mut idle = World::new(WorldConfig::new(ObjectKind::Stick).seed(3)).expect("a valid world");
     let idle = steps_per_second(&mut idle);
     let mut held_stick = holding(ObjectKind::Stick);
     let before = from_grip(&held_stick);

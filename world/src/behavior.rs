@@ -164,11 +164,6 @@ impl BehaviorKind {
         &BEHAVIORS[self as usize]
     }
 
-    /// The number of this kind in the proto's `BehaviorKind` (1..=9).
-    pub fn proto_number(self) -> i32 {
-        self as i32 + 1
-    }
-
     /// Whether the behavior takes a parameter.
     pub fn has_parameter(self) -> bool {
         self.spec().unit.is_some()

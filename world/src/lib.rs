@@ -5,8 +5,8 @@
 //! tokio. `sim-server` serves it over gRPC.
 //!
 //! ```
-//! use affordance_world::{ObjectKind, World};
-//! let mut world = World::new(ObjectKind::Stick, 7, 0, None).unwrap();
+//! use affordance_world::{ObjectKind, World, WorldConfig};
+//! let mut world = World::new(WorldConfig::new(ObjectKind::Stick).seed(7)).unwrap();
 //! let result = world.step_action(8).unwrap(); // touch-object(0)
 //! assert!(result.trajectory.len() >= 2);
 //! ```
@@ -31,5 +31,5 @@ pub use observation::{FLAT_LEN, Observation};
 pub use render::{Camera, CameraView, Image, RenderError};
 pub use world::{
     MAX_STATE_BEHAVIORS, MAX_STATE_BYTES, Outcome, Placement, STATE_FORMAT, Sample, StateError,
-    StepResult, TrueState, World, WorldError, hand_frame_spread,
+    StepResult, TrueState, World, WorldConfig, WorldError, hand_frame_spread,
 };

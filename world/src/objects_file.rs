@@ -24,7 +24,7 @@ use std::path::Path;
 
 use crate::catalogue::{Catalogue, ObjectBox, ObjectKind, WOOD_DENSITY};
 use crate::materials::Material;
-use crate::world::{Placement, World};
+use crate::world::{Placement, World, WorldConfig};
 
 /// The most boxes an object may have: 8 corners each fill the observation's
 /// 24 corner slots.
@@ -200,24 +200,7 @@ fn parse_object(
         }
     };
     let density = positive("density", WOOD_DENSITY)?;
-    let material = match table.get("material") {
-        None => Material::Wood,
-        Some(toml::Value::String(name)) => Material::from_name(name).ok_or_else(|| {
-            err(
-                "material",
-                format!(
-                    "{name:?} is not a material of this server; it has {}",
-                    material_names()
-                ),
-            )
-        })?,
-        Some(_) => {
-            return Err(err(
-                "material",
-                format!("must be a material's name: {}", material_names()),
-            ));
-        }
-    };
+    let material = parse_material(table.get("material"), &err)?;
     let friction = positive("friction", material.own().coefficient)?;
     let boxes = match table.get("box") {
         Some(toml::Value::Array(a)) => a.as_slice(),
@@ -243,59 +226,11 @@ fn parse_object(
             ),
         ));
     }
-    let mut parsed: Vec<([f64; 3], [f64; 3])> = Vec::with_capacity(boxes.len());
-    for (j, b) in boxes.iter().enumerate() {
-        let field = |f: &str| format!("box[{}]{f}", j + 1);
-        let Some(bt) = b.as_table() else {
-            return Err(err(&field(""), "must be a table".into()));
-        };
-        for key in bt.keys() {
-            if !BOX_FIELDS.split(", ").any(|f| f == key) {
-                return Err(err(
-                    &field(&format!(".{}", key_label(key))),
-                    format!("unknown field; a box has {BOX_FIELDS}"),
-                ));
-            }
-        }
-        let size = match bt.get("size") {
-            Some(v) => numbers(v, 3, 3)
-                .map_err(|m| err(&field(".size"), format!("{m}: [along u, v, w] in cm")))?,
-            None => {
-                return Err(err(
-                    &field(".size"),
-                    "missing: [along u, v, w] in cm".into(),
-                ));
-            }
-        };
-        if size.iter().any(|s| *s < MIN_SIDE_CM || *s > MAX_SIDE_CM) {
-            return Err(err(
-                &field(".size"),
-                format!(
-                    "{size:?}: each side must be positive, from {MIN_SIDE_CM} to {MAX_SIDE_CM} cm"
-                ),
-            ));
-        }
-        let at = match bt.get("at") {
-            Some(v) => numbers(v, 2, 3)
-                .map_err(|m| err(&field(".at"), format!("{m}: [u, v] or [u, v, w] in cm")))?,
-            None => {
-                return Err(err(
-                    &field(".at"),
-                    "missing: [u, v] or [u, v, w] in cm".into(),
-                ));
-            }
-        };
-        if at.iter().any(|x| x.abs() > MAX_SIDE_CM) {
-            return Err(err(
-                &field(".at"),
-                format!("{at:?}: each coordinate must be within ±{MAX_SIDE_CM} cm"),
-            ));
-        }
-        parsed.push((
-            [size[0], size[1], size[2]],
-            [at[0], at[1], at.get(2).copied().unwrap_or(0.0)],
-        ));
-    }
+    let parsed = boxes
+        .iter()
+        .enumerate()
+        .map(|(j, b)| parse_box(b, j, &err))
+        .collect::<Result<Vec<_>, _>>()?;
     if let Some(loose) = first_loose_box(&parsed) {
         return Err(err(
             &format!("box[{}]", loose + 1),
@@ -314,6 +249,86 @@ fn parse_object(
     Ok(ObjectKind::intern(
         &name, color, &boxes, density, material, friction,
     ))
+}
+
+/// Box `j` (0-based) of an object: its size and centre (cm), checked;
+/// `err` names the object in a failure.
+fn parse_box(
+    b: &toml::Value,
+    j: usize,
+    err: &dyn Fn(&str, String) -> Failure,
+) -> Result<([f64; 3], [f64; 3]), Failure> {
+    let field = |f: &str| format!("box[{}]{f}", j + 1);
+    let Some(bt) = b.as_table() else {
+        return Err(err(&field(""), "must be a table".into()));
+    };
+    for key in bt.keys() {
+        if !BOX_FIELDS.split(", ").any(|f| f == key) {
+            return Err(err(
+                &field(&format!(".{}", key_label(key))),
+                format!("unknown field; a box has {BOX_FIELDS}"),
+            ));
+        }
+    }
+    let size = match bt.get("size") {
+        Some(v) => numbers(v, 3, 3)
+            .map_err(|m| err(&field(".size"), format!("{m}: [along u, v, w] in cm")))?,
+        None => {
+            return Err(err(
+                &field(".size"),
+                "missing: [along u, v, w] in cm".into(),
+            ));
+        }
+    };
+    if size.iter().any(|s| *s < MIN_SIDE_CM || *s > MAX_SIDE_CM) {
+        return Err(err(
+            &field(".size"),
+            format!("{size:?}: each side must be positive, from {MIN_SIDE_CM} to {MAX_SIDE_CM} cm"),
+        ));
+    }
+    let at = match bt.get("at") {
+        Some(v) => numbers(v, 2, 3)
+            .map_err(|m| err(&field(".at"), format!("{m}: [u, v] or [u, v, w] in cm")))?,
+        None => {
+            return Err(err(
+                &field(".at"),
+                "missing: [u, v] or [u, v, w] in cm".into(),
+            ));
+        }
+    };
+    if at.iter().any(|x| x.abs() > MAX_SIDE_CM) {
+        return Err(err(
+            &field(".at"),
+            format!("{at:?}: each coordinate must be within ±{MAX_SIDE_CM} cm"),
+        ));
+    }
+    Ok((
+        [size[0], size[1], size[2]],
+        [at[0], at[1], at.get(2).copied().unwrap_or(0.0)],
+    ))
+}
+
+/// An object's `material` (wood when absent).
+fn parse_material(
+    value: Option<&toml::Value>,
+    err: &dyn Fn(&str, String) -> Failure,
+) -> Result<Material, Failure> {
+    match value {
+        None => Ok(Material::Wood),
+        Some(toml::Value::String(name)) => Material::from_name(name).ok_or_else(|| {
+            err(
+                "material",
+                format!(
+                    "{name:?} is not a material of this server; it has {}",
+                    material_names()
+                ),
+            )
+        }),
+        Some(_) => Err(err(
+            "material",
+            format!("must be a material's name: {}", material_names()),
+        )),
+    }
 }
 
 /// A key as a message shows it: plain when it looks like a field name,
@@ -413,7 +428,7 @@ fn first_loose_box(boxes: &[([f64; 3], [f64; 3])]) -> Option<usize> {
 pub fn check_rests(kind: ObjectKind) -> Result<(), String> {
     let centre = Placement::polar(0.31, 0.0, 0.0);
     for p in std::iter::once(centre).chain(Placement::band_corners()) {
-        let w = World::new(kind, 0, 0, Some(p)).map_err(|e| e.to_string())?;
+        let w = World::new(WorldConfig::new(kind).placement(Some(p))).map_err(|e| e.to_string())?;
         let t = w.truth();
         let moved = ((f64::from(t.object_position[0]) - p.x).powi(2)
             + (f64::from(t.object_position[1]) - p.y).powi(2))

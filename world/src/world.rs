@@ -277,14 +277,67 @@ pub struct World {
     steps_in_behavior: u32,
 }
 
+/// How a world starts: its object, the seed of its placements, how often
+/// a behavior samples, and where the object is placed first.
+///
+/// ```
+/// use affordance_world::{ObjectKind, WorldConfig};
+/// let config = WorldConfig::new(ObjectKind::Stick).seed(7).sample_every(5);
+/// assert_eq!((config.seed, config.sample_every, config.placement), (7, 5, None));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WorldConfig {
+    /// The object on the table.
+    pub object: ObjectKind,
+    /// The seed of the placements (and nothing else: the physics is the
+    /// same for every seed). 0 by default.
+    pub seed: u64,
+    /// Physics steps between a behavior's samples (0, the default: 10).
+    pub sample_every: u32,
+    /// Where the object is placed first (`None`, the default: drawn from
+    /// the seed).
+    pub placement: Option<Placement>,
+}
+
+impl WorldConfig {
+    /// `object`, seed 0, the default sampling, placed from the seed.
+    pub fn new(object: ObjectKind) -> Self {
+        WorldConfig {
+            object,
+            seed: 0,
+            sample_every: 0,
+            placement: None,
+        }
+    }
+
+    /// With the seed `seed`.
+    pub fn seed(self, seed: u64) -> Self {
+        WorldConfig { seed, ..self }
+    }
+
+    /// Sampling every `steps` physics steps (0: the default).
+    pub fn sample_every(self, steps: u32) -> Self {
+        WorldConfig {
+            sample_every: steps,
+            ..self
+        }
+    }
+
+    /// Placed first at `placement` (`None`: from the seed).
+    pub fn placement(self, placement: Option<Placement>) -> Self {
+        WorldConfig { placement, ..self }
+    }
+}
+
 impl World {
-    /// A new world with `object`, placed at `placement` or at random from `seed`.
-    pub fn new(
-        object: ObjectKind,
-        seed: u64,
-        sample_every: u32,
-        placement: Option<Placement>,
-    ) -> Result<Self, WorldError> {
+    /// A new world as `config` says.
+    pub fn new(config: WorldConfig) -> Result<Self, WorldError> {
+        let WorldConfig {
+            object,
+            seed,
+            sample_every,
+            placement,
+        } = config;
         let sample_every = check_sample_every(sample_every)?;
         let start = robot::start_pose();
         let (template, arm) = scene::build_robot_scene(&start, START_OPENING / 2.0);

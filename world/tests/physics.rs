@@ -6,7 +6,8 @@
 //! to the hand (I1 in the hand frame, from the simulator's own poses).
 
 use affordance_world::{
-    ObjectKind, Outcome, Placement, StepResult, World, hand_frame_spread, parse_sequence, scene,
+    ObjectKind, Outcome, Placement, StepResult, World, WorldConfig, hand_frame_spread,
+    parse_sequence, scene,
 };
 
 const SEEDS: [u64; 4] = [1, 2, 3, 4];
@@ -20,7 +21,8 @@ fn placements() -> Vec<(u64, Option<Placement>)> {
 
 /// Runs h0 and then `sequence`; returns the results of the sequence's behaviors.
 fn run(object: ObjectKind, start: (u64, Option<Placement>), sequence: &str) -> Vec<StepResult> {
-    let mut world = World::new(object, start.0, 0, start.1).expect("world");
+    let mut world =
+        World::new(WorldConfig::new(object).seed(start.0).placement(start.1)).expect("world");
     world.step_action(0).expect("h0");
     parse_sequence(sequence)
         .expect("sequence")
@@ -214,7 +216,13 @@ fn the_squeeze_settles_under_the_bound_for_the_lightest_and_heaviest_user_boxes(
         );
         let kind = affordance_world::parse_objects(&text, "extremes", &[]).expect("a box")[0];
         for start in placements() {
-            let mut world = World::new(kind, start.0, 1, start.1).expect("world");
+            let mut world = World::new(
+                WorldConfig::new(kind)
+                    .seed(start.0)
+                    .sample_every(1)
+                    .placement(start.1),
+            )
+            .expect("world");
             world.step_action(0).expect("h0");
             world
                 .step(parse_sequence("touch-object(0)").unwrap()[0])
@@ -365,7 +373,12 @@ fn wrist_behaviors_before_touch_object_change_the_approach() {
 
 #[test]
 fn trajectories_start_before_the_first_step_and_end_with_the_final_state() {
-    let mut world = World::new(ObjectKind::Dumbbell, 9, 7, None).unwrap();
+    let mut world = World::new(
+        WorldConfig::new(ObjectKind::Dumbbell)
+            .seed(9)
+            .sample_every(7),
+    )
+    .unwrap();
     let before = world.observe();
     let r = world.step_action(8).unwrap();
     let t = &r.trajectory;
@@ -384,7 +397,7 @@ fn trajectories_start_before_the_first_step_and_end_with_the_final_state() {
 fn observations_have_the_spec_layout_and_stay_in_bounds() {
     let (low, high) = affordance_world::observation::flat_bounds();
     for object in ObjectKind::ALL {
-        let mut world = World::new(object, 5, 0, None).unwrap();
+        let mut world = World::new(WorldConfig::new(object).seed(5)).unwrap();
         assert!(!world.object_out_of_reach(), "{object} starts out of reach");
         for action in 0..14 {
             let r = world.step_action(action).unwrap();
@@ -416,7 +429,7 @@ fn digest(values: impl Iterator<Item = f32>) -> u64 {
 }
 
 fn rollout_digest() -> u64 {
-    let mut world = World::new(ObjectKind::Dumbbell, 42, 0, None).unwrap();
+    let mut world = World::new(WorldConfig::new(ObjectKind::Dumbbell).seed(42)).unwrap();
     let mut flat = world.observe().flat();
     for action in [0, 8, 13, 10, 1, 3, 5, 0, 9, 12, 2] {
         for s in world.step_action(action).unwrap().trajectory {
@@ -435,10 +448,10 @@ fn the_same_seed_and_actions_give_bit_identical_observations() {
     // the scene, the behaviors or the solver settings changes it on purpose;
     // then update it here and say so in the commit.
     assert_eq!(a, GOLDEN_DIGEST, "digest {a:#018x}");
-    let other = World::new(ObjectKind::Dumbbell, 43, 0, None)
+    let other = World::new(WorldConfig::new(ObjectKind::Dumbbell).seed(43))
         .unwrap()
         .observe();
-    let first = World::new(ObjectKind::Dumbbell, 42, 0, None)
+    let first = World::new(WorldConfig::new(ObjectKind::Dumbbell).seed(42))
         .unwrap()
         .observe();
     assert_ne!(
@@ -451,7 +464,7 @@ const GOLDEN_DIGEST: u64 = 0x6ec7_5c92_20e7_ed49;
 
 #[test]
 fn a_parameter_out_of_range_is_refused_and_nothing_runs() {
-    let mut world = World::new(ObjectKind::Stick, 1, 0, None).unwrap();
+    let mut world = World::new(WorldConfig::new(ObjectKind::Stick).seed(1)).unwrap();
     let t = world.sim_time();
     let bad = affordance_world::Behavior {
         kind: affordance_world::BehaviorKind::RotateArm,
@@ -467,7 +480,7 @@ fn a_parameter_out_of_range_is_refused_and_nothing_runs() {
 fn objects_settle_as_the_spec_describes() {
     for object in ObjectKind::ALL {
         for seed in SEEDS {
-            let world = World::new(object, seed, 0, None).unwrap();
+            let world = World::new(WorldConfig::new(object).seed(seed)).unwrap();
             let corners = world.object_corners();
             let low = corners.iter().map(|c| c[2]).fold(f32::MAX, f32::min);
             assert!(low.abs() < 0.003, "{object}: lowest corner at {low}");
@@ -649,7 +662,7 @@ fn reset_robot_leaves_the_states_it_once_timed_out_in() {
 /// table and is stopped; the rotate-arm after it then drags the frame.
 #[test]
 fn a_move_stopped_by_the_press_bound_rests_within_it() {
-    let mut world = World::new(ObjectKind::PiFrame, 1002, 0, None).expect("world");
+    let mut world = World::new(WorldConfig::new(ObjectKind::PiFrame).seed(1002)).expect("world");
     world.step_action(0).expect("h0");
     let mut results = parse_sequence("touch-object(-10) pitch-wrist(+20)")
         .expect("sequence")

@@ -5,7 +5,7 @@
 //! changes nothing.
 
 use affordance_world::{
-    Behavior, ObjectKind, Observation, StateError, TrueState, World, parse_sequence,
+    Behavior, ObjectKind, Observation, StateError, TrueState, World, WorldConfig, parse_sequence,
 };
 
 fn seq(text: &str) -> Vec<Behavior> {
@@ -58,7 +58,7 @@ fn a_restored_world_goes_on_bit_for_bit_for_every_object() {
     ];
     for kind in ObjectKind::ALL {
         for (name, before, after) in cases {
-            let mut taken = World::new(kind, 11, 10, None).unwrap();
+            let mut taken = World::new(WorldConfig::new(kind).seed(11).sample_every(10)).unwrap();
             go_on(&mut taken, &seq("rotate-wrist(+20) reset-robot"));
             // A second placement, drawn from the world's own stream.
             taken.reset(None, None, None).unwrap();
@@ -66,7 +66,8 @@ fn a_restored_world_goes_on_bit_for_bit_for_every_object() {
             let state = taken.snapshot().unwrap();
 
             // Restored into a world with another past, seed and placement.
-            let mut restored = World::new(kind, 99, 10, None).unwrap();
+            let mut restored =
+                World::new(WorldConfig::new(kind).seed(99).sample_every(10)).unwrap();
             go_on(&mut restored, &seq("touch-object(-10) close-gripper"));
             restored.restore(&state).unwrap();
             assert_eq!(
@@ -95,10 +96,12 @@ fn a_restored_world_goes_on_bit_for_bit_for_every_object() {
 
 #[test]
 fn bad_states_are_refused_and_change_nothing() {
-    let mut source = World::new(ObjectKind::Stick, 5, 10, None).unwrap();
+    let mut source =
+        World::new(WorldConfig::new(ObjectKind::Stick).seed(5).sample_every(10)).unwrap();
     go_on(&mut source, &seq("touch-object(0) close-gripper"));
     let state = source.snapshot().unwrap();
-    let mut world = World::new(ObjectKind::Stick, 6, 10, None).unwrap();
+    let mut world =
+        World::new(WorldConfig::new(ObjectKind::Stick).seed(6).sample_every(10)).unwrap();
     go_on(&mut world, &seq("rotate-arm(+20)"));
     let before = world.snapshot().unwrap();
 
@@ -135,7 +138,12 @@ fn bad_states_are_refused_and_change_nothing() {
         );
     }
 
-    let mut mallet = World::new(ObjectKind::Mallet, 5, 10, None).unwrap();
+    let mut mallet = World::new(
+        WorldConfig::new(ObjectKind::Mallet)
+            .seed(5)
+            .sample_every(10),
+    )
+    .unwrap();
     let mallet_before = mallet.snapshot().unwrap();
     match mallet.restore(&state) {
         Err(StateError::OtherObject { state, world }) => {

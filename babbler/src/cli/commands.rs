@@ -216,8 +216,9 @@ pub(crate) fn map(conn: &Target, catalogue: &Catalogue, a: MapArgs) -> anyhow::R
 
 pub(crate) fn predict(conn: &Target, catalogue: &Catalogue, a: PredictArgs) -> anyhow::Result<()> {
     let object = parse_object(catalogue, &a.object)?;
-    let (familiar, without) = babbler::prior::read_prior(&a.prior, object.name()).map_err(Usage)?;
-    let (env, perception, _) = experiment::open_session(
+    let (mut familiar, without) =
+        babbler::prior::read_prior(&a.prior, object.name()).map_err(Usage)?;
+    let (env, perception, spec) = experiment::open_session(
         conn,
         object.name(),
         a.seed,
@@ -232,12 +233,20 @@ pub(crate) fn predict(conn: &Target, catalogue: &Catalogue, a: PredictArgs) -> a
     let shape = babbler::shape::Shape::from_observation(&perception.layout, values, corners)
         .context("the first observation shows no object")?;
     env.close();
-    let predictions = babbler::prior::predict(&shape, &familiar);
+    babbler::prior::Familiar::with_hefts(&mut familiar, &spec);
+    let hand = babbler::likeness::Hand::from_spec(&spec).map_err(anyhow::Error::msg)?;
+    let new = babbler::prior::NewObject {
+        shape: &shape,
+        heft: babbler::likeness::Heft::from_spec(&spec, object.name()),
+    };
+    let predictions = babbler::prior::predict(&hand, &new, &familiar);
     if a.json {
         let out = serde_json::json!({
             "object": object.name(),
             "prior": a.prior.display().to_string(),
             "threshold": babbler::prior::PREDICT_THRESHOLD,
+            "hand": hand,
+            "heft": new.heft,
             "passed_over": without,
             "predictions": predictions,
         });
@@ -245,16 +254,17 @@ pub(crate) fn predict(conn: &Target, catalogue: &Catalogue, a: PredictArgs) -> a
         return Ok(());
     }
     println!(
-        "{}: {} entries expected to bind (likeness where the entry acts >= {})",
+        "{}: {} entries expected to bind (the same situation for the hand where the entry acts; without a touch, geometrically alike overall >= {})",
         object.name(),
         predictions.len(),
         babbler::prior::PREDICT_THRESHOLD
     );
     for p in &predictions {
         println!(
-            "  {:<45} from {:<10} alike there {:.2}, overall {:.2}",
+            "  {:<45} from {:<10} {} (geometric likeness there {:.2}, overall {:.2})",
             p.sequence.join(" "),
             p.from,
+            p.because,
             p.similarity,
             p.object_similarity
         );

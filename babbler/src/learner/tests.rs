@@ -308,3 +308,43 @@ fn a_failed_h0_gets_a_new_placement_and_a_failed_setup_is_drawn_again() {
     assert_eq!(grasp.reproduction, Some((4, 4)));
     assert!(table.is_reliable(grasp));
 }
+
+#[test]
+fn with_a_prior_half_the_excursions_start_where_a_carried_over_entry_failed() {
+    let perception = toy_perception();
+    let mut learner = Learner::new(toy_config(Strategy::Random), &perception, Counts::default());
+    let mut table = Table::new(vec!["wrist".into()]);
+    let prior: Vec<(Vec<Behavior>, String)> = [
+        "touch-object(+10) close-gripper lift-arm(+20)",
+        "touch-object(0) close-gripper lift-arm(+20)",
+    ]
+    .iter()
+    .map(|s| (parse_sequence(s).unwrap(), "stick".to_string()))
+    .collect();
+    let mut env = Toy::new(0);
+    learner
+        .carry_over(&mut env, &mut table, &prior, &mut |_, _, _| {})
+        .unwrap();
+    // The toy binds after touch-object(0) only: the first fails, the second
+    // is reliable; only the first is aimed at, through its touch.
+    assert_eq!(table.reliable().count(), 1);
+    let aims = aim_openings(&table);
+    assert_eq!(aims, [parse_sequence("touch-object(+10)").unwrap()]);
+    let carried = learner.counts.aim.carried_over;
+    // One run of the failed entry, three of the reliable one.
+    assert_eq!(carried.count, 4, "{carried:?}");
+    assert!(carried.seconds > 0.0 && carried.seconds <= learner.counts.used);
+    learner
+        .learn(&mut env, &mut table, &mut |_, _, _| {})
+        .unwrap();
+    let a = &learner.counts.aim;
+    assert_eq!(a.aims, ["touch-object(+10)"]);
+    assert_eq!(a.openings.keys().collect::<Vec<_>>(), ["touch-object(+10)"]);
+    let share = a.aimed as f64 / a.excursions as f64;
+    assert!(a.excursions > 500 && share > 0.45 && share < 0.55, "{a:?}");
+    assert!(a.aimed_babbling.count >= a.aimed, "{a:?}");
+    assert!(a.aimed_babbling.seconds < learner.counts.spending.babbling.seconds);
+    // Without a prior, nothing is aimed at.
+    let (plain, _) = toy_run(Strategy::Random);
+    assert_eq!(plain.aim, Default::default());
+}

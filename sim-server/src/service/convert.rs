@@ -1,28 +1,11 @@
-//! The messages of `affordance.v1` to the world's types and back.
+//! The messages of `affordance.v1` to the world's types and back, with
+//! the service's faults: the conversions themselves are
+//! `affordance_proto::convert`'s.
 
 use super::*;
 
 pub(crate) fn placement(p: Option<v1::Placement>) -> Option<Placement> {
-    p.map(|p| Placement {
-        x: p.x,
-        y: p.y,
-        yaw: p.yaw,
-    })
-}
-
-pub(crate) fn kind_of(value: i32) -> Result<BehaviorKind, Fault> {
-    match v1::BehaviorKind::try_from(value) {
-        Ok(v1::BehaviorKind::ResetRobot) => Ok(BehaviorKind::ResetRobot),
-        Ok(v1::BehaviorKind::RotateArm) => Ok(BehaviorKind::RotateArm),
-        Ok(v1::BehaviorKind::RotateWrist) => Ok(BehaviorKind::RotateWrist),
-        Ok(v1::BehaviorKind::PitchWrist) => Ok(BehaviorKind::PitchWrist),
-        Ok(v1::BehaviorKind::TouchObject) => Ok(BehaviorKind::TouchObject),
-        Ok(v1::BehaviorKind::LiftArm) => Ok(BehaviorKind::LiftArm),
-        Ok(v1::BehaviorKind::LowerArm) => Ok(BehaviorKind::LowerArm),
-        Ok(v1::BehaviorKind::OpenGripper) => Ok(BehaviorKind::OpenGripper),
-        Ok(v1::BehaviorKind::CloseGripper) => Ok(BehaviorKind::CloseGripper),
-        Ok(v1::BehaviorKind::Unspecified) | Err(_) => Err(Fault::Kind(value)),
-    }
+    p.map(Placement::from)
 }
 
 pub(crate) fn behavior_of(action: Option<v1::step_request::Action>) -> Result<Behavior, Fault> {
@@ -60,29 +43,17 @@ pub(crate) fn discrete(index: u32) -> Result<Behavior, Fault> {
 }
 
 pub(crate) fn parametrized(b: v1::Behavior) -> Result<Behavior, Fault> {
-    let b = Behavior {
-        kind: kind_of(b.kind)?,
-        parameter: b.parameter,
-    };
+    let b = affordance_proto::convert::behavior_of(&b).ok_or(Fault::Kind(b.kind))?;
     b.validate().map_err(WorldError::from)?;
     Ok(b)
 }
 
 pub(crate) fn observation(o: &Observation) -> v1::Observation {
-    v1::Observation {
-        values: o.flat(),
-        corner_count: o.corner_count as u32,
-        sim_time: o.sim_time,
-    }
+    o.into()
 }
 
 pub(crate) fn outcome(o: Outcome) -> v1::Outcome {
-    match o {
-        Outcome::Completed => v1::Outcome::Completed,
-        Outcome::Touched => v1::Outcome::Touched,
-        Outcome::TimedOut => v1::Outcome::TimedOut,
-        Outcome::Blocked => v1::Outcome::Blocked,
-    }
+    o.into()
 }
 
 /// The camera and format a request asks for (defaults: overhead, 320 × 240, PNG).

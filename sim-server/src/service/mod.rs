@@ -20,7 +20,7 @@ use tonic::{Request, Response, Status};
 
 use crate::metrics::Metrics;
 use crate::sessions::{LastRequest, Memo, SessionError, Sessions};
-use affordance_world::behavior::{ACTIONS, BEHAVIORS, Behavior, BehaviorKind};
+use affordance_world::behavior::{ACTIONS, BEHAVIORS, Behavior};
 use affordance_world::catalogue::{Catalogue, ObjectKind, UnknownObject};
 use affordance_world::observation::{CAMERA_POSITION, LAYOUT, Observation, flat_bounds};
 use affordance_world::render::{
@@ -30,7 +30,7 @@ use affordance_world::render::{
 use affordance_world::robot::{BODY_FRAMES, MARKERS, TACTILE_SENSORS};
 use affordance_world::scene::DT;
 use affordance_world::world::{
-    DEFAULT_SAMPLE_EVERY, Outcome, Placement, StepResult, World, WorldError,
+    DEFAULT_SAMPLE_EVERY, Outcome, Placement, StepResult, World, WorldConfig, WorldError,
 };
 
 mod convert;
@@ -469,7 +469,15 @@ impl SimulatorService {
         self.sessions.check_capacity()?;
         let place = placement(req.placement);
         let (seed, sample_every) = (req.seed, req.sample_every);
-        let world = blocking(move || Ok(World::new(object, seed, sample_every, place)?)).await?;
+        let world = blocking(move || {
+            Ok(World::new(
+                WorldConfig::new(object)
+                    .seed(seed)
+                    .sample_every(sample_every)
+                    .placement(place),
+            )?)
+        })
+        .await?;
         let first = observation(&world.observe());
         let session_id = self.sessions.insert_for(world, req.request_id)?;
         tracing::debug!(%session_id, %object, seed, "session created");
@@ -602,7 +610,7 @@ mod tests {
 
     #[test]
     fn a_sequence_on_a_diverged_world_fails_as_its_first_step_would() {
-        let mut world = World::new(ObjectKind::Stick, 1, 0, None).unwrap();
+        let mut world = World::new(WorldConfig::new(ObjectKind::Stick).seed(1)).unwrap();
         let behaviors = [ACTIONS[8], ACTIONS[13]];
         let ran = run_sequence(&mut world, &behaviors, false, World::step).unwrap();
         assert_eq!((ran.steps.len(), ran.stopped.as_str()), (2, ""));
@@ -615,7 +623,7 @@ mod tests {
 
     #[test]
     fn a_world_that_diverges_mid_way_ends_the_sequence_with_what_ran() {
-        let mut world = World::new(ObjectKind::Stick, 1, 0, None).unwrap();
+        let mut world = World::new(WorldConfig::new(ObjectKind::Stick).seed(1)).unwrap();
         let behaviors = [ACTIONS[8], ACTIONS[13], ACTIONS[10], ACTIONS[1]];
         let mut calls = 0;
         // The third behavior diverges as it runs.
@@ -679,12 +687,17 @@ mod tests {
     }
 
     #[test]
-    fn behavior_kinds_map_both_ways() {
-        for kind in BehaviorKind::ALL {
-            assert_eq!(kind_of(kind.proto_number()).unwrap(), kind);
+    fn behavior_kinds_map_both_ways_and_an_unknown_one_is_its_fault() {
+        let b = |kind| v1::Behavior {
+            kind,
+            parameter: 0.0,
+        };
+        for kind in affordance_world::BehaviorKind::ALL {
+            let number = affordance_proto::convert::kind_number(kind);
+            assert_eq!(parametrized(b(number)).unwrap().kind, kind);
         }
-        assert!(matches!(kind_of(0), Err(Fault::Kind(0))));
-        assert!(matches!(kind_of(10), Err(Fault::Kind(10))));
+        assert!(matches!(parametrized(b(0)), Err(Fault::Kind(0))));
+        assert!(matches!(parametrized(b(10)), Err(Fault::Kind(10))));
     }
 
     #[test]

@@ -39,7 +39,7 @@ pub(crate) fn object_spec(o: ObjectKind) -> v1::ObjectSpec {
 /// the world's tables.
 pub fn spec_with(catalogue: &Catalogue) -> v1::Spec {
     let proto_behavior = |b: &Behavior| v1::Behavior {
-        kind: b.kind.proto_number(),
+        kind: affordance_proto::convert::kind_number(b.kind),
         parameter: b.parameter,
     };
     let (low, high) = flat_bounds();
@@ -57,7 +57,7 @@ pub fn spec_with(catalogue: &Catalogue) -> v1::Spec {
         behaviors: BEHAVIORS
             .iter()
             .map(|b| v1::BehaviorSpec {
-                kind: b.kind.proto_number(),
+                kind: affordance_proto::convert::kind_number(b.kind),
                 name: b.name.to_string(),
                 short_id: b.short.to_string(),
                 unit: b.unit.unwrap_or("").to_string(),

@@ -3,7 +3,7 @@
 
 /// A self-signed certificate for localhost and its key, both PEM, marked a
 /// CA (`ca`) or a leaf.
-pub fn certificate(ca: bool) -> (Vec<u8>, Vec<u8>) {
+pub(crate) fn certificate(ca: bool) -> (Vec<u8>, Vec<u8>) {
     let mut params = rcgen::CertificateParams::new(vec!["localhost".to_string()]).unwrap();
     params.is_ca = if ca {
         rcgen::IsCa::Ca(rcgen::BasicConstraints::Unconstrained)

@@ -3,6 +3,7 @@ use crate::catalogue::ObjectKind;
 use crate::observation::world_to_camera;
 use crate::robot::{Link, RIGHT_FINGER};
 use crate::world::Placement;
+use crate::world::WorldConfig;
 
 /// The brightness `k` with `pixel ≈ k × color` (each channel within 3
 /// levels), if the pixel is a shade of `color`.
@@ -23,7 +24,7 @@ fn world(kind: ObjectKind) -> World {
         y: 0.18,
         yaw: 0.4,
     };
-    World::new(kind, 5, 0, Some(placement)).unwrap()
+    World::new(WorldConfig::new(kind).seed(5).placement(Some(placement))).unwrap()
 }
 
 fn pixel_at(image: &Image, camera: &Camera, p: [f32; 3]) -> [u8; 3] {
@@ -183,7 +184,7 @@ fn bad_sizes_and_views_are_refused() {
 
 #[test]
 fn frames_of_a_long_behavior_stay_bounded_and_evenly_spaced() {
-    let mut w = World::new(ObjectKind::Stick, 2, 1, None).unwrap();
+    let mut w = World::new(WorldConfig::new(ObjectKind::Stick).seed(2).sample_every(1)).unwrap();
     let camera = Camera::new(CameraView::Overhead, 32, 24).unwrap();
     // touch-object sampled every physics step: hundreds of samples.
     let b = Behavior::from_action(8).unwrap();

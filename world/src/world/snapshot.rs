@@ -34,7 +34,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{Placement, World, WorldError};
+use super::{Placement, World, WorldConfig, WorldError};
 use crate::behavior::{Behavior, BehaviorKind};
 use crate::catalogue::ObjectKind;
 use crate::scene;
@@ -189,10 +189,10 @@ impl World {
         let invalid =
             |e: WorldError| StateError::Invalid(format!("its world cannot be rebuilt: {e}"));
         let mut world = World::new(
-            kind,
-            parsed.seed,
-            parsed.sample_every,
-            Some(parsed.placement),
+            WorldConfig::new(kind)
+                .seed(parsed.seed)
+                .sample_every(parsed.sample_every)
+                .placement(Some(parsed.placement)),
         )
         .map_err(invalid)?;
         world.steps = parsed.steps_at_reset;
@@ -228,7 +228,9 @@ struct Parsed {
     observation: u32,
 }
 
-fn parse(state: &[u8]) -> Result<Parsed, StateError> {
+/// The body of a state (without its checksum line), once its size, its
+/// text, its format line and its checksum are checked.
+fn checked_body(state: &[u8]) -> Result<&str, StateError> {
     let bad = |m: &str| StateError::Invalid(m.to_string());
     if state.len() > MAX_STATE_BYTES {
         return Err(StateError::Invalid(format!(
@@ -257,6 +259,32 @@ fn parse(state: &[u8]) -> Result<Parsed, StateError> {
     if crc(body.as_bytes()) != sum {
         return Err(bad("its checksum does not match (corrupt or truncated)"));
     }
+    Ok(body)
+}
+
+fn num(s: &str, what: &str) -> Result<u64, StateError> {
+    s.parse()
+        .map_err(|_| StateError::Invalid(format!("{what} is not a number")))
+}
+
+fn bits(s: &str, what: &str) -> Result<f64, StateError> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| StateError::Invalid(format!("{what} is not a number")))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(StateError::Invalid(format!("{what} is not finite")))
+    }
+}
+
+fn hex32(s: &str, what: &str) -> Result<u32, StateError> {
+    u32::from_str_radix(s, 16).map_err(|_| StateError::Invalid(format!("{what} is not a checksum")))
+}
+
+fn parse(state: &[u8]) -> Result<Parsed, StateError> {
+    let bad = |m: &str| StateError::Invalid(m.to_string());
+    let body = checked_body(state)?;
     let mut lines = body.lines().skip(1);
     let mut field = |name: &str| -> Result<Vec<&str>, StateError> {
         let line = lines
@@ -270,24 +298,6 @@ fn parse(state: &[u8]) -> Result<Parsed, StateError> {
             )));
         }
         Ok(parts.collect())
-    };
-    let num = |s: &str, what: &str| -> Result<u64, StateError> {
-        s.parse()
-            .map_err(|_| StateError::Invalid(format!("{what} is not a number")))
-    };
-    let bits = |s: &str, what: &str| -> Result<f64, StateError> {
-        let v: f64 = s
-            .parse()
-            .map_err(|_| StateError::Invalid(format!("{what} is not a number")))?;
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(StateError::Invalid(format!("{what} is not finite")))
-        }
-    };
-    let hex32 = |s: &str, what: &str| {
-        u32::from_str_radix(s, 16)
-            .map_err(|_| StateError::Invalid(format!("{what} is not a checksum")))
     };
     let world = field("world")?;
     if world.len() != 2 || world[0] != env!("CARGO_PKG_VERSION") {

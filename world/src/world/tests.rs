@@ -4,7 +4,7 @@ use super::*;
 /// travel of 2 cm, with the faces' forces `now` after `before` (left
 /// inner, left outer, right inner, right outer).
 fn driven(grip: Grip, before: [f32; 4], now: [f32; 4]) -> f32 {
-    let mut w = World::new(ObjectKind::Stick, 1, 0, None).expect("a world");
+    let mut w = World::new(WorldConfig::new(ObjectKind::Stick).seed(1)).expect("a world");
     w.finger = 0.02;
     w.grip = grip;
     let [li, lo, ri, ro] = before;
@@ -26,7 +26,7 @@ fn driven(grip: Grip, before: [f32; 4], now: [f32; 4]) -> f32 {
 #[test]
 fn joints_driven_past_their_limits_stop_at_them() {
     for (joint, over) in [(robot::WAIST, 0.5), (robot::WRIST_ROLL, -0.5)] {
-        let mut w = World::new(ObjectKind::Stick, 1, 0, None).expect("a world");
+        let mut w = World::new(WorldConfig::new(ObjectKind::Stick).seed(1)).expect("a world");
         let [lo, hi] = JOINTS[joint].2;
         let limit = if over > 0.0 { hi } else { lo };
         w.cmd[joint] = limit + over;
@@ -44,7 +44,7 @@ fn the_servos_follow_their_targets_without_overshoot_and_pose_the_links() {
     // A 0.1 rad step: the critically damped response reaches it without
     // overshoot and rests there; the hand's body is where the closed-form
     // kinematics puts it.
-    let mut w = World::new(ObjectKind::Stick, 1, 0, None).expect("a world");
+    let mut w = World::new(WorldConfig::new(ObjectKind::Stick).seed(1)).expect("a world");
     let start = w.measured_joints();
     w.cmd[robot::ELBOW] += 0.1;
     let mut peak = 0.0f32;
@@ -76,7 +76,7 @@ fn the_gripper_travels_pushes_squeezes_and_gives_way_as_its_law_says() {
     assert!(near(open(none, [0.0, 0.0, 0.0, 31.0]), 0.0));
     // Both faces on: the squeeze goes a fifth of the way to 26 N, after
     // undoing the last step's growth; at 26 N and steady it stays put.
-    let growth = World::new(ObjectKind::Stick, 1, 0, None)
+    let growth = World::new(WorldConfig::new(ObjectKind::Stick).seed(1))
         .expect("a world")
         .grip_growth();
     let squeeze = 6.0 * scene::GRIP_RESPONSE / growth;
@@ -99,7 +99,7 @@ fn the_gripper_travels_pushes_squeezes_and_gives_way_as_its_law_says() {
     assert!(near(hold(none, [0.0, 55.0, 0.0, 0.0]), 0.0));
     assert!(hold(none, [0.0, 70.0, 0.0, 0.0]) < 0.0);
     // A closed gripper has nowhere to give way to.
-    let mut w = World::new(ObjectKind::Stick, 1, 0, None).expect("a world");
+    let mut w = World::new(WorldConfig::new(ObjectKind::Stick).seed(1)).expect("a world");
     w.finger = 0.0;
     w.grip = Grip::Hold(0.0);
     w.touch.sensors[LEFT_OUTER] = 100.0;
@@ -132,14 +132,22 @@ fn bad_placements_and_sampling_rates_are_refused() {
         (0.3, 0.0, f64::INFINITY),
     ];
     for (x, y, yaw) in bad {
-        let err = World::new(ObjectKind::Stick, 1, 0, Some(Placement { x, y, yaw }));
+        let err = World::new(
+            WorldConfig::new(ObjectKind::Stick)
+                .seed(1)
+                .placement(Some(Placement { x, y, yaw })),
+        );
         assert!(
             matches!(err, Err(WorldError::Placement { .. })),
             "{x} {y} {yaw}"
         );
     }
     assert!(matches!(
-        World::new(ObjectKind::Stick, 1, 5000, None),
+        World::new(
+            WorldConfig::new(ObjectKind::Stick)
+                .seed(1)
+                .sample_every(5000)
+        ),
         Err(WorldError::SampleEvery(5000))
     ));
 }
@@ -147,16 +155,13 @@ fn bad_placements_and_sampling_rates_are_refused() {
 #[test]
 fn any_finite_yaw_is_a_turn_even_one_too_big_for_f32() {
     let at = |yaw: f64| {
-        let w = World::new(
-            ObjectKind::Stick,
-            1,
-            0,
-            Some(Placement {
+        let w = World::new(WorldConfig::new(ObjectKind::Stick).seed(1).placement(Some(
+            Placement {
                 x: 0.3,
                 y: 0.0,
                 yaw,
-            }),
-        )
+            },
+        )))
         .unwrap();
         w.observe().flat()
     };
