@@ -657,7 +657,7 @@ impl<'a> Learner<'a> {
         // with no re-tests asked, is left to `retest` as babbled
         // candidates are.
         let rated = self.config.retests > 0 && (bound == 0 || valid >= self.config.retests);
-        if let Some(e) = table.entries.iter_mut().find(|e| &e.sequence == sequence) {
+        if let Some(e) = table.entries.iter_mut().find(|e| e.sequence == sequence) {
             e.reproduction = rated.then_some((bound, valid));
             e.from_prior = Some(from.to_string());
             e.times_found = 0;

@@ -13,7 +13,7 @@
 //! offset when the same opening meets the same situation at every point the
 //! fingers cover (the finger's width along the axis); and a grasp carries
 //! over only between objects that the squeeze both holds, or both does not
-//! ([`Hand::holds`]). No threshold here is fitted: each is one of the hand's
+//! ([`Heft::held`]). No threshold here is fitted: each is one of the hand's
 //! figures.
 
 use affordance_world::{Behavior, BehaviorKind};
@@ -318,7 +318,7 @@ pub fn likeness_at(hand: &Hand, a: &Seen, b: &Seen, offset_cm: f64, opening_cm: 
 }
 
 /// How alike two objects are along their whole main axis: the share of
-/// the points of the span either fills (every [`STEP_CM`]) at which
+/// the points of the span either fills (every 0.5 cm) at which
 /// fingers at the start opening meet the same situation on both.
 pub fn likeness(hand: &Hand, a: &Seen, b: &Seen) -> f64 {
     let (ra, rb) = (a.shape.u_range(), b.shape.u_range());
