@@ -4,12 +4,12 @@
 # are the familiar objects; each object of docs/objects/held-out.toml is
 # learned from scratch and with --prior, over --repeat runs with the same
 # seeds, and its predictions are printed; then the summary, its table and
-# its plot are written.
+# its plot are written. (88 minutes on two cores at the default 30 runs.)
 # Usage: bash docs/studies/held-out.sh   (OUT=dir REPEAT=n to change)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 OUT=${OUT:-docs/results/held-out}
-REPEAT=${REPEAT:-10}
+REPEAT=${REPEAT:-30}
 OBJECTS=docs/objects/held-out.toml
 cargo build --release -q -p babbler --bin babbler --example held_out_study
 B=target/release/babbler
