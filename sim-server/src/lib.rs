@@ -4,7 +4,7 @@
 //! to its flags.
 //!
 //! ```
-//! use affordance_world::{ObjectKind, World};
+//! use affordance_world::{ObjectKind, World, WorldConfig};
 //! let mut world = World::new(WorldConfig::new(ObjectKind::Stick).seed(7)).unwrap();
 //! let result = world.step_action(8).unwrap(); // touch-object(0)
 //! assert!(result.trajectory.len() >= 2);
