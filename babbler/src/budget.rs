@@ -76,10 +76,8 @@ pub struct Counts {
     pub first_binding: Option<u64>,
     /// Where the budget went.
     pub spending: Spending,
-    /// What the `prerequisite` strategy did (zero under `random`).
-    pub prerequisite: PrerequisiteReport,
-    /// The `progress` strategy's model (absent under the others).
-    pub progress: Option<crate::progress::ProgressModel>,
+    /// The strategy at work, with its state.
+    pub walk: crate::strategy::Walk,
     /// How a run with `--prior` spent its budget (zero without).
     pub aim: AimReport,
 }
@@ -104,24 +102,6 @@ pub struct AimReport {
     /// h0s and the tests they led to not) and their simulated seconds.
     pub aimed_babbling: Spent,
     /// How often each opening started one.
-    pub openings: BTreeMap<String, u64>,
-}
-
-/// What the `prerequisite` strategy did: how often an excursion started
-/// with an opening pair of the candidates so far, which, and the bias at
-/// the last excursion.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct PrerequisiteReport {
-    /// Excursions from h0.
-    pub excursions: u64,
-    /// Of those, the ones with candidates to open with.
-    #[serde(default)]
-    pub with_evidence: u64,
-    /// Of those, the ones the strategy started.
-    pub biased: u64,
-    /// The probability of starting one at the last excursion.
-    pub bias: f64,
-    /// How often each opening pair started one.
     pub openings: BTreeMap<String, u64>,
 }
 

@@ -12,6 +12,7 @@ use rand_chacha::ChaCha8Rng;
 
 pub use crate::budget::{Counts, RetestReport, Spending, Spent};
 use crate::perception::{Judgement, Perception};
+use crate::strategy::Context;
 use crate::table::Table;
 
 /// What one behavior returned.
@@ -104,80 +105,8 @@ pub struct LearnerConfig {
     pub parameters: crate::parameters::Parameters,
 }
 
-/// How the random walk chooses its behaviors (`learn --strategy`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Strategy {
-    /// The paper's: every exploratory behavior drawn uniformly.
-    #[default]
-    Random,
-    /// The pairs of behaviors that the candidates found so far start with
-    /// (touch-object then close-gripper, touch-object then open-gripper)
-    /// start an excursion from h0 with a probability that grows with the
-    /// evidence: n / (n + [`PREREQUISITE_PRIOR`]) for n such candidates;
-    /// the rest of the walk is the paper's.
-    Prerequisite,
-    /// Learning progress (IAC, R-IAC): the next behavior is drawn by how
-    /// fast its outcome in the current context is becoming predictable
-    /// (see [`crate::progress`]); every excursion and test is the paper's.
-    Progress,
-}
-
-/// The weight of "no evidence" in [`Strategy::Prerequisite`]'s bias: with n
-/// candidates, an excursion starts with one of their pairs with probability
-/// n / (n + this).
-pub const PREREQUISITE_PRIOR: f64 = 5.0;
-
-impl Strategy {
-    /// The name typed on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Strategy::Random => "random",
-            Strategy::Prerequisite => "prerequisite",
-            Strategy::Progress => "progress",
-        }
-    }
-}
-
-impl std::str::FromStr for Strategy {
-    type Err = String;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "random" => Ok(Strategy::Random),
-            "prerequisite" => Ok(Strategy::Prerequisite),
-            "progress" => Ok(Strategy::Progress),
-            _ => Err(format!(
-                "unknown strategy {s:?}: expected random, prerequisite or progress"
-            )),
-        }
-    }
-}
-
-impl std::fmt::Display for Strategy {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// The opening pairs of `table`'s candidates of two behaviors or more
-/// (their first two) and how many candidates open with each, most common
-/// first. A carried-over sequence that did not bind here is no evidence.
-pub fn opening_pairs(table: &Table) -> Vec<([Behavior; 2], usize)> {
-    let mut pairs: Vec<([Behavior; 2], usize)> = Vec::new();
-    for e in &table.entries {
-        if matches!(e.reproduction, Some((0, _))) && e.from_prior.is_some() {
-            continue;
-        }
-        if let [a, b, ..] = e.sequence[..] {
-            match pairs.iter_mut().find(|(p, _)| *p == [a, b]) {
-                Some((_, n)) => *n += 1,
-                None => pairs.push(([a, b], 1)),
-            }
-        }
-    }
-    pairs.sort_by_key(|p| std::cmp::Reverse(p.1));
-    pairs
-}
+pub use crate::strategy::Strategy;
+pub use crate::strategy::prerequisite::{PREREQUISITE_PRIOR, opening_pairs};
 
 /// With `--prior`, the share of excursions from h0 that start with an
 /// opening where a carried-over entry failed ([`aim_openings`]); the
@@ -222,9 +151,6 @@ pub enum Event {
     Entry,
 }
 
-/// The first action the random walk draws from (h0 is index 0, never drawn).
-const FIRST_EXPLORATORY: usize = 1;
-
 /// The test windows of a history since the last h0: its last behavior, its
 /// last two, ... up to `max_len`, shortest first.
 pub fn test_windows(history: &[Behavior], max_len: usize) -> Vec<&[Behavior]> {
@@ -268,8 +194,11 @@ impl<'a> Learner<'a> {
         // not replay the walk it already made.
         let rng = ChaCha8Rng::seed_from_u64(config.seed ^ counts.behaviors.rotate_left(32));
         let mut counts = counts;
-        if config.strategy == Strategy::Progress && counts.progress.is_none() {
-            counts.progress = Some(Default::default());
+        if counts.walk.strategy() != config.strategy {
+            counts.walk = config
+                .strategy
+                .start(None)
+                .expect("every strategy starts afresh");
         }
         Learner {
             config,
@@ -417,7 +346,7 @@ impl<'a> Learner<'a> {
         // Behaviors the strategy chose to come next, first last.
         let mut queued: Vec<Behavior> = Vec::new();
         // Where the walk is, for the `progress` strategy.
-        let mut context = crate::progress::Context::START;
+        let mut context = Context::START;
         // Where carried-over entries failed, and whether this excursion
         // started there.
         let aims = aim_openings(table);
@@ -441,7 +370,7 @@ impl<'a> Learner<'a> {
                 let (d, _) = self.step(env, ACTIONS[0], Phase::Babbling)?;
                 history.clear();
                 queued.clear();
-                context = crate::progress::Context::START;
+                context = Context::START;
                 need_reset = false;
                 aiming = false;
                 if !d.usable_after(ACTIONS[0]) {
@@ -455,8 +384,9 @@ impl<'a> Learner<'a> {
                     queued = self.aim(&aims);
                     aiming = !queued.is_empty();
                 }
-                if !aiming && self.config.strategy == Strategy::Prerequisite {
-                    queued = self.opening(table);
+                if !aiming {
+                    queued = self.counts.walk.opening(table, &mut self.rng);
+                    queued.reverse();
                 }
                 continue;
             }
@@ -464,10 +394,7 @@ impl<'a> Learner<'a> {
             let (b, slot) = match queued.pop() {
                 Some(b) => (b, b.action_index()),
                 None => {
-                    let i = match self.counts.progress.as_mut() {
-                        Some(model) => model.choose(context, &mut self.rng).0,
-                        None => self.rng.random_range(FIRST_EXPLORATORY..ACTIONS.len()),
-                    };
+                    let i = self.counts.walk.action(context, &mut self.rng);
                     (
                         crate::parameters::draw(self.config.parameters, i, &mut self.rng),
                         Some(i),
@@ -482,10 +409,10 @@ impl<'a> Learner<'a> {
                 a.seconds += self.counts.used - before;
             }
             history.push(b);
-            if let (Some(model), Some(i)) = (self.counts.progress.as_mut(), slot)
+            if let Some(i) = slot
                 && !d.session_lost
             {
-                model.observe(context, i, crate::progress::outcome_class(&j));
+                self.counts.walk.observe(context, i, &j);
             }
             context = context.after(b, self.touching);
             on_event(&Event::Progress, table, &self.counts);
@@ -509,9 +436,7 @@ impl<'a> Learner<'a> {
             // Go on from where the last test left the world.
             match after {
                 Some(w) => {
-                    context = w
-                        .iter()
-                        .fold(crate::progress::Context::START, |c, &b| c.after(b, false));
+                    context = w.iter().fold(Context::START, |c, &b| c.after(b, false));
                     context.touching = self.touching;
                     history = w;
                 }
@@ -536,39 +461,6 @@ impl<'a> Learner<'a> {
             .entry(affordance_world::behavior::format_sequence(pick))
             .or_insert(0) += 1;
         pick.iter().rev().copied().collect()
-    }
-
-    /// [`Strategy::Prerequisite`] at the start of an excursion: an opening
-    /// pair of the candidates so far (drawn by how many open with it), with
-    /// probability n / (n + [`PREREQUISITE_PRIOR`]); else nothing. Returned
-    /// in reverse, to be popped.
-    fn opening(&mut self, table: &Table) -> Vec<Behavior> {
-        let pairs = opening_pairs(table);
-        let n: usize = pairs.iter().map(|(_, k)| k).sum();
-        let bias = n as f64 / (n as f64 + PREREQUISITE_PRIOR);
-        let p = &mut self.counts.prerequisite;
-        p.excursions += 1;
-        p.bias = bias;
-        if n == 0 {
-            return Vec::new();
-        }
-        p.with_evidence += 1;
-        if self.rng.random::<f64>() >= bias {
-            return Vec::new();
-        }
-        let mut pick = self.rng.random_range(0..n);
-        for (pair, k) in pairs {
-            if pick < k {
-                let p = &mut self.counts.prerequisite;
-                p.biased += 1;
-                *p.openings
-                    .entry(format!("{} {}", pair[0], pair[1]))
-                    .or_insert(0) += 1;
-                return vec![pair[1], pair[0]];
-            }
-            pick -= k;
-        }
-        Vec::new()
     }
 
     /// Tests sequences carried over from familiar objects before babbling

@@ -20,10 +20,10 @@ pub mod perception;
 #[cfg(feature = "cli")]
 pub mod plots;
 pub mod prior;
-pub mod progress;
 pub mod report;
 pub mod results;
 pub mod shape;
+pub mod strategy;
 pub mod study;
 pub mod table;
 #[cfg(feature = "cli")]

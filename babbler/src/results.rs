@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use affordance_world::parse_sequence;
 use serde::{Deserialize, Serialize};
 
-use crate::budget::{Counts, PrerequisiteReport, RetestReport, Spending};
+use crate::budget::{Counts, RetestReport, Spending};
 use crate::shape::Shape;
 use crate::table::{DEFAULT_MIN_REPRODUCTION, Entry, Table, round};
 
@@ -72,8 +72,8 @@ pub struct Provenance {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prior: Option<String>,
     /// How the walk chose its behaviors (`--strategy`).
-    #[serde(default = "default_strategy")]
-    pub strategy: String,
+    #[serde(default)]
+    pub strategy: crate::strategy::Strategy,
     /// How babbling drew parameters (`--parameters`).
     #[serde(default = "default_parameters")]
     pub parameters: String,
@@ -84,10 +84,6 @@ pub struct Provenance {
 
 fn default_parameters() -> String {
     crate::parameters::Parameters::Discrete.name().to_string()
-}
-
-fn default_strategy() -> String {
-    crate::learner::Strategy::Random.name().to_string()
 }
 
 /// The solver of `spec` in words, as [`Provenance::solver`] records it.
@@ -351,16 +347,15 @@ pub struct TableJson {
     /// The object's shape as the learner saw it in its first observation.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shape: Option<Shape>,
-    /// What the `prerequisite` strategy did (absent under `random`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub prerequisite: Option<PrerequisiteReport>,
     /// How a run with `--prior` spent its budget (absent without).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub aim: Option<crate::budget::AimReport>,
-    /// The `progress` strategy's model at the end of babbling: its regions
-    /// and how its choices were made (absent under the others).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub progress: Option<crate::progress::ProgressModel>,
+    /// The strategy's state at the end of babbling, under its name (for
+    /// `prerequisite` what it did, for `progress` its model: its regions and
+    /// how its choices were made; nothing for `random`). Other keys a file
+    /// holds that no field names are kept here too, and written back.
+    #[serde(flatten)]
+    pub strategy_state: BTreeMap<String, serde_json::Value>,
     /// Under `--parameters continuous`: the entries merged where they differ
     /// only in nearby parameters (see [`crate::parameters::merge_nearby`]),
     /// each group as intervals and how many entries it holds.
@@ -453,10 +448,13 @@ impl TableJson {
             spending: counts.spending.clone(),
             retesting: retesting.clone(),
             shape: None,
-            prerequisite: (provenance.strategy == "prerequisite")
-                .then(|| counts.prerequisite.clone()),
             aim: provenance.prior.is_some().then(|| counts.aim.clone()),
-            progress: counts.progress.clone(),
+            strategy_state: counts
+                .walk
+                .state()
+                .map(|v| (counts.walk.strategy().name().to_string(), v))
+                .into_iter()
+                .collect(),
             merged: if provenance.parameters == crate::parameters::Parameters::Continuous.name() {
                 let seqs: Vec<Vec<affordance_world::Behavior>> =
                     table.reliable().map(|e| e.sequence.clone()).collect();
@@ -507,19 +505,12 @@ impl TableJson {
             sessions_lost: self.sessions_lost,
             first_binding: self.first_binding_behaviors,
             spending: self.spending.clone(),
-            prerequisite: self.prerequisite.clone().unwrap_or_default(),
-            progress: self.progress.clone(),
+            walk: self
+                .provenance
+                .strategy
+                .start(self.strategy_state.get(self.provenance.strategy.name()))?,
             aim: self.aim.clone().unwrap_or_default(),
         };
-        if let Some(m) = &counts.progress
-            && m.regions.len() != crate::progress::REGIONS
-        {
-            return Err(format!(
-                "the progress model has {} regions, not {}",
-                m.regions.len(),
-                crate::progress::REGIONS
-            ));
-        }
         Ok((table, counts))
     }
 

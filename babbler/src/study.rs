@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::findings::{RunFinding, of_run};
 use crate::results::{EntryJson, TableJson};
+use crate::strategy::Strategy;
 
 /// The minutes at which a study counts the reliable entries found so far.
 pub const CHECKPOINT_MINUTES: [u32; 3] = [5, 10, 30];
@@ -21,8 +22,8 @@ pub const CHECKPOINT_MINUTES: [u32; 3] = [5, 10, 30];
 pub struct Settings {
     /// The objects, by name.
     pub objects: Vec<String>,
-    /// The strategies, by name.
-    pub strategies: Vec<String>,
+    /// The strategies (written by name).
+    pub strategies: Vec<Strategy>,
     /// Runs per object and strategy.
     pub repeat: u32,
     /// The user's seed: run r of an object has the seed `learn --seed S
@@ -40,7 +41,7 @@ pub struct Run {
     /// The object.
     pub object: String,
     /// The strategy.
-    pub strategy: String,
+    pub strategy: Strategy,
     /// The run's seed (derived from the study's seed, the run and the object).
     pub seed: u64,
     /// Which run of the object and strategy (from 0).
@@ -63,7 +64,7 @@ pub struct Run {
 
 impl Run {
     /// The study's view of a finished table.
-    pub fn of(table: &TableJson, strategy: &str, run: u32, path: String) -> Self {
+    pub fn of(table: &TableJson, strategy: Strategy, run: u32, path: String) -> Self {
         let reliable_by_minute = CHECKPOINT_MINUTES
             .iter()
             .map(|&m| {
@@ -80,7 +81,7 @@ impl Run {
             .collect();
         Run {
             object: table.object.clone(),
-            strategy: strategy.to_string(),
+            strategy,
             seed: table.seed,
             run,
             table: path,
@@ -94,17 +95,12 @@ impl Run {
     }
 
     /// Where a study lists it: by object, strategy and seed (docs/babbler.md, studies).
-    fn order(&self) -> (String, String, u64, u32) {
-        (
-            self.object.clone(),
-            self.strategy.clone(),
-            self.seed,
-            self.run,
-        )
+    fn order(&self) -> (String, Strategy, u64, u32) {
+        (self.object.clone(), self.strategy, self.seed, self.run)
     }
 
-    fn key(&self) -> (String, String, u32) {
-        (self.object.clone(), self.strategy.clone(), self.run)
+    fn key(&self) -> (String, Strategy, u32) {
+        (self.object.clone(), self.strategy, self.run)
     }
 }
 
@@ -168,7 +164,7 @@ pub struct Summary {
     /// The object.
     pub object: String,
     /// The strategy.
-    pub strategy: String,
+    pub strategy: Strategy,
     /// Runs.
     pub runs: usize,
     /// Each finding.
@@ -180,11 +176,11 @@ pub struct Summary {
 /// The summaries of `runs` (sorted as a study's are: by object and
 /// strategy first), one per object and strategy.
 pub fn summarize(runs: &[Run]) -> Vec<Summary> {
-    let mut groups: Vec<(String, String, Vec<&Run>)> = Vec::new();
+    let mut groups: Vec<(String, Strategy, Vec<&Run>)> = Vec::new();
     for r in runs {
         match groups.last_mut() {
             Some((o, s, g)) if *o == r.object && *s == r.strategy => g.push(r),
-            _ => groups.push((r.object.clone(), r.strategy.clone(), vec![r])),
+            _ => groups.push((r.object.clone(), r.strategy, vec![r])),
         }
     }
     groups
@@ -252,7 +248,7 @@ pub struct Study {
 
 /// Every run of a study, sorted by object, strategy and run: (object,
 /// strategy, run).
-pub fn plan(settings: &Settings) -> Vec<(String, String, u32)> {
+pub fn plan(settings: &Settings) -> Vec<(String, Strategy, u32)> {
     let mut objects = settings.objects.clone();
     objects.sort();
     let mut strategies = settings.strategies.clone();
@@ -261,7 +257,7 @@ pub fn plan(settings: &Settings) -> Vec<(String, String, u32)> {
     for o in &objects {
         for s in &strategies {
             for r in 0..settings.repeat {
-                out.push((o.clone(), s.clone(), r));
+                out.push((o.clone(), *s, r));
             }
         }
     }
@@ -324,7 +320,7 @@ pub fn merge(parts: Vec<Study>) -> Result<Study, String> {
     let version = first.version.clone();
     let mut shards = Vec::new();
     let mut servers: Vec<String> = Vec::new();
-    let mut runs: BTreeMap<(String, String, u32), Run> = BTreeMap::new();
+    let mut runs: BTreeMap<(String, Strategy, u32), Run> = BTreeMap::new();
     for (i, p) in parts.into_iter().enumerate() {
         if p.settings != settings {
             return Err(format!(
@@ -415,25 +411,27 @@ pub fn markdown(study: &Study) -> String {
             " (incomplete: runs are missing)"
         }
     );
-    let find = |object: &str, strategy: &str| {
+    let find = |object: &str, strategy: &Strategy| {
         study
             .summary
             .iter()
-            .find(|x| x.object == object && x.strategy == strategy)
+            .find(|x| x.object == object && x.strategy == *strategy)
     };
+    // The paper's walk, against which the others' times are put.
+    let paper = Strategy::default();
     let mut objects: Vec<String> = study.summary.iter().map(|x| x.object.clone()).collect();
     objects.dedup();
     out.push_str("\n## Findings: time to each, and how often it holds\n\n| object | finding |");
     for st in &strategies {
         out.push_str(&format!(" {st} |"));
     }
-    if strategies.iter().any(|x| x == "random") && strategies.len() > 1 {
-        for st in strategies.iter().filter(|x| *x != "random") {
-            out.push_str(&format!(" {st} / random (median) |"));
+    if strategies.contains(&paper) && strategies.len() > 1 {
+        for st in strategies.iter().filter(|x| **x != paper) {
+            out.push_str(&format!(" {st} / {paper} (median) |"));
         }
     }
     out.push_str("\n|---|---|");
-    let ratios = if strategies.iter().any(|x| x == "random") {
+    let ratios = if strategies.contains(&paper) {
         strategies.len() - 1
     } else {
         0
@@ -456,7 +454,7 @@ pub fn markdown(study: &Study) -> String {
                             .time_sim_seconds
                             .as_ref()
                             .map(|t| {
-                                medians.insert(st.clone(), t.median);
+                                medians.insert(*st, t.median);
                                 format!("{} s, ", show_spread(t, 0, "∞"))
                             })
                             .unwrap_or_default();
@@ -472,8 +470,8 @@ pub fn markdown(study: &Study) -> String {
                 }
             }
             if ratios > 0 {
-                let base = medians.get("random").copied().flatten();
-                for st in strategies.iter().filter(|x| *x != "random") {
+                let base = medians.get(&paper).copied().flatten();
+                for st in strategies.iter().filter(|x| **x != paper) {
                     let r = match (base, medians.get(st).copied().flatten()) {
                         (Some(b), Some(x)) if b > 0.0 => format!("{:.2}", x / b),
                         _ => "—".into(),
@@ -504,10 +502,14 @@ pub fn markdown(study: &Study) -> String {
 mod tests {
     use super::*;
 
+    fn named(name: &str) -> Strategy {
+        name.parse().unwrap()
+    }
+
     fn settings() -> Settings {
         Settings {
             objects: vec!["stick".into(), "beam".into()],
-            strategies: vec!["random".into(), "progress".into()],
+            strategies: vec![named("random"), named("progress")],
             repeat: 3,
             seed: 0,
             sim_minutes: 1.0,
@@ -518,7 +520,7 @@ mod tests {
     fn run(object: &str, strategy: &str, r: u32, found: &[f64]) -> Run {
         Run {
             object: object.into(),
-            strategy: strategy.into(),
+            strategy: named(strategy),
             seed: u64::from(r),
             run: r,
             table: String::new(),
@@ -539,8 +541,8 @@ mod tests {
     fn the_plan_is_sorted_and_shards_partition_it() {
         let plan = plan(&settings());
         assert_eq!(plan.len(), 12);
-        assert_eq!(plan[0], ("beam".to_string(), "progress".to_string(), 0));
-        assert_eq!(plan[11], ("stick".to_string(), "random".to_string(), 2));
+        assert_eq!(plan[0], ("beam".to_string(), named("progress"), 0));
+        assert_eq!(plan[11], ("stick".to_string(), named("random"), 2));
         let mut all: Vec<_> = (0..5).flat_map(|i| shard_of(&plan, (i, 5))).collect();
         all.sort();
         assert_eq!(all, plan);
@@ -565,7 +567,7 @@ mod tests {
         let s = settings();
         let runs: Vec<Run> = plan(&s)
             .into_iter()
-            .map(|(o, st, r)| run(&o, &st, r, &[f64::from(r) * 10.0]))
+            .map(|(o, st, r)| run(&o, st.name(), r, &[f64::from(r) * 10.0]))
             .collect();
         let whole = Study::new(
             s.clone(),

@@ -10,6 +10,7 @@ use affordance_world::{Catalogue, ObjectKind};
 use anyhow::{Context, bail};
 use babbler::client::Target;
 use babbler::experiment::{self, Plan, Progress, SettingsMismatch};
+use babbler::strategy::Strategy;
 use babbler::table::count_noun;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
@@ -57,7 +58,7 @@ impl Progress for RunBar {
 /// What every worker of a study shares: where runs come from and go, and
 /// how each is made.
 struct Pool {
-    queue: std::sync::Mutex<std::collections::VecDeque<(String, String, u32)>>,
+    queue: std::sync::Mutex<std::collections::VecDeque<(String, Strategy, u32)>>,
     base: Plan,
     servers: Vec<String>,
     catalogue: Catalogue,
@@ -87,7 +88,7 @@ impl Pool {
             };
             // A panic in one run costs that run only, named.
             let attempt =
-                std::panic::AssertUnwindSafe(|| self.one(conn, bar, &object, &strategy, r));
+                std::panic::AssertUnwindSafe(|| self.one(conn, bar, &object, strategy, r));
             let result = std::panic::catch_unwind(attempt)
                 .unwrap_or_else(|_| Err(anyhow::anyhow!("the run crashed")));
             total.inc(1);
@@ -108,15 +109,13 @@ impl Pool {
         conn: &Target,
         bar: &ProgressBar,
         object: &str,
-        strategy: &str,
+        strategy: Strategy,
         r: u32,
     ) -> anyhow::Result<babbler::study::Run> {
         let kind = self
             .catalogue
             .find(object)
             .map_err(|e| anyhow::anyhow!("{e}"))?;
-        let strategy_kind: babbler::learner::Strategy =
-            strategy.parse().map_err(anyhow::Error::msg)?;
         // The run's table, relative to the study's folder, where
         // `learn_object` writes it.
         let table = if self.repeat > 1 {
@@ -131,10 +130,10 @@ impl Pool {
             .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
             .is_some_and(|t| t["complete"] == true);
         let plan = Plan {
-            out: self.out.join(strategy),
+            out: self.out.join(strategy.name()),
             repeat: self.repeat,
             resume: self.resume && finished,
-            strategy: strategy_kind,
+            strategy,
             ..self.base.clone()
         };
         bar.set_prefix(format!("{object} {strategy} {r}"));
@@ -174,7 +173,11 @@ fn settings_of(a: &StudyArgs, objects: &[ObjectKind]) -> babbler::study::Setting
     };
     babbler::study::Settings {
         objects: sorted(objects.iter().map(|o| o.name().to_string()).collect()),
-        strategies: sorted(strategies.iter().map(|s| s.name().to_string()).collect()),
+        strategies: {
+            let mut v = strategies.to_vec();
+            v.sort();
+            v
+        },
         repeat: a.repeat,
         seed: a.seed,
         sim_minutes: a.sim_minutes,
@@ -316,11 +319,11 @@ pub(crate) fn write_study_files(
         let panels: Vec<babbler::plots::Panel> = objects
             .iter()
             .map(|o| {
-                let mut strategies: Vec<&str> = study
+                let mut strategies: Vec<Strategy> = study
                     .runs
                     .iter()
                     .filter(|r| r.object == *o)
-                    .map(|r| r.strategy.as_str())
+                    .map(|r| r.strategy)
                     .collect();
                 strategies.dedup();
                 let series = strategies

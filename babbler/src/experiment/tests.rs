@@ -55,7 +55,7 @@ fn plan(out: &Path) -> Plan {
         resume: true,
         repeat: 1,
         prior: None,
-        strategy: Strategy::Random,
+        strategy: Strategy::default(),
         parameters: Default::default(),
     }
 }

@@ -144,9 +144,12 @@ fn toy_run(strategy: Strategy) -> (Counts, Table) {
 
 #[test]
 fn the_prerequisite_strategy_starts_excursions_with_the_candidates_opening_pairs() {
-    let (random, random_table) = toy_run(Strategy::Random);
-    let (counts, table) = toy_run(Strategy::Prerequisite);
-    let p = &counts.prerequisite;
+    let (random, random_table) = toy_run(Strategy::default());
+    let (counts, table) = toy_run(Strategy::named("prerequisite").unwrap());
+    let p = &counts
+        .walk
+        .state_as::<crate::strategy::prerequisite::PrerequisiteReport>()
+        .unwrap();
     // One candidate, so the bias is 1 / (1 + 5) once it is found.
     assert_eq!(table.entries.len(), 1);
     assert!(
@@ -173,19 +176,23 @@ fn the_prerequisite_strategy_starts_excursions_with_the_candidates_opening_pairs
         found(&table),
         found(&random_table)
     );
-    assert_eq!(random.prerequisite.excursions, 0);
+    // Under random, nothing is kept.
+    assert_eq!(random.walk.state(), None);
 }
 
 #[test]
 fn the_progress_strategy_draws_where_the_outcome_is_being_learned() {
-    use crate::progress::{Context, RANDOM_SHARE};
-    let (counts, table) = toy_run(Strategy::Progress);
+    use crate::strategy::progress::{Context, RANDOM_SHARE};
+    let (counts, table) = toy_run(Strategy::named("progress").unwrap());
     assert_eq!(table.entries.len(), 1);
     assert_eq!(
         table.entries[0].text(),
         "touch-object(0) close-gripper lift-arm(+20)"
     );
-    let m = counts.progress.as_ref().unwrap();
+    let m = &counts
+        .walk
+        .state_as::<crate::strategy::progress::ProgressModel>()
+        .unwrap();
     let choices = m.random_choices + m.untried_choices + m.progress_choices;
     let tries: u64 = m
         .regions
@@ -226,13 +233,13 @@ fn the_progress_strategy_draws_where_the_outcome_is_being_learned() {
     assert!(at("lift-arm(+20)").outcomes[2] > 0);
     assert_eq!(at("rotate-arm(+20)").outcomes[2], 0);
     // Under random, no model is kept (and no number drawn for it).
-    assert!(toy_run(Strategy::Random).0.progress.is_none());
+    assert!(toy_run(Strategy::default()).0.walk.state().is_none());
 }
 
 #[test]
 fn the_learner_finds_the_shortest_reproducing_sequence_and_counts_repeats() {
     let perception = toy_perception();
-    let config = toy_config(Strategy::Random);
+    let config = toy_config(Strategy::default());
     let mut env = Toy::new(0);
     let mut learner = Learner::new(config, &perception, Counts::default());
     let mut table = Table::new(vec!["wrist".into()]);
@@ -240,7 +247,7 @@ fn the_learner_finds_the_shortest_reproducing_sequence_and_counts_repeats() {
         .learn(&mut env, &mut table, &mut |_, _, _| {})
         .unwrap();
     assert!(learner.counts.used >= 20_000.0);
-    assert_eq!(learner.counts.prerequisite, Default::default());
+    assert_eq!(learner.counts.walk, Default::default());
     let texts: Vec<String> = table.entries.iter().map(|e| e.text()).collect();
     // Every binding needs the grasp before the lift: the shortest
     // reproducing sequence is exactly those three.
@@ -273,7 +280,7 @@ fn a_failed_h0_gets_a_new_placement_and_a_failed_setup_is_drawn_again() {
         max_len: 4,
         retests: 4,
         excursion: 0,
-        strategy: Strategy::Random,
+        strategy: Strategy::default(),
         parameters: Default::default(),
     };
     // Every fifth h0 fails: the learner places the object anew each
@@ -312,7 +319,11 @@ fn a_failed_h0_gets_a_new_placement_and_a_failed_setup_is_drawn_again() {
 #[test]
 fn with_a_prior_half_the_excursions_start_where_a_carried_over_entry_failed() {
     let perception = toy_perception();
-    let mut learner = Learner::new(toy_config(Strategy::Random), &perception, Counts::default());
+    let mut learner = Learner::new(
+        toy_config(Strategy::default()),
+        &perception,
+        Counts::default(),
+    );
     let mut table = Table::new(vec!["wrist".into()]);
     let prior: Vec<(Vec<Behavior>, String)> = [
         "touch-object(+10) close-gripper lift-arm(+20)",
@@ -345,6 +356,6 @@ fn with_a_prior_half_the_excursions_start_where_a_carried_over_entry_failed() {
     assert!(a.aimed_babbling.count >= a.aimed, "{a:?}");
     assert!(a.aimed_babbling.seconds < learner.counts.spending.babbling.seconds);
     // Without a prior, nothing is aimed at.
-    let (plain, _) = toy_run(Strategy::Random);
+    let (plain, _) = toy_run(Strategy::default());
     assert_eq!(plain.aim, Default::default());
 }

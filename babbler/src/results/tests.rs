@@ -5,7 +5,7 @@ fn provenance_names_the_settings_two_runs_differ_in() {
     let a = provenance(5);
     assert!(a.settings_differing_from(&a).is_empty());
     let mut b = provenance(3);
-    b.strategy = "progress".into();
+    b.strategy = "progress".parse().unwrap();
     b.servers = vec!["http://elsewhere:1".into()];
     b.solver = "another".into();
     assert_eq!(
@@ -38,7 +38,7 @@ fn provenance(retests: u32) -> Provenance {
         materials: "m".into(),
         servers: vec![],
         prior: None,
-        strategy: "random".into(),
+        strategy: Default::default(),
         parameters: "discrete".into(),
         parameter_ranges: None,
     }
@@ -60,8 +60,7 @@ fn the_json_form_round_trips() {
         sessions_lost: 1,
         first_binding: Some(17),
         spending: Spending::default(),
-        prerequisite: Default::default(),
-        progress: None,
+        walk: Default::default(),
         aim: Default::default(),
     };
     let p = provenance(5);
@@ -91,6 +90,57 @@ fn the_json_form_round_trips() {
     );
     assert!(csv.contains("beam,entry,\"close-gripper"), "{csv}");
     assert!(markdown_report(&[j]).contains("| beam | 1 | 1 |"));
+}
+
+#[test]
+fn a_strategys_state_is_kept_under_its_name_and_resumes() {
+    use crate::strategy::Strategy;
+    let t = Table::new(vec!["arm".into(), "wrist".into()]);
+    for (name, key) in [
+        ("random", None),
+        ("prerequisite", Some("prerequisite")),
+        ("progress", Some("progress")),
+    ] {
+        let strategy: Strategy = name.parse().unwrap();
+        let mut walk = strategy.start(None).unwrap();
+        // Some state of its own: an excursion's opening and an observed action.
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+        walk.opening(&t, &mut rng);
+        let context = crate::strategy::Context::START;
+        let a = walk.action(context, &mut rng);
+        walk.observe(context, a, &judged(&[0.01, 0.01]));
+        let counts = Counts {
+            walk,
+            ..Counts::default()
+        };
+        let mut p = provenance(5);
+        p.strategy = strategy;
+        let j = TableJson::new("stick", &t, &counts, &RetestReport::default(), false, p);
+        let value = serde_json::to_value(&j).unwrap();
+        // The file's keys are the strategy's name, as before the trait.
+        assert_eq!(value["provenance"]["strategy"], name);
+        for k in ["prerequisite", "progress"] {
+            assert_eq!(value.get(k).is_some(), key == Some(k), "{name}: {k}");
+        }
+        let back: TableJson = serde_json::from_value(value).unwrap();
+        let (_, c) = back.table().unwrap();
+        assert_eq!(c.walk, counts.walk, "{name}");
+    }
+    // A model of another size is refused, naming it.
+    let mut p = provenance(5);
+    p.strategy = "progress".parse().unwrap();
+    let mut j = TableJson::new(
+        "stick",
+        &t,
+        &Counts::default(),
+        &RetestReport::default(),
+        false,
+        p,
+    );
+    j.strategy_state
+        .insert("progress".into(), serde_json::json!({"regions": [], "random_choices": 0, "untried_choices": 0, "progress_choices": 0}));
+    let e = j.table().unwrap_err();
+    assert!(e.contains("0 regions, not 52"), "{e}");
 }
 
 #[test]

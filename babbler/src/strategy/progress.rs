@@ -26,11 +26,33 @@
 
 use std::collections::VecDeque;
 
-use affordance_world::{ACTIONS, Behavior, BehaviorKind};
+use affordance_world::{ACTIONS, Behavior};
 use rand::Rng;
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+pub use super::Context;
+use super::{Choose, Registered};
 use crate::perception::Judgement;
+use crate::table::Table;
+
+/// Its entry in [`super::STRATEGIES`].
+pub const REGISTERED: Registered = Registered {
+    name: "progress",
+    start: |saved| {
+        let model: ProgressModel = match saved {
+            Some(v) => super::state_from("progress", v)?,
+            None => ProgressModel::default(),
+        };
+        if model.regions.len() != REGIONS {
+            return Err(format!(
+                "the progress model has {} regions, not {REGIONS}",
+                model.regions.len()
+            ));
+        }
+        Ok(Box::new(model))
+    },
+};
 
 /// Predictions a region remembers; their halves are compared.
 pub const WINDOW: usize = 10;
@@ -46,47 +68,22 @@ const OUTCOMES: usize = 3;
 /// Regions: four contexts of the 13 slots.
 pub const REGIONS: usize = 4 * SLOTS;
 
-/// Where the walk is when it chooses.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Context {
-    /// The gripper was last closed (h0 and open-gripper open it).
-    pub closed: bool,
-    /// A tactile sensor read more than zero at the end of the last behavior.
-    pub touching: bool,
+/// The index of `context` among the four.
+fn context_index(context: Context) -> usize {
+    usize::from(context.closed) * 2 + usize::from(context.touching)
 }
 
-impl Context {
-    /// After h0: open, not touching.
-    pub const START: Context = Context {
-        closed: false,
-        touching: false,
-    };
-
-    /// The context after `b`, which ended `touching` or not.
-    pub fn after(self, b: Behavior, touching: bool) -> Context {
-        let closed = match b.kind {
-            BehaviorKind::CloseGripper => true,
-            BehaviorKind::OpenGripper | BehaviorKind::ResetRobot => false,
-            _ => self.closed,
-        };
-        Context { closed, touching }
-    }
-
-    fn index(self) -> usize {
-        usize::from(self.closed) * 2 + usize::from(self.touching)
-    }
-
-    fn name(index: usize) -> String {
-        format!(
-            "{}, {}",
-            if index >= 2 { "closed" } else { "open" },
-            if index % 2 == 1 {
-                "touching"
-            } else {
-                "not touching"
-            }
-        )
-    }
+/// The context of index `index`, in words.
+fn context_name(index: usize) -> String {
+    format!(
+        "{}, {}",
+        if index >= 2 { "closed" } else { "open" },
+        if index % 2 == 1 {
+            "touching"
+        } else {
+            "not touching"
+        }
+    )
 }
 
 /// The outcome class of a behavior, as perception judged it.
@@ -170,7 +167,7 @@ impl Default for ProgressModel {
         let regions = (0..4)
             .flat_map(|c| {
                 ACTIONS[1..].iter().map(move |a| Region {
-                    context: Context::name(c),
+                    context: context_name(c),
                     action: a.to_string(),
                     ..Region::default()
                 })
@@ -187,7 +184,7 @@ impl Default for ProgressModel {
 
 impl ProgressModel {
     fn region(&self, context: Context, slot: usize) -> &Region {
-        &self.regions[context.index() * SLOTS + slot]
+        &self.regions[context_index(context) * SLOTS + slot]
     }
 
     /// The next action's index in [`ACTIONS`] (1..=13), and how it was chosen.
@@ -232,7 +229,7 @@ impl ProgressModel {
         let Some(slot) = action.checked_sub(1).filter(|s| *s < SLOTS) else {
             return;
         };
-        let r = &mut self.regions[context.index() * SLOTS + slot];
+        let r = &mut self.regions[context_index(context) * SLOTS + slot];
         let e = r.error(outcome);
         r.errors.push_back(e);
         if r.errors.len() > WINDOW {
@@ -242,23 +239,29 @@ impl ProgressModel {
     }
 }
 
+impl Choose for ProgressModel {
+    fn opening(&mut self, _: &Table, _: &mut ChaCha8Rng) -> Vec<Behavior> {
+        Vec::new()
+    }
+
+    fn action(&mut self, context: Context, rng: &mut ChaCha8Rng) -> usize {
+        self.choose(context, rng).0
+    }
+
+    fn observe(&mut self, context: Context, action: usize, judgement: &Judgement) {
+        ProgressModel::observe(self, context, action, outcome_class(judgement));
+    }
+
+    fn state(&self) -> Option<serde_json::Value> {
+        serde_json::to_value(self).ok()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
-
-    #[test]
-    fn the_context_follows_the_gripper_and_the_touch() {
-        let close = ACTIONS[13];
-        let open = ACTIONS[12];
-        let c = Context::START.after(close, true);
-        assert!(c.closed && c.touching);
-        let c = c.after(ACTIONS[1], false);
-        assert!(c.closed && !c.touching);
-        assert!(!c.after(open, false).closed);
-        assert!(!c.after(ACTIONS[0], false).closed);
-    }
 
     #[test]
     fn progress_is_the_change_of_the_error() {
