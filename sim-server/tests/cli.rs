@@ -138,6 +138,25 @@ fn cpu_seconds(pid: u32) -> f64 {
     ticks / 100.0
 }
 
+/// Waits until process `pid` holds `n` open file descriptors (its limit),
+/// for at most 60 s.
+fn wait_for_descriptors(pid: u32, n: usize) {
+    let t = Instant::now();
+    loop {
+        let open = std::fs::read_dir(format!("/proc/{pid}/fd"))
+            .unwrap()
+            .count();
+        if open >= n {
+            return;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "the server holds {open} descriptors after 60 s, not {n}"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
 #[test]
 #[cfg(target_os = "linux")]
 fn out_of_file_descriptors_the_server_waits_instead_of_spinning() {
@@ -146,7 +165,8 @@ fn out_of_file_descriptors_the_server_waits_instead_of_spinning() {
     let held: Vec<TcpStream> = (0..80)
         .filter_map(|_| TcpStream::connect(&addr).ok())
         .collect();
-    std::thread::sleep(Duration::from_millis(500));
+    // Measured once the server holds every descriptor it may.
+    wait_for_descriptors(child.id(), 48);
     let before = cpu_seconds(child.id());
     std::thread::sleep(Duration::from_secs(2));
     let used = cpu_seconds(child.id()) - before;

@@ -528,15 +528,37 @@ async fn a_token_guards_the_simulator_but_not_health() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn idle_sessions_expire() {
+    let idle = Duration::from_millis(200);
     let server = TestServer::start(ServerConfig {
-        idle_timeout: Duration::from_millis(200),
+        idle_timeout: idle,
+        max_sessions: 1,
         ..Default::default()
     })
     .await;
     let mut c = server.client().await;
     let s = create(&mut c, "stick", 1).await.session_id;
     c.step(discrete(&s, 1, false)).await.unwrap();
-    tokio::time::sleep(Duration::from_millis(600)).await;
+    let last_used = std::time::Instant::now();
+    // The one place is taken until the session expires: a new session is
+    // refused until then (asking does not touch the idle one).
+    let deadline = last_used + Duration::from_secs(60);
+    loop {
+        let request = v1::CreateSessionRequest {
+            object: "stick".into(),
+            seed: 2,
+            ..Default::default()
+        };
+        match c.create_session(request).await {
+            Ok(_) => break,
+            Err(e) => assert_eq!(e.code(), Code::ResourceExhausted, "{}", e.message()),
+        }
+        assert!(std::time::Instant::now() < deadline, "never expired");
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    assert!(
+        last_used.elapsed() >= idle,
+        "expired before its idle timeout"
+    );
     let e = c.step(discrete(&s, 0, false)).await.unwrap_err();
     assert_eq!(e.code(), Code::NotFound, "{}", e.message());
     server.shutdown().await;
