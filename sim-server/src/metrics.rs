@@ -33,7 +33,6 @@ use prometheus_client::registry::Registry;
 use tokio::net::TcpListener;
 use tonic::Status;
 
-use crate::service::FrameBudget;
 use crate::sessions::Sessions;
 
 #[derive(Clone, Debug, Hash, PartialEq, Eq, EncodeLabelSet)]
@@ -153,7 +152,7 @@ impl Metrics {
 
     /// The text exposition, with the gauges read now from `sessions` and
     /// `frames`.
-    pub fn render(&self, sessions: &Sessions, frames: &FrameBudget) -> String {
+    pub fn render(&self, sessions: &Sessions, frames: &dyn FrameUsage) -> String {
         self.sessions_open.set(sessions.len() as i64);
         let (in_use, total) = frames.usage();
         self.frames_in_use.set(in_use as i64);
@@ -165,13 +164,19 @@ impl Metrics {
     }
 }
 
+/// What the server's frame budget holds, for its gauges.
+pub trait FrameUsage: Send + Sync {
+    /// Bytes in use (frames drawn, or kept for a retry), and bytes in all.
+    fn usage(&self) -> (usize, usize);
+}
+
 /// Serves `GET /metrics` on `listener` (anything else: 404) until the task
 /// is aborted.
 pub(crate) async fn serve_metrics(
     listener: TcpListener,
     metrics: Arc<Metrics>,
     sessions: Arc<Sessions>,
-    frames: FrameBudget,
+    frames: Arc<dyn FrameUsage>,
 ) {
     loop {
         let Ok((stream, _)) = listener.accept().await else {
@@ -179,8 +184,11 @@ pub(crate) async fn serve_metrics(
             tokio::time::sleep(Duration::from_millis(100)).await;
             continue;
         };
-        let (metrics, sessions, frames) =
-            (Arc::clone(&metrics), Arc::clone(&sessions), frames.clone());
+        let (metrics, sessions, frames) = (
+            Arc::clone(&metrics),
+            Arc::clone(&sessions),
+            Arc::clone(&frames),
+        );
         tokio::spawn(async move {
             let service = hyper::service::service_fn(move |req: hyper::Request<_>| {
                 let response =
@@ -190,7 +198,9 @@ pub(crate) async fn serve_metrics(
                                 hyper::header::CONTENT_TYPE,
                                 "application/openmetrics-text; version=1.0.0; charset=utf-8",
                             )
-                            .body(Full::new(Bytes::from(metrics.render(&sessions, &frames))))
+                            .body(Full::new(Bytes::from(
+                                metrics.render(&sessions, frames.as_ref()),
+                            )))
                     } else {
                         hyper::Response::builder()
                             .status(hyper::StatusCode::NOT_FOUND)

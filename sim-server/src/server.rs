@@ -307,7 +307,7 @@ pub async fn serve(
                 listener,
                 Arc::clone(&metrics),
                 Arc::clone(&sessions),
-                service.frame_budget(),
+                Arc::new(service.frame_budget()),
             )))
         }
         None => None,

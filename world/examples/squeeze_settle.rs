@@ -7,7 +7,7 @@
 //!
 //! `cargo run --release -p affordance-world --example squeeze_settle`
 
-use affordance_world::squeeze::{CLOSING_SPEED_BOUND, SETTLE_STEPS, measure_close};
+use affordance_world::squeeze::measure::{CLOSING_SPEED_BOUND, SETTLE_STEPS, measure_close};
 use affordance_world::{ObjectKind, World, WorldConfig, parse_objects, parse_sequence, scene};
 
 fn main() {

@@ -227,7 +227,7 @@ fn the_squeeze_settles_under_the_bound_for_the_lightest_and_heaviest_user_boxes(
             world
                 .step(parse_sequence("touch-object(0)").unwrap()[0])
                 .expect("touch");
-            let m = affordance_world::squeeze::measure_close(&mut world)
+            let m = affordance_world::squeeze::measure::measure_close(&mut world)
                 .expect("close")
                 .unwrap_or_else(|| panic!("density {density} from {start:?}: never pinched"));
             assert!(m.holds(), "density {density} from {start:?}: {m:?}");

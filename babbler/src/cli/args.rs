@@ -482,7 +482,7 @@ impl StudyArgs {
             bail!(Usage("study needs --object all or --object a,b".into()));
         };
         if !remote {
-            crate::cli::study::study_objects(catalogue, objects)?;
+            study_objects(catalogue, objects)?;
         }
         check_sim_minutes(self.sim_minutes)?;
         self.learner.check()?;
@@ -543,4 +543,19 @@ impl Global {
             std::fs::read(path).with_context(|| format!("reading --ca-cert {}", path.display()))?;
         Ok(Some(bytes))
     }
+}
+
+/// The objects of a study's `--object`: `all`, or names separated by commas.
+pub(crate) fn study_objects(catalogue: &Catalogue, text: &str) -> anyhow::Result<Vec<ObjectKind>> {
+    if text == "all" {
+        return Ok(catalogue.objects().to_vec());
+    }
+    let mut out = Vec::new();
+    for name in text.split(',') {
+        let o = parse_object(catalogue, name.trim())?;
+        if !out.contains(&o) {
+            out.push(o);
+        }
+    }
+    Ok(out)
 }

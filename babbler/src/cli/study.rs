@@ -14,21 +14,6 @@ use babbler::strategy::Strategy;
 use babbler::table::count_noun;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
-/// The objects of a study's `--object`: `all`, or names separated by commas.
-pub(crate) fn study_objects(catalogue: &Catalogue, text: &str) -> anyhow::Result<Vec<ObjectKind>> {
-    if text == "all" {
-        return Ok(catalogue.objects().to_vec());
-    }
-    let mut out = Vec::new();
-    for name in text.split(',') {
-        let o = parse_object(catalogue, name.trim())?;
-        if !out.contains(&o) {
-            out.push(o);
-        }
-    }
-    Ok(out)
-}
-
 /// A worker's bar: one run at a time.
 pub(crate) struct RunBar {
     pub(crate) bar: ProgressBar,

@@ -25,6 +25,12 @@ pub(crate) struct KeptFrames {
     id: u64,
 }
 
+impl crate::metrics::FrameUsage for FrameBudget {
+    fn usage(&self) -> (usize, usize) {
+        FrameBudget::usage(self)
+    }
+}
+
 impl FrameBudget {
     /// The bytes held now, and the whole budget's.
     pub fn usage(&self) -> (usize, usize) {
