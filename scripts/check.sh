@@ -21,13 +21,15 @@ step "tests (cargo test --workspace)"
 cargo test --workspace
 
 step "python wheel (pip wheel ./py-client: maturin, release)"
+# Cargo's output folder (CARGO_TARGET_DIR when set).
+target=${CARGO_TARGET_DIR:-target}
 [ -x .venv/bin/python ] || python3 -m venv .venv
-rm -rf target/wheels
-.venv/bin/python -m pip wheel --quiet --disable-pip-version-check --no-deps ./py-client -w target/wheels
+rm -rf "$target/wheels"
+.venv/bin/python -m pip wheel --quiet --disable-pip-version-check --no-deps ./py-client -w "$target/wheels"
 
 step "python environment (.venv: the wheel with its video extra, installed with no Rust toolchain on PATH; gymnasium, pytest, mypy)"
 # A user without Rust installs the wheel: nothing on this PATH can compile.
-wheel=$(ls target/wheels/binding_affordances-*.whl)
+wheel=$(ls "$target"/wheels/binding_affordances-*.whl)
 env PATH=/usr/bin:/bin .venv/bin/python -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps "$wheel"
 env PATH=/usr/bin:/bin .venv/bin/python -m pip install --quiet --disable-pip-version-check "${wheel}[video]" gymnasium pytest mypy
 
@@ -41,7 +43,8 @@ step "python tests (pytest py-client/tests)"
 # `cargo test` built this binary for sim-server's integration tests
 # (building it again with `cargo build` would recompile part of the graph
 # with other features).
-[ -x target/debug/sim-server ] || { echo "target/debug/sim-server is missing" >&2; exit 1; }
-BINDING_AFFORDANCES_SIM_SERVER="$PWD/target/debug/sim-server" .venv/bin/python -m pytest -q py-client/tests
+server=$(cd "$target" && pwd)/debug/sim-server
+[ -x "$server" ] || { echo "$server is missing" >&2; exit 1; }
+BINDING_AFFORDANCES_SIM_SERVER="$server" .venv/bin/python -m pytest -q py-client/tests
 
 step "all checks passed"

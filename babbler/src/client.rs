@@ -88,7 +88,7 @@ pub fn env_error(what: &str, url: &str, s: Status) -> EnvError {
             "{m}: no answer within the call's deadline; is the server overloaded or hung?"
         )),
         Failing::Unauthenticated => EnvError::Unauthenticated(format!(
-            "{m}: give the server's token with --token (or SIM_SERVER_TOKEN)"
+            "{m}: give the server's token with --token (or BABBLER_TOKEN)"
         )),
         Failing::InvalidArgument => EnvError::InvalidArgument(m),
         Failing::Exhausted | Failing::Precondition | Failing::Other => EnvError::Other(m),

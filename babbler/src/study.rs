@@ -1,7 +1,7 @@
 //! Studies (`babbler study`): every combination of object, strategy and
 //! seed, each run a `learn` run; `study.json` with the runs (sorted by
 //! object, strategy, seed) and, per object and strategy, the simulated
-//! time to each finding of the fidelity issue, the reliable entries at 5,
+//! time to each of the paper's findings, the reliable entries at 5,
 //! 10 and 30 minutes and how often each finding holds. A study can run in
 //! shards (`--shard I/N`, I from 0 as Kubernetes' completion index) that
 //! [`merge`] combines into the study one unsharded run would have written.
@@ -56,7 +56,7 @@ pub struct Run {
     pub behaviors_run: u64,
     /// Simulated seconds of the budget used.
     pub sim_seconds: f64,
-    /// The findings of the fidelity issue, and when each came true.
+    /// The paper's findings (`crate::findings`), and when each came true.
     pub findings: Vec<RunFinding>,
     /// Reliable entries found by 5, 10 and 30 simulated minutes.
     pub reliable_by_minute: BTreeMap<u32, usize>,

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The held-out study of carrying affordances over (README, "Objects the paper
-# did not have"): the paper's seven learned for 30 simulated minutes (seed 0)
-# are the familiar objects; each object of docs/objects/held-out.toml is
+# The held-out study of carrying affordances over (docs/new-objects.md):
+# the paper's seven learned for 30 simulated minutes (seed 0) are the
+# familiar objects; each object of docs/objects/held-out.toml is
 # learned from scratch and with --prior, over --repeat runs with the same
 # seeds, and its predictions are printed; then the summary, its table and
 # its plot are written. (88 minutes on two cores at the default 30 runs.)

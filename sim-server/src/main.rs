@@ -360,6 +360,7 @@ async fn health(
             status == ServingStatus::Serving,
             "the server reports {status:?}"
         );
+        println!("{server}: SERVING");
         Ok(())
     };
     tokio::time::timeout(timeout, check)
