@@ -85,6 +85,32 @@ impl VectorClient {
     fn next_request(&self) -> u64 {
         self.requests.fetch_add(1, Ordering::Relaxed) + 1
     }
+
+    /// One call each: `what` on env `env_ids[k]` with `requests[k]`, made
+    /// by `f` (with retries, as [`call`]); the jobs, to be run by [`all`].
+    fn calls<Req, T, F, Fut>(
+        &self,
+        env_ids: &[usize],
+        requests: Vec<Req>,
+        what: &'static str,
+        f: F,
+    ) -> Vec<impl Future<Output = Result<T, Failure>> + Send + 'static>
+    where
+        Req: Clone + Send + Sync + 'static,
+        T: Send + 'static,
+        F: Fn(Rpc, Req) -> Fut + Copy + Send + Sync + 'static,
+        Fut: Future<Output = Result<tonic::Response<T>, tonic::Status>> + Send,
+    {
+        env_ids
+            .iter()
+            .zip(requests)
+            .map(|(&env, req)| {
+                let (rpc, url) = self.rpc(env);
+                let url = url.to_string();
+                async move { call(rpc, what, &url, |c| f(c, req.clone())).await }
+            })
+            .collect()
+    }
 }
 
 /// Runs `f` on `rpc` with retries, under [`CALL_TIMEOUT`], naming `what`
@@ -474,29 +500,19 @@ impl VectorClient {
             return Err(Failure::invalid("snapshot: give one session per env id").into());
         }
         self.check_idle(&env_ids, "snapshot")?;
-        let jobs: Vec<_> = env_ids
-            .iter()
-            .zip(sessions)
-            .map(|(&env, session_id)| {
-                let (rpc, url) = self.rpc(env);
-                let url = url.to_string();
-                async move {
-                    let req = v1::SnapshotRequest { session_id };
-                    call(rpc, "Snapshot", &url, |mut c| {
-                        let req = req.clone();
-                        async move { c.snapshot(req).await }
-                    })
-                    .await
-                    .map(|r| r.state)
-                }
-            })
+        let requests = sessions
+            .into_iter()
+            .map(|session_id| v1::SnapshotRequest { session_id })
             .collect();
+        let jobs = self.calls(&env_ids, requests, "Snapshot", |mut c, r| async move {
+            c.snapshot(r).await
+        });
         let results = py.detach(|| self.rt.block_on(all(jobs)));
         results
             .into_iter()
             .zip(&env_ids)
             .map(|(r, &env)| match r {
-                Ok(state) => Ok(PyBytes::new(py, &state).into_any()),
+                Ok(r) => Ok(PyBytes::new(py, &r.state).into_any()),
                 Err(f) => Ok(env_exception(py, f, env)),
             })
             .collect()
@@ -519,27 +535,18 @@ impl VectorClient {
             );
         }
         self.check_idle(&env_ids, "restore")?;
-        let jobs: Vec<_> = env_ids
-            .iter()
-            .zip(sessions.into_iter().zip(states))
-            .map(|(&env, (session_id, state))| {
-                let (rpc, url) = self.rpc(env);
-                let url = url.to_string();
-                async move {
-                    let req = v1::RestoreRequest { session_id, state };
-                    let r = call(rpc, "Restore", &url, |mut c| {
-                        let req = req.clone();
-                        async move { c.restore(req).await }
-                    })
-                    .await?;
-                    observation_parts(r.observation)
-                }
-            })
+        let requests = sessions
+            .into_iter()
+            .zip(states)
+            .map(|(session_id, state)| v1::RestoreRequest { session_id, state })
             .collect();
+        let jobs = self.calls(&env_ids, requests, "Restore", |mut c, r| async move {
+            c.restore(r).await
+        });
         let results = py.detach(|| self.rt.block_on(all(jobs)));
         let mut out = Vec::with_capacity(results.len());
         for (r, &env) in results.into_iter().zip(&env_ids) {
-            out.push(match r {
+            out.push(match r.and_then(|r| observation_parts(r.observation)) {
                 Ok((v, count, t)) => (PyArray1::from_vec(py, v), count, t)
                     .into_pyobject(py)?
                     .into_any(),
@@ -554,23 +561,13 @@ impl VectorClient {
         if self.check_usable("CloseSession").is_err() {
             return;
         }
-        let jobs: Vec<_> = env_ids
-            .iter()
-            .zip(sessions)
-            .map(|(&env, session_id)| {
-                let (rpc, url) = self.rpc(env);
-                let url = url.to_string();
-                async move {
-                    let req = v1::CloseSessionRequest { session_id };
-                    call(rpc, "CloseSession", &url, |mut c| {
-                        let req = req.clone();
-                        async move { c.close_session(req).await }
-                    })
-                    .await
-                    .ok();
-                }
-            })
+        let requests = sessions
+            .into_iter()
+            .map(|session_id| v1::CloseSessionRequest { session_id })
             .collect();
+        let jobs = self.calls(&env_ids, requests, "CloseSession", |mut c, r| async move {
+            c.close_session(r).await
+        });
         py.detach(|| {
             self.rt
                 .block_on(async { tokio::time::timeout(Duration::from_secs(10), all(jobs)).await })
