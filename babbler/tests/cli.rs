@@ -653,21 +653,10 @@ fn killed_at_any_moment_a_run_leaves_whole_tables_and_resumes_without_loss() {
         .stderr(Stdio::null());
         c
     };
-    // Kills at moments spread over the run (a fixed pseudo-random series,
-    // so a failure can be repeated).
-    let mut state = 0x2545_f491_4f6c_dd1du64;
     let mut seen: Vec<String> = Vec::new();
     let mut kills = 0;
-    for _ in 0..16 {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        let wait = Duration::from_millis(150 + state % 900);
-        let mut child = learn().spawn().unwrap();
-        std::thread::sleep(wait);
-        if child.try_wait().unwrap().is_some() {
-            break; // It finished first.
-        }
+    // Each kill leaves a table that parses and keeps what the last one held.
+    let mut kill = |mut child: std::process::Child| {
         child.kill().unwrap();
         child.wait().unwrap();
         kills += 1;
@@ -680,8 +669,36 @@ fn killed_at_any_moment_a_run_leaves_whole_tables_and_resumes_without_loss() {
             }
             seen = now;
         }
+    };
+    // The first run is killed once its checkpoint holds a candidate; the
+    // time that took is this machine's pace (0.2 to 0.4 s on a busy 2-core
+    // one), the unit of the moments below, so that they fall over the run
+    // alike on a slow machine and a fast one.
+    let mut child = learn().spawn().unwrap();
+    let started = Instant::now();
+    first_candidate(&json, &mut child, Duration::from_secs(300));
+    let pace = started.elapsed();
+    kill(child);
+    // Kills at moments spread over the run (a fixed pseudo-random series,
+    // so a failure can be repeated).
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    for _ in 0..16 {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        // 150 to 1049 ms at a pace of 0.4 s.
+        let wait = pace.mul_f64((150 + state % 900) as f64 / 400.0);
+        let mut child = learn().spawn().unwrap();
+        std::thread::sleep(wait);
+        if child.try_wait().unwrap().is_some() {
+            break; // It finished first.
+        }
+        kill(child);
     }
-    assert!(kills >= 8, "only {kills} kills landed");
+    assert!(
+        kills >= 8,
+        "only {kills} kills landed (at a pace of {pace:?})"
+    );
     assert!(!seen.is_empty(), "no checkpoint held a candidate");
     assert!(learn().status().unwrap().success());
     let done = read_json(&json);

@@ -126,6 +126,9 @@ pub struct Cores {
     taken: AtomicUsize,
     spare: usize,
     watch: Duration,
+    /// Times a thread went to sleep waiting for its next job (tests only).
+    #[cfg(test)]
+    sleeps: AtomicUsize,
 }
 
 impl Cores {
@@ -149,6 +152,8 @@ impl Cores {
             taken: AtomicUsize::new(0),
             spare,
             watch,
+            #[cfg(test)]
+            sleeps: AtomicUsize::new(0),
         })
     }
 
@@ -174,6 +179,8 @@ impl Cores {
             }
         }
         self.release();
+        #[cfg(test)]
+        self.sleeps.fetch_add(1, Ordering::AcqRel);
         let job = rx.recv().ok()?;
         self.taken.fetch_add(1, Ordering::AcqRel);
         Some(job)
@@ -187,6 +194,13 @@ impl Cores {
     #[cfg(test)]
     fn taken(&self) -> usize {
         self.taken.load(Ordering::Acquire)
+    }
+
+    /// Times a thread went to sleep waiting for its next job (its core
+    /// given back before).
+    #[cfg(test)]
+    fn sleeps(&self) -> usize {
+        self.sleeps.load(Ordering::Acquire)
     }
 }
 
@@ -564,10 +578,10 @@ mod tests {
         });
     }
 
-    /// Waits up to a second for at most `awake` session threads to be
+    /// Waits up to a minute for at most `awake` session threads to be
     /// running or watching.
     fn settles_to(cores: &Cores, awake: usize) -> bool {
-        let give_up = Instant::now() + Duration::from_secs(1);
+        let give_up = Instant::now() + Duration::from_secs(60);
         while cores.taken() > awake {
             if Instant::now() > give_up {
                 return false;
@@ -584,7 +598,9 @@ mod tests {
 
     #[test]
     fn a_thread_watches_only_while_a_core_is_spare_and_counts_what_it_holds() {
-        let long = Duration::from_secs(30);
+        // Longer than any wait below: a thread that watches holds its core
+        // throughout.
+        let long = Duration::from_secs(3600);
         // A job already queued, or the session gone, with and without a
         // spare core: the job is held until released; gone takes nothing.
         for spare in [0, 1] {
@@ -614,8 +630,28 @@ mod tests {
                     (got, cores.taken())
                 })
             };
-            std::thread::sleep(Duration::from_millis(200));
+            // Until the thread waits: watching, it holds a core (for its
+            // whole long watch); sleeping, it has said so.
             let watching = busy < spare;
+            let t = Instant::now();
+            while !(if watching {
+                cores.taken() == busy + 1
+            } else {
+                cores.sleeps() == 1
+            }) {
+                assert!(
+                    t.elapsed() < Duration::from_secs(60),
+                    "spare {spare}, {busy} busy: not waiting (watching {watching}) after 60 s: {} taken, {} sleeps",
+                    cores.taken(),
+                    cores.sleeps()
+                );
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            assert_eq!(
+                cores.sleeps(),
+                usize::from(!watching),
+                "spare {spare}, {busy} busy: watching {watching}"
+            );
             assert_eq!(
                 cores.taken(),
                 busy + usize::from(watching),
@@ -694,17 +730,30 @@ mod tests {
         let s = Sessions::new(2);
         let a = s.insert(world()).unwrap();
         let sa = s.get(&a).unwrap();
+        // The request says when it runs, and runs until released.
+        let (started_tx, started) = tokio::sync::oneshot::channel::<()>();
+        let (release, released) = mpsc::channel::<()>();
         rt.block_on(async {
             // The caller stops waiting (a cancel, a deadline, a dropped
             // connection) while the world is still busy.
-            let slow = sa.run(&a, 0, |_| std::thread::sleep(Duration::from_millis(200)));
+            let slow = sa.run(&a, 0, move |_| {
+                let _ = started_tx.send(());
+                let _ = released.recv();
+            });
+            let mut slow = std::pin::pin!(slow);
+            tokio::select! {
+                r = started => r.unwrap(),
+                r = &mut slow => panic!("the request ended while it was held: {r:?}"),
+            }
             let gave_up = tokio::time::timeout(Duration::from_millis(20), slow).await;
             assert!(gave_up.is_err());
         });
         assert_eq!(sa.in_flight.load(Ordering::SeqCst), 0);
         drop(sa);
-        std::thread::sleep(Duration::from_millis(250));
+        // Idle for longer than the timeout, its world still busy.
+        std::thread::sleep(Duration::from_millis(20));
         assert_eq!(s.expire(Duration::from_millis(10)), 1, "the session leaked");
+        drop(release);
     }
 
     #[test]
@@ -757,21 +806,45 @@ mod tests {
         let sa = s.get(&a).unwrap();
         let ran = Arc::new(AtomicUsize::new(0));
         rt.block_on(async {
-            let slow = sa.run(&a, 5, |_| std::thread::sleep(Duration::from_millis(150)));
+            // The first try says when it runs, and runs until released.
+            let (started_tx, started) = tokio::sync::oneshot::channel::<()>();
+            let (release, released) = mpsc::channel::<()>();
+            let slow = sa.run(&a, 5, move |_| {
+                let _ = started_tx.send(());
+                let _ = released.recv();
+            });
             let retry = {
                 let ran = Arc::clone(&ran);
                 sa.run(&a, 5, move |_| {
                     ran.fetch_add(1, Ordering::SeqCst);
                 })
             };
-            // Both callers give up; the first try goes on, the retry queued
-            // behind it never starts.
-            let _ = tokio::time::timeout(Duration::from_millis(20), async {
-                tokio::join!(slow, retry)
-            })
-            .await;
-            tokio::time::sleep(Duration::from_millis(250)).await;
-            sa.run(&a, 0, |_| ()).await.unwrap();
+            // Both callers give up once the first try runs; it goes on, the
+            // retry queued behind it never starts.
+            tokio::select! {
+                r = started => r.unwrap(),
+                r = async { tokio::join!(slow, retry) } => {
+                    panic!("the requests ended while the first was held: {r:?}")
+                }
+            }
+            release.send(()).unwrap();
+            // The world is free again once the first try has ended (a
+            // request refused as busy until then), and its job queued
+            // behind the retry's.
+            let t = Instant::now();
+            loop {
+                match sa.run(&a, 0, |_| ()).await {
+                    Ok(()) => break,
+                    Err(SessionError::Busy(_)) => {
+                        assert!(
+                            t.elapsed() < Duration::from_secs(60),
+                            "the first try still runs after 60 s"
+                        );
+                        tokio::time::sleep(Duration::from_millis(1)).await;
+                    }
+                    Err(e) => panic!("{e}"),
+                }
+            }
         });
         assert_eq!(ran.load(Ordering::SeqCst), 0);
     }

@@ -107,7 +107,18 @@ fn signal(child: &Child, sig: &str) {
 fn sigterm_ends_the_server_by_its_deadline_with_a_silent_connection_open() {
     let (mut child, addr) = start("", &["--shutdown-timeout", "1"]);
     let _silent = TcpStream::connect(&addr).unwrap();
-    std::thread::sleep(Duration::from_millis(200));
+    // An answer on a later connection: the server has accepted the silent
+    // one, as it accepts connections in the order they came.
+    let health = Command::new(BIN)
+        .args(["health", "--server", &format!("http://{addr}")])
+        .args(["--timeout", "60"])
+        .output()
+        .unwrap();
+    assert!(
+        health.status.success(),
+        "{}",
+        String::from_utf8_lossy(&health.stderr)
+    );
     let t = Instant::now();
     signal(&child, "-TERM");
     loop {

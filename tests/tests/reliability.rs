@@ -8,6 +8,7 @@
 #[path = "support/certificate.rs"]
 mod certificate;
 
+use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -49,6 +50,49 @@ fn slow_step(session_id: &str, request_id: u64) -> v1::StepRequest {
         }),
     });
     r
+}
+
+/// A free loopback address for a server's metrics.
+fn metrics_addr() -> SocketAddr {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+}
+
+/// The sessions the server whose metrics are at `metrics` holds now: read
+/// from its `sim_server_sessions_open`, which touches none of them.
+async fn sessions_open(metrics: SocketAddr) -> f64 {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let mut s = tokio::net::TcpStream::connect(metrics).await.unwrap();
+    s.write_all(b"GET /metrics HTTP/1.1\r\nHost: metrics\r\nConnection: close\r\n\r\n")
+        .await
+        .unwrap();
+    let mut text = String::new();
+    s.read_to_string(&mut text).await.unwrap();
+    text.lines()
+        .find_map(|l| l.strip_prefix("sim_server_sessions_open "))
+        .unwrap_or_else(|| panic!("no sim_server_sessions_open in\n{text}"))
+        .trim()
+        .parse()
+        .unwrap()
+}
+
+/// Waits until the server whose metrics are at `metrics` holds no session
+/// (its idle ones expired), for at most 60 s.
+async fn until_no_session_is_open(metrics: SocketAddr) {
+    let t = Instant::now();
+    loop {
+        let open = sessions_open(metrics).await;
+        if open == 0.0 {
+            return;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "{open} sessions still open after 60 s"
+        );
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
 }
 
 /// The sim_time and observation after each behavior of `actions`, run by
@@ -139,20 +183,21 @@ fn a_retried_create_session_leaves_no_session_behind() {
         proxy.lose_next_response();
         let lost = c.create_session(req.clone()).await.unwrap_err();
         assert_eq!(proxy.cuts(), 1, "{lost}");
-        let mut first = None;
-        for _ in 0..50 {
+        // Retried while the channel connects again.
+        let t = Instant::now();
+        let first = loop {
             match c.create_session(req.clone()).await {
-                Ok(r) => {
-                    first = Some(r.into_inner());
-                    break;
-                }
+                Ok(r) => break r.into_inner(),
                 Err(s) if s.code() == Code::Unavailable => {
+                    assert!(
+                        t.elapsed() < Duration::from_secs(60),
+                        "the retry never got through: {s}"
+                    );
                     tokio::time::sleep(Duration::from_millis(20)).await
                 }
                 Err(s) => panic!("{s}"),
             }
-        }
-        let first = first.expect("the retry never got through");
+        };
         // Asked again: the same session, not a new one.
         let again = c.create_session(req).await.unwrap().into_inner();
         assert_eq!(again.session_id, first.session_id);
@@ -222,9 +267,11 @@ fn a_session_runs_one_request_at_a_time() {
 fn a_session_is_released_however_a_request_ends() {
     let rt = runtime();
     rt.block_on(async {
+        let metrics = metrics_addr();
         let server = TestServer::start(ServerConfig {
             idle_timeout: Duration::from_millis(600),
             max_sessions: 3,
+            metrics: Some(metrics),
             ..Default::default()
         })
         .await;
@@ -241,12 +288,38 @@ fn a_session_is_released_however_a_request_ends() {
             "{e}"
         );
         ids.push(a);
-        // A cancel: the caller drops the call.
+        // A cancel: the caller drops the call while it runs.
         let b = create(&mut c, "stick", 1).await.session_id;
         let mut cc = c.clone();
         let req = slow_step(&b, 1);
-        let call = tokio::spawn(async move { cc.step(req).await });
-        tokio::time::sleep(Duration::from_millis(20)).await;
+        // Sent again if it met one of the Renders below.
+        let call = tokio::spawn(async move {
+            loop {
+                match cc.step(req.clone()).await {
+                    Err(e) if e.code() == Code::Aborted => continue,
+                    r => break r,
+                }
+            }
+        });
+        // Once it runs, a Render (which changes nothing) is refused.
+        let render = v1::RenderRequest {
+            session_id: b.clone(),
+            settings: Some(v1::RenderSettings {
+                width: 16,
+                height: 16,
+                ..Default::default()
+            }),
+        };
+        loop {
+            match c.render(render.clone()).await {
+                Err(e) if e.code() == Code::Aborted => break,
+                Ok(_) => assert!(
+                    !call.is_finished(),
+                    "the slow Step ended before it was seen running"
+                ),
+                Err(e) => panic!("{e}"),
+            }
+        }
         call.abort();
         ids.push(b);
         // A connection cut under the call.
@@ -258,8 +331,9 @@ fn a_session_is_released_however_a_request_ends() {
         proxy.lose_next_response();
         assert!(cut.step(slow_step(&d, 1)).await.is_err());
         ids.push(d);
-        // Every one expires once idle; the server has room again.
-        tokio::time::sleep(Duration::from_millis(2000)).await;
+        // Every one expires once idle (seen in the server's count of its
+        // sessions, which touches none of them); the server has room again.
+        until_no_session_is_open(metrics).await;
         for id in &ids {
             let e = c.step(step(id, 0, 0)).await.unwrap_err();
             assert_eq!(e.code(), Code::NotFound, "{id} leaked: {e}");
@@ -392,9 +466,10 @@ fn shutdown_ends_by_its_deadline_despite_a_silent_connection() {
         .await;
         // A client that connects and never says a word.
         let _silent = tokio::net::TcpStream::connect(server.addr).await.unwrap();
+        // An answer on a later connection: the server has accepted the
+        // silent one, as it accepts connections in the order they came.
         let mut c = server.client().await;
         c.get_spec(v1::GetSpecRequest {}).await.unwrap();
-        tokio::time::sleep(Duration::from_millis(100)).await;
         let t = Instant::now();
         tokio::time::timeout(Duration::from_secs(5), server.shutdown())
             .await
@@ -406,8 +481,10 @@ fn shutdown_ends_by_its_deadline_despite_a_silent_connection() {
 #[test]
 fn a_lost_session_is_rebuilt_bit_for_bit() {
     let rt = runtime();
+    let metrics = metrics_addr();
     let server = rt.block_on(TestServer::start(ServerConfig {
         idle_timeout: Duration::from_millis(300),
+        metrics: Some(metrics),
         ..Default::default()
     }));
     let conn = Target {
@@ -418,7 +495,8 @@ fn a_lost_session_is_rebuilt_bit_for_bit() {
     };
     let mut env = GrpcEnv::new(&conn, "stick", 3, 0, Box::new(|_| {})).unwrap();
     env.step_raw(ACTIONS[8]).unwrap();
-    std::thread::sleep(Duration::from_millis(1200));
+    // Left idle, the env's session (the server's only one) expires.
+    rt.block_on(until_no_session_is_open(metrics));
     // The session expired: the env rebuilds its world in a new session
     // (its checkpoint restored, the touch replayed) and runs the behavior.
     let r = env.step_raw(ACTIONS[13]).unwrap();
