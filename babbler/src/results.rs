@@ -347,15 +347,16 @@ pub struct TableJson {
     /// The object's shape as the learner saw it in its first observation.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shape: Option<Shape>,
+    /// The strategy's state at the end of babbling, under its name (for
+    /// `prerequisite` what it did, for `progress` its model: its regions and
+    /// how its choices were made; nothing for `random`). Read, this also
+    /// holds any key of the file that no other field names; only the
+    /// walk's own key is written.
+    #[serde(flatten)]
+    pub strategy_state: BTreeMap<String, serde_json::Value>,
     /// How a run with `--prior` spent its budget (absent without).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub aim: Option<crate::budget::AimReport>,
-    /// The strategy's state at the end of babbling, under its name (for
-    /// `prerequisite` what it did, for `progress` its model: its regions and
-    /// how its choices were made; nothing for `random`). Other keys a file
-    /// holds that no field names are kept here too, and written back.
-    #[serde(flatten)]
-    pub strategy_state: BTreeMap<String, serde_json::Value>,
     /// Under `--parameters continuous`: the entries merged where they differ
     /// only in nearby parameters (see [`crate::parameters::merge_nearby`]),
     /// each group as intervals and how many entries it holds.
@@ -505,10 +506,11 @@ impl TableJson {
             sessions_lost: self.sessions_lost,
             first_binding: self.first_binding_behaviors,
             spending: self.spending.clone(),
-            walk: self
-                .provenance
-                .strategy
-                .start(self.strategy_state.get(self.provenance.strategy.name()))?,
+            walk: self.provenance.strategy.start(
+                self.strategy_state
+                    .get(self.provenance.strategy.name())
+                    .filter(|v| !v.is_null()),
+            )?,
             aim: self.aim.clone().unwrap_or_default(),
         };
         Ok((table, counts))

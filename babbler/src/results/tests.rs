@@ -116,6 +116,22 @@ fn a_strategys_state_is_kept_under_its_name_and_resumes() {
         let mut p = provenance(5);
         p.strategy = strategy;
         let j = TableJson::new("stick", &t, &counts, &RetestReport::default(), false, p);
+        // The state as the strategy's own type writes it, in its fields'
+        // order, as the files have it.
+        let text = serde_json::to_string(&j).unwrap();
+        match key {
+            Some("prerequisite") => assert!(
+                text.contains(r#""prerequisite":{"excursions":1,"with_evidence":0,"biased":0,"#),
+                "{text}"
+            ),
+            Some(_) => assert!(
+                text.contains(
+                    r#""progress":{"regions":[{"context":"open, not touching","action":"#
+                ),
+                "{text}"
+            ),
+            None => {}
+        }
         let value = serde_json::to_value(&j).unwrap();
         // The file's keys are the strategy's name, as before the trait.
         assert_eq!(value["provenance"]["strategy"], name);

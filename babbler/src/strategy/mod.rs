@@ -219,11 +219,11 @@ impl Walk {
 }
 
 impl Default for Walk {
+    /// The default strategy, afresh.
     fn default() -> Self {
-        Walk {
-            strategy: Strategy::default(),
-            choose: Box::new(random::Random),
-        }
+        Strategy::default()
+            .start(None)
+            .expect("every strategy starts afresh")
     }
 }
 
