@@ -396,7 +396,7 @@ fn short(x: f64) -> String {
 }
 
 /// An offset as behaviors write it (`+10`, `0`, `-10`).
-fn signed(x: f64) -> String {
+pub fn signed(x: f64) -> String {
     if x > 0.0 {
         format!("+{}", short(x))
     } else {

@@ -5,21 +5,25 @@
 //! ranked by how alike their objects are to the new one for the hand
 //! ([`crate::likeness`]); each reliable entry is expected to bind on the
 //! new object when the hand meets the same situation there at each of its
-//! touch-objects (graspable, landed on, hookable from inside, ...), or,
-//! for an entry without one, when the two objects are geometrically alike
-//! along the whole main axis. Each prediction says why.
+//! touch-objects (graspable, landed on, hookable from inside, ...) and the
+//! entry acts through it ([`uses`]: it closes the gripper on what is
+//! graspable, opens it in a gap it hooks, or rests on what it landed on);
+//! an entry that binds some other way, or has no touch-object, is expected
+//! to bind when the two objects are geometrically alike where it acts (or
+//! along the whole main axis). Each prediction says why.
 
 use std::path::Path;
 
 use affordance_world::{Behavior, BehaviorKind, parse_sequence};
 use serde::Serialize;
 
-use crate::likeness::{Hand, Heft, Seen, likeness, likeness_at, reason};
+use crate::likeness::{Hand, Heft, Seen, Situation, likeness, likeness_at, reason, signed};
 use crate::results::TableJson;
 use crate::shape::Shape;
 
-/// An entry without a touch-object is predicted to bind when the objects
-/// are at least this alike geometrically overall (0..1;
+/// An entry without a touch-object, or one that does not act through what
+/// its touch meets, is predicted to bind when the objects are at least
+/// this alike geometrically (overall, or at the touch; 0..1;
 /// [`crate::shape::section_similarity`]: 0.5 is a section that differs by
 /// [`crate::shape::SECTION_SCALE_CM`] in all).
 pub const PREDICT_THRESHOLD: f64 = 0.5;
@@ -160,9 +164,30 @@ fn carries(hand: &Hand, new: &Seen, old: &Seen, seq: &[Behavior]) -> Option<(f64
 /// Whether a close-gripper follows the sequence's first touch-object (one
 /// before it closes on nothing).
 fn closes_after_touch(seq: &[Behavior]) -> bool {
+    after_first_touch(seq, BehaviorKind::CloseGripper)
+}
+
+/// Whether a behavior of `kind` follows the sequence's first touch-object.
+fn after_first_touch(seq: &[Behavior], kind: BehaviorKind) -> bool {
     seq.iter()
         .skip_while(|b| b.kind != BehaviorKind::TouchObject)
-        .any(|b| b.kind == BehaviorKind::CloseGripper)
+        .skip(1)
+        .any(|b| b.kind == kind)
+}
+
+/// Whether `seq` acts through what its first touch-object meets: it closes
+/// the gripper after touching a graspable section, opens it after entering
+/// a gap the open fingers hook, or goes on from a landing on the object.
+/// An entry that binds otherwise (a wrist turned between the open fingers,
+/// an arm moved with the fingers around a bar) binds by something the
+/// situation does not describe, so the situation cannot vouch for it.
+pub fn uses(situation: &Situation, seq: &[Behavior]) -> bool {
+    match situation {
+        Situation::Graspable { .. } => after_first_touch(seq, BehaviorKind::CloseGripper),
+        Situation::Gap { hookable: true, .. } => after_first_touch(seq, BehaviorKind::OpenGripper),
+        Situation::LandsOn { .. } => true,
+        _ => false,
+    }
 }
 
 /// The entries of `familiar` expected to bind on `new`: the familiar
@@ -170,8 +195,11 @@ fn closes_after_touch(seq: &[Behavior]) -> bool {
 /// (then geometrically); from each, every entry whose touch-objects each
 /// meet the same situation at every point the fingers cover
 /// ([`crate::likeness`]; the squeeze holding both objects or neither when
-/// it closes the gripper), and every entry without one whose objects are
-/// geometrically alike overall by at least [`PREDICT_THRESHOLD`]. A
+/// it closes the gripper) and that acts through what its first touch
+/// meets ([`uses`]); every other such entry whose objects are
+/// geometrically alike at its first touch by at least
+/// [`PREDICT_THRESHOLD`]; and every entry without one whose objects are
+/// geometrically alike overall by at least that. A
 /// sequence found in several tables is predicted once, from the most
 /// alike. Most alike first.
 pub fn predict(hand: &Hand, new: &NewObject, familiar: &[Familiar]) -> Vec<Prediction> {
@@ -204,27 +232,55 @@ pub fn predict(hand: &Hand, new: &NewObject, familiar: &[Familiar]) -> Vec<Predi
                     if l < 1.0 {
                         continue;
                     }
-                    let (property, mut because) =
-                        reason(hand, &seen_new, &f.object, offset, opening);
-                    if let (true, Some(h)) = (closes_after_touch(seq), new.heft) {
-                        because.push_str(&format!(
-                            "; {}: {:.2} kg, the squeeze holds {:.1} kg",
-                            if h.held() { "held" } else { "not held" },
-                            h.mass_kg,
-                            h.holds_kg
-                        ));
-                    }
-                    Prediction {
-                        sequence: Vec::new(),
-                        from: f.object.clone(),
-                        property,
-                        because,
-                        likeness: l,
-                        object_likeness: *overall,
-                        similarity: new.shape.similarity_at(&f.shape, offset),
-                        object_similarity: *geometric,
-                        offset_cm: Some(offset),
-                        opening_cm: Some(opening),
+                    let similarity = new.shape.similarity_at(&f.shape, offset);
+                    let met = seen_new.situation(hand, offset, opening);
+                    if !uses(&met, seq) {
+                        // It binds by something the situation does not
+                        // say: only the shapes' likeness there vouches.
+                        if similarity < PREDICT_THRESHOLD {
+                            continue;
+                        }
+                        Prediction {
+                            sequence: Vec::new(),
+                            from: f.object.clone(),
+                            property: "alike in shape where it acts".into(),
+                            because: format!(
+                                "{}, but the entry does not act through it; the sections at {} are {:.2} alike to the {}'s",
+                                met.property(),
+                                signed(offset),
+                                similarity,
+                                f.object
+                            ),
+                            likeness: l,
+                            object_likeness: *overall,
+                            similarity,
+                            object_similarity: *geometric,
+                            offset_cm: Some(offset),
+                            opening_cm: Some(opening),
+                        }
+                    } else {
+                        let (property, mut because) =
+                            reason(hand, &seen_new, &f.object, offset, opening);
+                        if let (true, Some(h)) = (closes_after_touch(seq), new.heft) {
+                            because.push_str(&format!(
+                                "; {}: {:.2} kg, the squeeze holds {:.1} kg",
+                                if h.held() { "held" } else { "not held" },
+                                h.mass_kg,
+                                h.holds_kg
+                            ));
+                        }
+                        Prediction {
+                            sequence: Vec::new(),
+                            from: f.object.clone(),
+                            property,
+                            because,
+                            likeness: l,
+                            object_likeness: *overall,
+                            similarity,
+                            object_similarity: *geometric,
+                            offset_cm: Some(offset),
+                            opening_cm: Some(opening),
+                        }
                     }
                 }
                 None => {
@@ -398,6 +454,68 @@ mod tests {
             ..stick
         };
         assert!(predict(&HAND, &heavy, &[light]).is_empty());
+    }
+
+    #[test]
+    fn an_entry_that_does_not_act_through_its_touch_needs_the_shapes_alike_there() {
+        // On the stick: a grasp, and a turn of the arm with the fingers
+        // around the bar (no close-gripper).
+        let stick = familiar(
+            "stick",
+            &[BAR],
+            &[
+                "touch-object(0) close-gripper lift-arm(+20)",
+                "touch-object(0) rotate-arm(+20)",
+            ],
+        );
+        // A thicker bar: graspable still, but only the grasp acts through it.
+        let thick = Shape {
+            boxes_cm: vec![[-15.0, 15.0, -1.75, 1.75, -1.75, 1.75]],
+        };
+        let p = predict(&HAND, &fresh(&thick), std::slice::from_ref(&stick));
+        let seqs: Vec<String> = p.iter().map(|p| p.sequence.join(" ")).collect();
+        assert_eq!(seqs, ["touch-object(0) close-gripper lift-arm(+20)"]);
+        // The same bar: both, the turn by the shapes' likeness, saying so.
+        let same = Shape {
+            boxes_cm: vec![BAR],
+        };
+        let p = predict(&HAND, &fresh(&same), std::slice::from_ref(&stick));
+        assert_eq!(p.len(), 2, "{p:?}");
+        let turn = p
+            .iter()
+            .find(|p| p.sequence.join(" ") == "touch-object(0) rotate-arm(+20)")
+            .unwrap();
+        assert_eq!(turn.property, "alike in shape where it acts");
+        assert!(
+            turn.because.starts_with(
+                "graspable, but the entry does not act through it; the sections at 0 are 1.00 alike"
+            ),
+            "{}",
+            turn.because
+        );
+        // A hook needs the gripper opened after the touch.
+        let frame = |gap: f64| {
+            vec![
+                [-15.0, 15.0, gap / 2.0, gap / 2.0 + 2.5, -1.25, 1.25],
+                [-15.0, 15.0, -gap / 2.0 - 2.5, -gap / 2.0, -1.25, 1.25],
+                [-1.25, 1.25, -gap / 2.0, gap / 2.0, -1.25, 1.25],
+            ]
+        };
+        let h_frame = familiar(
+            "h-frame",
+            &frame(7.5),
+            &[
+                "touch-object(+10) open-gripper lift-arm(+20)",
+                "touch-object(+10) rotate-arm(+20)",
+            ],
+        );
+        let wider = Shape {
+            boxes_cm: frame(9.5),
+        };
+        let p = predict(&HAND, &fresh(&wider), &[h_frame]);
+        let seqs: Vec<String> = p.iter().map(|p| p.sequence.join(" ")).collect();
+        assert_eq!(seqs, ["touch-object(+10) open-gripper lift-arm(+20)"]);
+        assert_eq!(p[0].property, "hookable from inside");
     }
 
     #[test]

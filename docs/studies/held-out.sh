@@ -5,25 +5,30 @@
 # learned from scratch and with --prior, over --repeat runs with the same
 # seeds, and its predictions are printed; then the summary, its table and
 # its plot are written. (88 minutes on two cores at the default 30 runs.)
-# Usage: bash docs/studies/held-out.sh   (OUT=dir REPEAT=n to change)
+# Usage: bash docs/studies/held-out.sh   (OUT=dir REPEAT=n to change;
+# CONDITIONS=with-prior reruns only the runs with the prior, which is all a
+# change to the predictions changes: the runs from scratch use none;
+# NAMES="a b" runs only those objects of the file)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 OUT=${OUT:-docs/results/held-out}
 REPEAT=${REPEAT:-30}
+CONDITIONS=${CONDITIONS:-scratch with-prior}
 OBJECTS=docs/objects/held-out.toml
 cargo build --release -q -p babbler --bin babbler --example held_out_study
 B=target/release/babbler
 mkdir -p "$OUT/predict"
 "$B" learn --object all --seed 0 --out "$OUT/familiar" > /dev/null
-names=$(grep '^name = ' "$OBJECTS" | sed 's/name = "\(.*\)"/\1/')
+names=${NAMES:-$(grep '^name = ' "$OBJECTS" | sed 's/name = "\(.*\)"/\1/')}
 for o in $names; do
     "$B" --objects "$OBJECTS" predict --object "$o" --prior "$OUT/familiar" --json > "$OUT/predict/$o.json"
 done
 # Two learners at a time (one per core), each object's runs in turn; a
 # learner that fails stops the study (exit 255 stops xargs), its log kept.
 for o in $names; do
-    echo "$o scratch"
-    echo "$o with-prior"
+    for c in $CONDITIONS; do
+        echo "$o $c"
+    done
 done | xargs -P 2 -L 1 bash -c '
     object=$4 condition=$5
     log="$1/$condition-$object.log"
