@@ -108,8 +108,9 @@ pub struct Prediction {
     /// The familiar object whose table holds it.
     pub from: String,
     /// The property that made it carry over (`graspable`, `landed on`,
-    /// `hookable from inside`, ...; `alike along the axis` for an entry
-    /// without a touch-object).
+    /// `hookable from inside`, ...; `alike in shape where it acts` for an
+    /// entry that does not act through what its touch meets; `alike along
+    /// the axis` for an entry without a touch-object).
     pub property: String,
     /// Why, with the figures (for example "graspable: a 3.5 cm section
     /// between the fingers at the 4 cm opening, as on the stick").
