@@ -5,7 +5,8 @@
 //! reliable was found), reliable entries found by 5, 10 and 30 simulated
 //! minutes, how many of `predict`'s predictions became reliable entries,
 //! and, with the prior, where the budget went (testing the carried-over
-//! entries, excursions aimed where they failed, the rest). Medians come
+//! entries, excursions aimed where they failed, the rest), and by the
+//! property that carried each prediction, how many became reliable. Medians come
 //! with their distribution-free 95 % intervals (order statistics).
 //! Writes `study.json`, `study.md` and `entries.png` into the study folder.
 //!
@@ -75,6 +76,9 @@ struct ObjectStudy {
     predicted_from: BTreeMap<String, usize>,
     /// Predictions by the property that made them carry over.
     predicted_by_property: BTreeMap<String, usize>,
+    /// With the prior: by property, the median over runs of its
+    /// predictions that became reliable entries.
+    reliable_by_property: BTreeMap<String, f64>,
     conditions: BTreeMap<String, Condition>,
     /// Median over runs of the fraction of predictions that became reliable.
     median_predictions_right: Option<f64>,
@@ -150,6 +154,7 @@ fn main() -> anyhow::Result<()> {
             })
             .unwrap_or_default();
         let (mut predicted_from, mut predicted_by_property) = (BTreeMap::new(), BTreeMap::new());
+        let mut reliable_by_property = BTreeMap::new();
         for (_, from, property) in &predicted {
             *predicted_from.entry(from.clone()).or_insert(0) += 1;
             *predicted_by_property.entry(property.clone()).or_insert(0) += 1;
@@ -193,6 +198,25 @@ fn main() -> anyhow::Result<()> {
                     }
                 })
                 .collect();
+            if condition == "with-prior" {
+                for property in predicted_by_property.keys() {
+                    let per_run: Vec<f64> = tables
+                        .iter()
+                        .map(|t| {
+                            predicted
+                                .iter()
+                                .filter(|(p, _, q)| {
+                                    q == property
+                                        && t.entries.iter().any(|e| &e.sequence.join(" ") == p)
+                                })
+                                .count() as f64
+                        })
+                        .collect();
+                    if let Some(m) = median(per_run) {
+                        reliable_by_property.insert(property.clone(), m);
+                    }
+                }
+            }
             let predictions_reliable: Vec<usize> = if condition == "with-prior" {
                 tables
                     .iter()
@@ -241,6 +265,7 @@ fn main() -> anyhow::Result<()> {
             predictions: predicted.len(),
             predicted_from,
             predicted_by_property,
+            reliable_by_property,
             conditions,
             median_predictions_right: median(right),
         });
@@ -342,6 +367,23 @@ fn markdown(studies: &[ObjectStudy]) -> String {
             b.tests_and_placements_s,
             b.aimed_share * 100.0
         ));
+    }
+    out.push_str(
+        "\nWith the prior, by the property that carried them: the predictions that became reliable entries (median of runs) of those predicted.\n\n| object | by property |\n|---|---|\n",
+    );
+    for o in studies {
+        if o.predicted_by_property.is_empty() {
+            continue;
+        }
+        let cells: Vec<String> = o
+            .predicted_by_property
+            .iter()
+            .map(|(k, &n)| {
+                let r = o.reliable_by_property.get(k).copied().unwrap_or(0.0);
+                format!("{k}: {r} of {n} ({:.0} %)", 100.0 * r / n as f64)
+            })
+            .collect();
+        out.push_str(&format!("| {} | {} |\n", o.object, cells.join("; ")));
     }
     out
 }
