@@ -4,6 +4,7 @@
 //! hand frame (the invariant I1, from the simulator's own poses).
 //!
 //! `cargo run --release -p affordance-world --example sequence -- dumbbell 7 "touch-object(0) close-gripper lift-arm(+20)"`
+//! (a fourth argument, an objects file, offers its objects too).
 
 use std::process::ExitCode;
 
@@ -13,11 +14,22 @@ use affordance_world::{
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [object, seed, sequence] = args.as_slice() else {
-        eprintln!("usage: sequence <object> <seed> \"<sequence>\"");
-        return ExitCode::from(2);
+    let (object, seed, sequence, files) = match args.as_slice() {
+        [o, s, q] => (o, s, q, &[][..]),
+        [o, s, q, f] => (o, s, q, std::slice::from_ref(f)),
+        _ => {
+            eprintln!("usage: sequence <object> <seed> \"<sequence>\" [objects.toml]");
+            return ExitCode::from(2);
+        }
     };
-    let object: ObjectKind = match object.parse() {
+    let catalogue = match affordance_world::load_objects_files(files) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let object: ObjectKind = match catalogue.find(object) {
         Ok(o) => o,
         Err(e) => {
             eprintln!("error: {e}");
