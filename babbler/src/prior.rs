@@ -517,6 +517,19 @@ mod tests {
         let seqs: Vec<String> = p.iter().map(|p| p.sequence.join(" ")).collect();
         assert_eq!(seqs, ["touch-object(+10) open-gripper lift-arm(+20)"]);
         assert_eq!(p[0].property, "hookable from inside");
+        // A landing carries whatever follows: the fingers rest on a flange.
+        let flange = [-1.0, 1.0, -4.5, 4.5, -4.5, 4.5];
+        let spindle = familiar(
+            "spindle",
+            &[BAR, flange],
+            &["touch-object(0) rotate-arm(+20)"],
+        );
+        let thicker = Shape {
+            boxes_cm: vec![[-15.0, 15.0, -1.75, 1.75, -1.75, 1.75], flange],
+        };
+        let p = predict(&HAND, &fresh(&thicker), &[spindle]);
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert_eq!(p[0].property, "landed on");
     }
 
     #[test]
