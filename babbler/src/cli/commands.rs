@@ -397,12 +397,17 @@ pub(crate) fn verify(conn: &Target, catalogue: &Catalogue, a: VerifyArgs) -> any
     for e in &found.entries {
         println!("{:<60} binds {}/{}", e.sequence, e.bound, e.tries);
     }
+    // The fewest bindings of the tries that reach the reliability
+    // threshold, by the table's own rule.
+    let needed = (0..=a.tries)
+        .find(|&k| f64::from(k) / f64::from(a.tries) >= found.min_reproduction - 1e-12)
+        .unwrap_or(a.tries);
     println!(
-        "{object}: {} of {} entries still bind reliably (at least {:.0}% of {} tries; {} setups drawn again)",
+        "{object}: {} of {} entries still bind reliably (in at least {needed} of {} tries, {:.0} %; {} setups drawn again)",
         found.entries.iter().filter(|e| e.reliable).count(),
         found.entries.len(),
-        found.min_reproduction * 100.0,
         a.tries,
+        found.min_reproduction * 100.0,
         found.redrawn
     );
     Ok(())
