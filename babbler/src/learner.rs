@@ -345,7 +345,7 @@ impl<'a> Learner<'a> {
         let mut need_reset = true;
         // Behaviors the strategy chose to come next, first last.
         let mut queued: Vec<Behavior> = Vec::new();
-        // Where the walk is, for the `progress` strategy.
+        // Where the walk is, for the strategy.
         let mut context = Context::START;
         // Where carried-over entries failed, and whether this excursion
         // started there.

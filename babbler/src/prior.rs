@@ -235,30 +235,22 @@ pub fn predict(hand: &Hand, new: &NewObject, familiar: &[Familiar]) -> Vec<Predi
                     }
                     let similarity = new.shape.similarity_at(&f.shape, offset);
                     let met = seen_new.situation(hand, offset, opening);
-                    if !uses(&met, seq) {
+                    let (property, because) = if !uses(&met, seq) {
                         // It binds by something the situation does not
                         // say: only the shapes' likeness there vouches.
                         if similarity < PREDICT_THRESHOLD {
                             continue;
                         }
-                        Prediction {
-                            sequence: Vec::new(),
-                            from: f.object.clone(),
-                            property: "alike in shape where it acts".into(),
-                            because: format!(
+                        (
+                            "alike in shape where it acts".to_string(),
+                            format!(
                                 "{}, but the entry does not act through it; the sections at {} are {:.2} alike to the {}'s",
                                 met.property(),
                                 signed(offset),
                                 similarity,
                                 f.object
                             ),
-                            likeness: l,
-                            object_likeness: *overall,
-                            similarity,
-                            object_similarity: *geometric,
-                            offset_cm: Some(offset),
-                            opening_cm: Some(opening),
-                        }
+                        )
                     } else {
                         let (property, mut because) =
                             reason(hand, &seen_new, &f.object, offset, opening);
@@ -270,18 +262,19 @@ pub fn predict(hand: &Hand, new: &NewObject, familiar: &[Familiar]) -> Vec<Predi
                                 h.holds_kg
                             ));
                         }
-                        Prediction {
-                            sequence: Vec::new(),
-                            from: f.object.clone(),
-                            property,
-                            because,
-                            likeness: l,
-                            object_likeness: *overall,
-                            similarity,
-                            object_similarity: *geometric,
-                            offset_cm: Some(offset),
-                            opening_cm: Some(opening),
-                        }
+                        (property, because)
+                    };
+                    Prediction {
+                        sequence: Vec::new(),
+                        from: f.object.clone(),
+                        property,
+                        because,
+                        likeness: l,
+                        object_likeness: *overall,
+                        similarity,
+                        object_similarity: *geometric,
+                        offset_cm: Some(offset),
+                        opening_cm: Some(opening),
                     }
                 }
                 None => {

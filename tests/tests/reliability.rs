@@ -95,6 +95,42 @@ async fn until_no_session_is_open(metrics: SocketAddr) {
     }
 }
 
+/// Sends `request` (a slow Step) on a clone of `c` in a task, sent again if
+/// it met one of the probes, and returns once it is seen running: a Render
+/// of its session (which changes nothing) is refused as busy.
+async fn step_seen_running(
+    c: &mut v1::simulator_client::SimulatorClient<tonic::transport::Channel>,
+    request: v1::StepRequest,
+) -> tokio::task::JoinHandle<Result<tonic::Response<v1::StepResponse>, tonic::Status>> {
+    let render = v1::RenderRequest {
+        session_id: request.session_id.clone(),
+        settings: Some(v1::RenderSettings {
+            width: 16,
+            height: 16,
+            ..Default::default()
+        }),
+    };
+    let mut sender = c.clone();
+    let running = tokio::spawn(async move {
+        loop {
+            match sender.step(request.clone()).await {
+                Err(e) if e.code() == Code::Aborted => continue,
+                r => break r,
+            }
+        }
+    });
+    loop {
+        match c.render(render.clone()).await {
+            Err(e) if e.code() == Code::Aborted => return running,
+            Ok(_) => assert!(
+                !running.is_finished(),
+                "the slow Step ended before it was seen running"
+            ),
+            Err(e) => panic!("{e}"),
+        }
+    }
+}
+
 /// The sim_time and observation after each behavior of `actions`, run by
 /// the babbler's client on `url`; before action `lose` (an index into
 /// `actions`) the proxy loses the next response. Also what the client told.
@@ -214,37 +250,7 @@ fn a_session_runs_one_request_at_a_time() {
         let server = TestServer::start(ServerConfig::default()).await;
         let mut c = server.client().await;
         let id = create(&mut c, "stick", 2).await.session_id;
-        let mut first = c.clone();
-        let slow = slow_step(&id, 9);
-        // The slow Step, sent again if it met one of the Renders below.
-        let running = tokio::spawn(async move {
-            loop {
-                match first.step(slow.clone()).await {
-                    Err(e) if e.code() == Code::Aborted => continue,
-                    r => break r,
-                }
-            }
-        });
-        // Once the slow Step runs, a Render (which changes nothing) is
-        // refused: that is the sign it has started.
-        let render = v1::RenderRequest {
-            session_id: id.clone(),
-            settings: Some(v1::RenderSettings {
-                width: 16,
-                height: 16,
-                ..Default::default()
-            }),
-        };
-        loop {
-            match c.render(render.clone()).await {
-                Err(e) if e.code() == Code::Aborted => break,
-                Ok(_) => assert!(
-                    !running.is_finished(),
-                    "the slow Step ended before it was seen running"
-                ),
-                Err(e) => panic!("{e}"),
-            }
-        }
+        let running = step_seen_running(&mut c, slow_step(&id, 9)).await;
         // Another request is refused, not queued behind it (a queued one
         // would run once the slow Step ends, and succeed).
         let busy = c.step(step(&id, 13, 10)).await.unwrap_err();
@@ -290,36 +296,7 @@ fn a_session_is_released_however_a_request_ends() {
         ids.push(a);
         // A cancel: the caller drops the call while it runs.
         let b = create(&mut c, "stick", 1).await.session_id;
-        let mut cc = c.clone();
-        let req = slow_step(&b, 1);
-        // Sent again if it met one of the Renders below.
-        let call = tokio::spawn(async move {
-            loop {
-                match cc.step(req.clone()).await {
-                    Err(e) if e.code() == Code::Aborted => continue,
-                    r => break r,
-                }
-            }
-        });
-        // Once it runs, a Render (which changes nothing) is refused.
-        let render = v1::RenderRequest {
-            session_id: b.clone(),
-            settings: Some(v1::RenderSettings {
-                width: 16,
-                height: 16,
-                ..Default::default()
-            }),
-        };
-        loop {
-            match c.render(render.clone()).await {
-                Err(e) if e.code() == Code::Aborted => break,
-                Ok(_) => assert!(
-                    !call.is_finished(),
-                    "the slow Step ended before it was seen running"
-                ),
-                Err(e) => panic!("{e}"),
-            }
-        }
+        let call = step_seen_running(&mut c, slow_step(&b, 1)).await;
         call.abort();
         ids.push(b);
         // A connection cut under the call.
